@@ -1,0 +1,264 @@
+//! What a backend must do for the loading protocol, and the CPU reference backend.
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::measure::{self, Row};
+use crate::real::Real;
+use crate::setup::Setup;
+use crate::state::{status, Model, State, StepCtx, WALL_EVENT};
+use crate::step::{time_step, Exec};
+
+/// A compaction or a bond break.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Event {
+    /// Time step (from 1) in which it happened.
+    pub step: u64,
+    pub kind: EventKind,
+    /// Element (compaction) or bond (break).
+    pub index: usize,
+    /// Which compaction of that element (1, 2, …); 0 for breaks.
+    pub number: u32,
+    /// Fn and |Fs| of the contact: the triggering one for a compaction, the bond's own for a break (N).
+    pub fn_: f64,
+    pub fs: f64,
+    /// For a compaction through a wall, that wall (0 left … 3 top).
+    pub wall: Option<u8>,
+    /// σyy from the walls at that time step (Pa).
+    pub sigma_yy: f64,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    Compaction,
+    BreakTension,
+    BreakShear,
+}
+
+impl EventKind {
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Compaction => "compaction",
+            EventKind::BreakTension => "break_tension",
+            EventKind::BreakShear => "break_shear",
+        }
+    }
+}
+
+/// A backend that advances a scene one compressive step at a time.
+pub trait Engine {
+    /// "cpu f64 ×2 threads", "gpu f32 (llvmpipe)", …
+    fn describe(&self) -> String;
+    /// Runs the `substeps` time steps of compressive step `cs` (from 1), appending events.
+    fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()>;
+    /// Measures the state at the end of compressive step `cs`.
+    fn measure(&mut self, setup: &Setup, cs: u64) -> Row;
+    /// The state in float64, for checks and pictures.
+    fn state_f64(&mut self) -> State<f64>;
+    /// Stops the run if the state has left physics (non-finite or runaway values).
+    fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
+        check_state(setup, &self.state_f64(), cs)
+    }
+}
+
+/// The CPU reference backend in precision `T`.
+pub struct CpuEngine<T: Real> {
+    pub model: Model<T>,
+    pub state: State<T>,
+    pub exec: Exec,
+    /// Time steps done.
+    pub steps: u64,
+}
+
+impl<T: Real> CpuEngine<T> {
+    pub fn new(setup: &Setup, threads: usize) -> CpuEngine<T> {
+        let model = setup.model::<T>();
+        let state = State::new(&model);
+        CpuEngine {
+            model,
+            state,
+            exec: Exec::new(threads),
+            steps: 0,
+        }
+    }
+
+    /// Advances one time step with the given context and logs its events.
+    pub fn step(&mut self, setup: &Setup, ctx: &StepCtx<T>, disp: [f64; 4], events: &mut Vec<Event>) {
+        let counts = time_step(&self.exec, &self.model, &setup.switches, ctx, &mut self.state);
+        self.steps += 1;
+        if counts.breaks > 0 {
+            for (b, s) in self.state.bond_status.iter().enumerate() {
+                if s & status::BROKE_NOW != 0 {
+                    let f = self.state.bond[b];
+                    events.push(Event {
+                        step: self.steps,
+                        kind: if s & status::STATE_MASK == status::BROKEN_TENSION {
+                            EventKind::BreakTension
+                        } else {
+                            EventKind::BreakShear
+                        },
+                        index: b,
+                        number: 0,
+                        fn_: f.fn_.to_f64(),
+                        fs: f.fs.abs().to_f64(),
+                        wall: None,
+                        sigma_yy: f64::NAN,
+                    });
+                }
+            }
+        }
+        if counts.compactions > 0 {
+            let sigma_yy = measure::wall_stress(setup, &self.state, disp).0;
+            for (i, f) in self.state.flags.iter().enumerate() {
+                if f.event != 0 {
+                    let a = self.state.aux[i];
+                    events.push(Event {
+                        step: self.steps,
+                        kind: EventKind::Compaction,
+                        index: i,
+                        number: f.compactions,
+                        fn_: a.ev_fn.to_f64(),
+                        fs: a.ev_fs.to_f64(),
+                        wall: (f.event & WALL_EVENT != 0).then_some((f.event & 3) as u8),
+                        sigma_yy,
+                    });
+                }
+            }
+        }
+        if counts.breaks > 0 {
+            for s in self.state.bond_status.iter_mut() {
+                *s &= !status::BROKE_NOW;
+            }
+        }
+    }
+}
+
+/// The step context of substep `s` of compressive step `cs`.
+pub fn step_ctx<T: Real>(setup: &Setup, cs: u64, s: u32) -> ([f64; 4], StepCtx<T>) {
+    let substeps = setup.scene.loading.substeps;
+    let disp = setup.wall_disp(cs);
+    let next = if s + 1 < substeps { disp } else { setup.wall_disp(cs + 1) };
+    let ctx = StepCtx {
+        wall_disp: disp.map(T::of),
+        wall_disp_next: next.map(T::of),
+        check_cap: !setup.switches.cap_once_per_compressive_step || s + 1 == substeps,
+    };
+    (disp, ctx)
+}
+
+impl<T: Real> Engine for CpuEngine<T> {
+    fn describe(&self) -> String {
+        format!(
+            "cpu {} ×{} thread{}",
+            T::NAME,
+            self.exec.threads(),
+            if self.exec.threads() == 1 { "" } else { "s" }
+        )
+    }
+
+    fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
+        for s in 0..setup.scene.loading.substeps {
+            let (disp, ctx) = step_ctx::<T>(setup, cs, s);
+            self.step(setup, &ctx, disp, events);
+        }
+        Ok(())
+    }
+
+    fn measure(&mut self, setup: &Setup, cs: u64) -> Row {
+        measure::measure(setup, &self.state, cs)
+    }
+
+    fn state_f64(&mut self) -> State<f64> {
+        to_f64(&self.state)
+    }
+
+    fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
+        check_state(setup, &self.state, cs)
+    }
+}
+
+/// Converts a state to float64.
+pub fn to_f64<T: Real>(s: &State<T>) -> State<f64> {
+    let c2 = |v: [T; 2]| v.map(|x| x.to_f64());
+    State {
+        kin: s
+            .kin
+            .iter()
+            .map(|k| crate::state::Kin {
+                u: c2(k.u),
+                u_comp: c2(k.u_comp),
+                v: c2(k.v),
+                a: c2(k.a),
+            })
+            .collect(),
+        aux: s
+            .aux
+            .iter()
+            .map(|a| crate::state::Aux {
+                wall: a.wall.map(|x| x.to_f64()),
+                ev_fn: a.ev_fn.to_f64(),
+                ev_fs: a.ev_fs.to_f64(),
+                _pad: [0.0; 2],
+            })
+            .collect(),
+        flags: s.flags.clone(),
+        bond: s
+            .bond
+            .iter()
+            .map(|b| crate::state::BondForce {
+                fn_: b.fn_.to_f64(),
+                fs: b.fs.to_f64(),
+                n: c2(b.n),
+                xn: b.xn.to_f64(),
+                ut: b.ut.to_f64(),
+                slip: b.slip.to_f64(),
+                _pad: 0.0,
+            })
+            .collect(),
+        bond_status: s.bond_status.clone(),
+    }
+}
+
+/// The run guard: every displacement and velocity finite, no element more
+/// than one diameter from its site, none moving more than 1 % of a diameter
+/// in one time step (a run-away long before NaN).
+pub fn check_state<T: Real>(setup: &Setup, st: &State<T>, cs: u64) -> Result<()> {
+    let d = setup.lattice.d;
+    let vmax = 0.01 * d / setup.scene.loading.dt;
+    let steps = cs * setup.scene.loading.substeps as u64;
+    for (i, k) in st.kin.iter().enumerate() {
+        let u = [k.u[0].to_f64(), k.u[1].to_f64()];
+        let v = [k.v[0].to_f64(), k.v[1].to_f64()];
+        let bad = |quantity: &str, value: String| {
+            Err(Error::Diverged {
+                step: steps,
+                compressive_step: cs,
+                element: i,
+                quantity: quantity.into(),
+                value,
+            })
+        };
+        if !(u[0].is_finite() && u[1].is_finite()) {
+            return bad("displacement", format!("{u:?} (not finite)"));
+        }
+        if !(v[0].is_finite() && v[1].is_finite()) {
+            return bad("velocity", format!("{v:?} (not finite)"));
+        }
+        let un = (u[0] * u[0] + u[1] * u[1]).sqrt();
+        if un > d {
+            return bad(
+                "displacement",
+                format!("{un:.3e} m, more than one diameter ({d:.3e} m): run-away"),
+            );
+        }
+        let vn = (v[0] * v[0] + v[1] * v[1]).sqrt();
+        if vn > vmax {
+            return bad(
+                "speed",
+                format!("{vn:.3e} m/s, more than 1 % of a diameter per time step ({vmax:.3e} m/s): run-away kinetic energy"),
+            );
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,26 @@
+//! cbdem: a bonded close-packed lattice DEM with an elliptical yield cap, for compaction bands in porous sandstone.
+//!
+//! Follow a scene from [`scene`] (TOML → validated scene) through [`setup`]
+//! (lattice, derived parameters, switches) and [`step`] (one time step, the
+//! kernels of [`cpu`] in order) to [`run`] (the loading protocol) and
+//! [`report`] (the output folder).
+
+pub mod bench;
+pub mod cpu;
+pub mod engine;
+pub mod error;
+pub mod lattice;
+pub mod material;
+pub mod measure;
+pub mod params;
+pub mod readings;
+pub mod real;
+pub mod report;
+pub mod run;
+pub mod scene;
+pub mod setup;
+pub mod state;
+pub mod step;
+pub mod switches;
+
+pub use error::{Error, Result};

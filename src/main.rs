@@ -1,0 +1,180 @@
+//! The `cbdem` command line: parse, call the library, print.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+
+use cbdem::bench;
+use cbdem::engine::{CpuEngine, Engine};
+use cbdem::report;
+use cbdem::run::{run, RunOutput};
+use cbdem::scene::Scene;
+use cbdem::setup::Setup;
+
+#[derive(Parser)]
+#[command(name = "cbdem", version, about = "Compaction bands in porous sandstone: a bonded lattice DEM with an elliptical yield cap")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Backend {
+    Cpu,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum Precision {
+    F64,
+    F32,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Simulate a scene and write its output folder.
+    Run {
+        scene: PathBuf,
+        /// Output folder (default: out/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: Backend,
+        /// Precision of the CPU backend (f64 is the reference).
+        #[arg(long, value_enum, default_value = "f64")]
+        precision: Precision,
+        /// CPU threads (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Run only the first N compressive steps.
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Run a dt above the stability limit (the run is then watched and stopped when it blows up).
+        #[arg(long)]
+        allow_unstable: bool,
+        /// No progress bar and no summary.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Validate a scene and print its derived parameters.
+    Check { scene: PathBuf },
+    /// Element-steps per second of the CPU backend on the small and large lattices.
+    Bench {
+        /// Compressive steps (of 50 time steps) to time per configuration.
+        #[arg(long, default_value_t = 40)]
+        steps: u64,
+    },
+}
+
+fn main() {
+    if let Err(e) = real_main() {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}
+
+fn real_main() -> Result<()> {
+    match Cli::parse().command {
+        Command::Run {
+            scene,
+            out,
+            backend: Backend::Cpu,
+            precision,
+            threads,
+            steps,
+            allow_unstable,
+            quiet,
+        } => {
+            let setup = Setup::new(Scene::load(&scene)?, allow_unstable)?;
+            let total = steps.unwrap_or(setup.scene.loading.compressive_steps);
+            if total == 0 {
+                bail!("--steps 0: a run needs at least one compressive step");
+            }
+            let out_dir = out.unwrap_or_else(|| Path::new("out").join(&setup.scene.name));
+            let mut engine: Box<dyn Engine> = match precision {
+                Precision::F64 => Box::new(CpuEngine::<f64>::new(&setup, threads)),
+                Precision::F32 => Box::new(CpuEngine::<f32>::new(&setup, threads)),
+            };
+            let output = run_with_progress(&setup, engine.as_mut(), total, quiet)?;
+            report::write_outputs(&out_dir, &setup, &output)
+                .with_context(|| format!("writing {}", out_dir.display()))?;
+            if !quiet {
+                print_summary(&output, &out_dir);
+            }
+            if let Some(why) = output.stopped {
+                bail!("{why} (outputs up to there are in {})", out_dir.display());
+            }
+            Ok(())
+        }
+        Command::Check { scene } => {
+            let setup = Setup::new(Scene::load(&scene)?, false)?;
+            let d = &setup.derived;
+            println!("scene {} is valid: {} elements, {} bonds", setup.scene.name, d.elements, d.bonds);
+            println!("  Kn = {:.4e} N/m   Ks = {:.4e} N/m   Kw = {:.4e} N/m", d.kn, d.ks, d.kw);
+            println!("  Fb = {:.4} N   Fs0 = {:.4} N   mu_p = {:.4}   Ff = {:.4} N   Xb = {:.4e} m", d.fb, d.fs0, d.mu_p, d.ff, d.xb);
+            println!("  m = {:.4e} kg   R0 = {:.4e} m   shrink per compaction = {:.4e} m", d.mass, d.radius, d.shrink);
+            println!(
+                "  dt = {:.3e} s = {:.3} of the critical step {:.3e} s",
+                setup.scene.loading.dt, d.dt_fraction, d.dt_crit
+            );
+            let on: Vec<&str> = setup.switches.list().iter().filter(|s| s.1).map(|s| s.0).collect();
+            println!("  kernel features on: {}", on.join(", "));
+            Ok(())
+        }
+        Command::Bench { steps } => {
+            let mut rows = Vec::new();
+            for (r, c) in [(13, 48), (27, 96)] {
+                for threads in [1, 2] {
+                    rows.push(bench::bench_cpu::<f64>(r, c, threads, steps));
+                    rows.push(bench::bench_cpu::<f32>(r, c, threads, steps));
+                    eprintln!("{}", rows.last().map(|r| format!("{} {}: {:.3e} element-steps/s", r.lattice, r.backend, r.element_steps_per_s)).unwrap_or_default());
+                }
+            }
+            print!("{}", bench::table(&rows));
+            Ok(())
+        }
+    }
+}
+
+fn run_with_progress(setup: &Setup, engine: &mut dyn Engine, total: u64, quiet: bool) -> Result<RunOutput> {
+    let bar = if quiet || !std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(total)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} compressive steps, ETA {eta} {msg}",
+        )
+        .expect("valid template"),
+    );
+    let elements = setup.lattice.len() as f64;
+    let substeps = setup.scene.loading.substeps as f64;
+    let start = std::time::Instant::now();
+    let output = run(setup, engine, total, |cs| {
+        if cs % 20 == 0 {
+            bar.set_position(cs);
+            let rate = elements * substeps * cs as f64 / start.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!("{rate:.2e} element-steps/s"));
+        }
+    })?;
+    bar.finish_and_clear();
+    Ok(output)
+}
+
+fn print_summary(out: &RunOutput, dir: &Path) {
+    let s = &out.summary;
+    println!("{} on {}: {} compressive steps, {} time steps", s.scene, s.backend, s.compressive_steps, s.time_steps);
+    println!(
+        "  compactions {} ({} elements), bond breaks {} tension + {} shear",
+        s.compactions, s.compacted_elements, s.breaks_tension, s.breaks_shear
+    );
+    println!("  peak σyy {:.2} MPa at εyy {:.4} %", s.peak_sigma_yy / 1e6, s.peak_eps_yy * 100.0);
+    match (s.onset_sigma_yy, s.onset_time_step) {
+        (Some(sig), Some(step)) => println!("  onset (first non-seed compaction) σyy {:.2} MPa at time step {step}", sig / 1e6),
+        _ => println!("  no non-seed element compacted"),
+    }
+    println!("  wall time {:.2} s, {:.3e} element-steps/s", s.wall_time_s, s.element_steps_per_s);
+    println!("  outputs in {}", dir.display());
+}

@@ -1,0 +1,103 @@
+//! Macroscopic measurements (MODEL §6): wall stresses, strains, energy, counts, Love–Weber element stress.
+
+use serde::Serialize;
+
+use crate::real::Real;
+use crate::setup::Setup;
+use crate::state::{status, State};
+
+/// One row of stress_strain.csv.
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Row {
+    pub compressive_step: u64,
+    pub eps_yy: f64,
+    pub eps_xx: f64,
+    /// Mean force on top and bottom walls / (current width × d), compression positive (Pa).
+    pub sigma_yy: f64,
+    /// Mean force on left and right walls / (current height × d) (Pa).
+    pub sigma_xx: f64,
+    /// Elements compacted at least once.
+    pub compacted: usize,
+    /// Compactions in all.
+    pub compactions: u64,
+    pub broken_bonds: usize,
+    /// Kinetic energy ½·Σm|v|² (J).
+    pub kinetic: f64,
+}
+
+/// Wall stresses (σyy, σxx) from the wall forces of the last time step; sums run in element order.
+pub fn wall_stress<T: Real>(setup: &Setup, state: &State<T>, disp: [f64; 4]) -> (f64, f64) {
+    let mut f = [0.0f64; 4];
+    for a in &state.aux {
+        for (w, fw) in f.iter_mut().enumerate() {
+            *fw += a.wall[w].to_f64();
+        }
+    }
+    let d = setup.lattice.d;
+    let width = setup.lattice.width - disp[0] - disp[1];
+    let height = setup.lattice.height - disp[2] - disp[3];
+    (0.5 * (f[2] + f[3]) / (width * d), 0.5 * (f[0] + f[1]) / (height * d))
+}
+
+/// Measures the state after `compressive_step` compressive steps.
+pub fn measure<T: Real>(setup: &Setup, state: &State<T>, compressive_step: u64) -> Row {
+    let disp = setup.wall_disp(compressive_step);
+    let (sigma_yy, sigma_xx) = wall_stress(setup, state, disp);
+    let m = setup.derived.mass;
+    let kinetic = state
+        .kin
+        .iter()
+        .map(|k| 0.5 * m * (k.v[0].to_f64().powi(2) + k.v[1].to_f64().powi(2)))
+        .sum();
+    Row {
+        compressive_step,
+        eps_yy: (disp[2] + disp[3]) / setup.lattice.height,
+        eps_xx: (disp[0] + disp[1]) / setup.lattice.width,
+        sigma_yy,
+        sigma_xx,
+        compacted: state.flags.iter().filter(|f| f.compactions > 0).count(),
+        compactions: state.flags.iter().map(|f| f.compactions as u64).sum(),
+        broken_bonds: state
+            .bond_status
+            .iter()
+            .filter(|&&s| s & status::STATE_MASK != status::INTACT)
+            .count(),
+        kinetic,
+    }
+}
+
+/// Love–Weber stress of every element, σ = −(1/(Ae·d)) Σ_c r_c ⊗ f_c over its
+/// bonds and walls (compression positive), as `[σxx, σyy, σxy]` (Pa).
+pub fn element_stress<T: Real>(setup: &Setup, state: &State<T>) -> Vec<[f64; 3]> {
+    let (start, adj) = setup.lattice.adjacency();
+    let vol = setup.derived.area * setup.lattice.d;
+    let r0 = setup.derived.radius;
+    (0..setup.lattice.len())
+        .map(|i| {
+            let radius = r0 - state.flags[i].compactions as f64 * setup.derived.shrink;
+            let mut s = [0.0f64; 3];
+            let mut add = |r: [f64; 2], f: [f64; 2]| {
+                s[0] -= r[0] * f[0];
+                s[1] -= r[1] * f[1];
+                s[2] -= 0.5 * (r[0] * f[1] + r[1] * f[0]);
+            };
+            for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+                let b = state.bond[(e >> 1) as usize];
+                let (n, fn_, fs) = ([b.n[0].to_f64(), b.n[1].to_f64()], b.fn_.to_f64(), b.fs.to_f64());
+                // Force on the second element Fn·n − Fs·t; its contact point lies along −n.
+                let f2 = [fn_ * n[0] + fs * n[1], fn_ * n[1] - fs * n[0]];
+                if e & 1 == 1 {
+                    add([-radius * n[0], -radius * n[1]], f2);
+                } else {
+                    add([radius * n[0], radius * n[1]], [-f2[0], -f2[1]]);
+                }
+            }
+            let w = state.aux[i].wall.map(|x| x.to_f64());
+            add([-radius, 0.0], [w[0], 0.0]);
+            add([radius, 0.0], [-w[1], 0.0]);
+            add([0.0, -radius], [0.0, w[2]]);
+            add([0.0, radius], [0.0, -w[3]]);
+            s.map(|x| x / vol)
+        })
+        .collect()
+}

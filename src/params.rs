@@ -1,0 +1,137 @@
+//! Everything derived from a scene before a run: interelement values, mass, wall stiffness, critical dt.
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::lattice::Lattice;
+use crate::material::{convert, Rock};
+use crate::readings::WallStiffness;
+use crate::scene::Scene;
+
+/// Derived parameters in force for a run (written to resolved.toml).
+#[derive(Debug, Clone, Serialize)]
+pub struct Derived {
+    #[serde(rename = "Kn")]
+    pub kn: f64,
+    #[serde(rename = "Ks")]
+    pub ks: f64,
+    pub mu_p: f64,
+    #[serde(rename = "Fb")]
+    pub fb: f64,
+    #[serde(rename = "Fs0")]
+    pub fs0: f64,
+    /// Failure force of a regular element, Ff = c·Fs0 unless given.
+    #[serde(rename = "Ff")]
+    pub ff: f64,
+    #[serde(rename = "Xb")]
+    pub xb: f64,
+    /// Wall stiffness (0 with a boundary layer).
+    #[serde(rename = "Kw")]
+    pub kw: f64,
+    /// Element mass m = ρ·√2·d³/2 (kg), constant through compaction.
+    pub mass: f64,
+    /// Initial radius R0 (m).
+    pub radius: f64,
+    /// Effective area Ae = π d²/4 (m²).
+    pub area: f64,
+    /// Radius lost per compaction, ε·R0 (m).
+    pub shrink: f64,
+    /// Upper bound on the highest angular frequency (rad/s).
+    pub omega_max: f64,
+    /// Critical time step 2/ω_max of velocity Verlet (s).
+    pub dt_crit: f64,
+    /// dt / dt_crit of the scene.
+    pub dt_fraction: f64,
+    /// Number of elements and bonds.
+    pub elements: usize,
+    pub bonds: usize,
+}
+
+impl Derived {
+    /// Derives the parameters; refuses a dt above the stability limit unless `allow_unstable`.
+    pub fn new(scene: &Scene, lattice: &Lattice, allow_unstable: bool) -> Result<Derived> {
+        let m = &scene.material;
+        let rock = Rock {
+            young: m.young,
+            poisson: m.nu,
+            tensile: m.tensile,
+            compressive: m.compressive,
+            friction: m.mu_i,
+            diameter: m.d,
+        };
+        let conv = convert(&rock, m.conversion);
+        let o = &scene.interelement;
+        let kn = o.kn.unwrap_or(conv.kn);
+        let ks = if o.shear { o.ks.unwrap_or(conv.ks) } else { 0.0 };
+        let fb = o.fb.unwrap_or(conv.fb) * o.fb_factor;
+        let fs0 = o.fs0.unwrap_or(conv.fs0);
+        let mu_p = o.mu_p.unwrap_or(conv.mu_p);
+        let ff = o.ff.unwrap_or(scene.cap.c * fs0);
+        let kw = match (scene.walls.kw, scene.readings.wall_stiffness) {
+            (_, WallStiffness::BoundaryLayer) => 0.0,
+            (Some(kw), _) => kw,
+            (None, WallStiffness::Kn) => kn,
+            (None, WallStiffness::TwoKn) => 2.0 * kn,
+        };
+        let d = m.d;
+        let mass = m.rho * std::f64::consts::SQRT_2 * d * d * d / 2.0;
+        let (omega_max, stiffest) = omega_bound(lattice, kn.max(ks), kw, mass);
+        let dt_crit = 2.0 / omega_max;
+        let dt = scene.loading.dt;
+        if dt > dt_crit && !allow_unstable {
+            return Err(Error::Unstable {
+                dt,
+                dt_crit,
+                stiffest,
+            });
+        }
+        Ok(Derived {
+            kn,
+            ks,
+            mu_p,
+            fb,
+            fs0,
+            ff,
+            xb: fb / kn,
+            kw,
+            mass,
+            radius: d / 2.0,
+            area: std::f64::consts::PI * d * d / 4.0,
+            shrink: scene.cap.epsilon * d / 2.0,
+            omega_max,
+            dt_crit,
+            dt_fraction: dt / dt_crit,
+            elements: lattice.len(),
+            bonds: lattice.bonds.len(),
+        })
+    }
+}
+
+/// A guaranteed upper bound on ω_max of the lattice: by block Gershgorin,
+/// λ(M⁻¹K) ≤ max_i (2·Σ_bonds k_max + Σ_walls Kw)/m_i, with k_max = max(Kn, Ks)
+/// the largest eigenvalue of one bond's 2×2 stiffness block. It is a bound,
+/// so dt ≤ 2/ω_bound is stable; for the reference lattice it is 0.72 of the
+/// ~2.5·√(Kn/m) estimate of MODEL §5, i.e. conservative by 28 %.
+fn omega_bound(lattice: &Lattice, k_bond: f64, kw: f64, mass: f64) -> (f64, String) {
+    let mut degree = vec![0u32; lattice.len()];
+    for &[i, j] in &lattice.bonds {
+        degree[i as usize] += 1;
+        degree[j as usize] += 1;
+    }
+    let gaps = lattice.wall_gaps();
+    let mut best = (0.0, 0, 0);
+    for i in 0..lattice.len() {
+        let walls = if kw > 0.0 { gaps[i].iter().filter(|&&g| g == 0.0).count() } else { 0 };
+        let lambda = (2.0 * degree[i] as f64 * k_bond + walls as f64 * kw) / mass;
+        if lambda > best.0 {
+            best = (lambda, degree[i], walls);
+        }
+    }
+    let (lambda, bonds, walls) = best;
+    (
+        lambda.sqrt(),
+        format!(
+            "an element of mass {mass:.4e} kg with {bonds} bonds of stiffness {k_bond:.4e} N/m and {walls} wall contact(s) of {kw:.4e} N/m"
+        ),
+    )
+}

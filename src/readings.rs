@@ -1,0 +1,81 @@
+//! The readings of MODEL §9: where the paper leaves a choice, a scene option with the paper's default.
+//!
+//! The kernels take these as switches (see [`crate::switches`]); no reading is
+//! a copy of kernel code.
+
+use serde::{Deserialize, Serialize};
+
+/// Which element shrinks when a bond's force state reaches a cap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Shrink {
+    /// Every element whose own cap is reached by one of its contacts.
+    #[default]
+    EveryElement,
+    /// Only the more loaded end of a critical bond: the end whose cap is
+    /// exceeded by the larger ratio (Fn² + (|Fs|/k)²)/Ff²; on an exact tie the
+    /// end with the larger sum of compressive normal forces; on a tie of both
+    /// (a mirror-symmetric bond) both ends, since nothing tells them apart.
+    MoreLoadedEnd,
+}
+
+/// Shear limit of an intact bond while it carries tension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum TensionShearLimit {
+    /// `Fs0 + μp·Fn` (reduced by the tension), the paper's equation.
+    #[default]
+    Paper,
+    /// `Fs0` alone, as in MatDEM's code.
+    Matdem,
+}
+
+/// When the cap is checked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum CapCheck {
+    /// Every time step ("compacted immediately").
+    #[default]
+    EveryStep,
+    /// Once per compressive step, after its settling time steps.
+    PerCompressiveStep,
+}
+
+/// When an element that has compacted may compact again.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RepeatCompaction {
+    /// At any later time step.
+    #[default]
+    AnyStep,
+    /// Only after all of its contacts have dropped below its cap.
+    AfterRelief,
+}
+
+/// How the walls hold the lattice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum WallStiffness {
+    /// Rigid smooth planes with Kw = Kn.
+    #[default]
+    Kn,
+    /// Rigid smooth planes with Kw = 2·Kn.
+    #[serde(rename = "2kn")]
+    TwoKn,
+    /// No wall springs: the outermost elements (those touching a wall) move
+    /// with their wall in its normal direction, free along it; the wall force
+    /// is the reaction that holds them.
+    BoundaryLayer,
+}
+
+/// All readings, defaults first as in MODEL §9.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct Readings {
+    pub shrink: Shrink,
+    pub cap_on_walls: bool,
+    pub tension_shear_limit: TensionShearLimit,
+    pub cap_check: CapCheck,
+    pub repeat_compaction: RepeatCompaction,
+    pub wall_stiffness: WallStiffness,
+}

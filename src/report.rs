@@ -1,0 +1,120 @@
+//! The output folder: resolved.toml, stress_strain.csv, events.csv, summary.json.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::params::Derived;
+use crate::run::RunOutput;
+use crate::scene::Scene;
+use crate::setup::Setup;
+use crate::switches::Switches;
+
+#[derive(Serialize)]
+struct Resolved<'a> {
+    scene: &'a Scene,
+    derived: &'a Derived,
+    switches: &'a Switches,
+    run: RunInfo<'a>,
+}
+
+#[derive(Serialize)]
+struct RunInfo<'a> {
+    backend: &'a str,
+    compressive_steps: u64,
+    time_steps: u64,
+}
+
+fn write(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(|source| Error::Output {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The whole parameter set in force, derived values included.
+pub fn resolved_toml(setup: &Setup, backend: &str, compressive_steps: u64) -> String {
+    let r = Resolved {
+        scene: &setup.scene,
+        derived: &setup.derived,
+        switches: &setup.switches,
+        run: RunInfo {
+            backend,
+            compressive_steps,
+            time_steps: setup.time_steps(compressive_steps),
+        },
+    };
+    toml::to_string(&r).expect("the resolved scene is plain data")
+}
+
+pub fn stress_strain_csv(out: &RunOutput, every: u64) -> String {
+    let mut s = String::from(
+        "compressive_step,eps_yy,eps_xx,sigma_yy_pa,sigma_xx_pa,compacted,compactions,broken_bonds,kinetic_j\n",
+    );
+    let n = out.rows.len();
+    for (k, r) in out.rows.iter().enumerate() {
+        if r.compressive_step % every == 0 || k + 1 == n {
+            let _ = writeln!(
+                s,
+                "{},{:.9e},{:.9e},{:.9e},{:.9e},{},{},{},{:.6e}",
+                r.compressive_step,
+                r.eps_yy,
+                r.eps_xx,
+                r.sigma_yy,
+                r.sigma_xx,
+                r.compacted,
+                r.compactions,
+                r.broken_bonds,
+                r.kinetic
+            );
+        }
+    }
+    s
+}
+
+pub fn events_csv(out: &RunOutput) -> String {
+    let mut s = String::from("time_step,kind,index,compaction_number,fn_n,fs_n,wall,sigma_yy_pa\n");
+    for e in &out.events {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{:.9e},{:.9e},{},{}",
+            e.step,
+            e.kind.name(),
+            e.index,
+            e.number,
+            e.fn_,
+            e.fs,
+            e.wall.map_or(String::new(), |w| crate::scene::WALL_NAMES[w as usize].to_string()),
+            if e.sigma_yy.is_nan() {
+                String::new()
+            } else {
+                format!("{:.9e}", e.sigma_yy)
+            }
+        );
+    }
+    s
+}
+
+/// Writes the four files into `dir` (created if needed).
+pub fn write_outputs(dir: &Path, setup: &Setup, out: &RunOutput) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Output {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    write(
+        &dir.join("resolved.toml"),
+        &resolved_toml(setup, &out.summary.backend, out.summary.compressive_steps),
+    )?;
+    write(
+        &dir.join("stress_strain.csv"),
+        &stress_strain_csv(out, setup.scene.output.every),
+    )?;
+    write(&dir.join("events.csv"), &events_csv(out))?;
+    write(
+        &dir.join("summary.json"),
+        &serde_json::to_string_pretty(&out.summary).expect("the summary is plain data"),
+    )?;
+    Ok(())
+}

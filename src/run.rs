@@ -1,0 +1,108 @@
+//! The loading protocol of MODEL §5 driving any [`Engine`], with the guard and the onset bookkeeping.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::engine::{Engine, Event, EventKind};
+use crate::error::Result;
+use crate::measure::Row;
+use crate::setup::Setup;
+
+/// Everything a run produced.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// One row per compressive step.
+    pub rows: Vec<Row>,
+    pub events: Vec<Event>,
+    pub summary: Summary,
+    /// Set when the guard stopped the run early; the rows and events up to there are kept.
+    pub stopped: Option<String>,
+}
+
+/// summary.json.
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub scene: String,
+    pub backend: String,
+    pub elements: usize,
+    pub bonds: usize,
+    pub compressive_steps: u64,
+    pub time_steps: u64,
+    pub compactions: u64,
+    pub compacted_elements: usize,
+    pub breaks_tension: usize,
+    pub breaks_shear: usize,
+    pub peak_sigma_yy: f64,
+    pub peak_eps_yy: f64,
+    /// σyy at the first compaction of an element that is not a seed (Pa).
+    pub onset_sigma_yy: Option<f64>,
+    pub onset_time_step: Option<u64>,
+    pub onset_element: Option<usize>,
+    pub final_sigma_yy: f64,
+    pub final_eps_yy: f64,
+    pub wall_time_s: f64,
+    pub element_steps_per_s: f64,
+    pub stopped: Option<String>,
+}
+
+/// Runs `compressive_steps` compressive steps, calling `progress(done)` after each.
+pub fn run(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    mut progress: impl FnMut(u64),
+) -> Result<RunOutput> {
+    let start = Instant::now();
+    let mut rows = Vec::with_capacity(compressive_steps as usize);
+    let mut events = Vec::new();
+    let mut stopped = None;
+    for cs in 1..=compressive_steps {
+        engine.compressive_step(setup, cs, &mut events)?;
+        if let Err(e) = engine.guard(setup, cs) {
+            stopped = Some(e.to_string());
+            break;
+        }
+        rows.push(engine.measure(setup, cs));
+        progress(cs);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let done = rows.len() as u64;
+    let time_steps = setup.time_steps(done);
+    let onset = events
+        .iter()
+        .find(|e| e.kind == EventKind::Compaction && !setup.seeds[e.index]);
+    let peak = rows
+        .iter()
+        .copied()
+        .max_by(|a, b| a.sigma_yy.total_cmp(&b.sigma_yy));
+    let last = rows.last().copied();
+    let summary = Summary {
+        scene: setup.scene.name.clone(),
+        backend: engine.describe(),
+        elements: setup.lattice.len(),
+        bonds: setup.lattice.bonds.len(),
+        compressive_steps: done,
+        time_steps,
+        compactions: last.map_or(0, |r| r.compactions),
+        compacted_elements: last.map_or(0, |r| r.compacted),
+        breaks_tension: events.iter().filter(|e| e.kind == EventKind::BreakTension).count(),
+        breaks_shear: events.iter().filter(|e| e.kind == EventKind::BreakShear).count(),
+        peak_sigma_yy: peak.map_or(0.0, |r| r.sigma_yy),
+        peak_eps_yy: peak.map_or(0.0, |r| r.eps_yy),
+        onset_sigma_yy: onset.map(|e| e.sigma_yy),
+        onset_time_step: onset.map(|e| e.step),
+        onset_element: onset.map(|e| e.index),
+        final_sigma_yy: last.map_or(0.0, |r| r.sigma_yy),
+        final_eps_yy: last.map_or(0.0, |r| r.eps_yy),
+        wall_time_s: wall,
+        element_steps_per_s: (setup.lattice.len() as f64 * time_steps as f64) / wall.max(1e-9),
+        stopped: stopped.clone(),
+    };
+    Ok(RunOutput {
+        rows,
+        events,
+        summary,
+        stopped,
+    })
+}

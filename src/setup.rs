@@ -1,0 +1,62 @@
+//! A scene made ready to run: lattice, derived parameters, switches and seed marks, all in float64.
+
+use crate::error::Result;
+use crate::lattice::Lattice;
+use crate::params::Derived;
+use crate::real::Real;
+use crate::scene::Scene;
+use crate::state::Model;
+use crate::switches::Switches;
+
+#[derive(Debug, Clone)]
+pub struct Setup {
+    pub scene: Scene,
+    pub lattice: Lattice,
+    pub derived: Derived,
+    pub switches: Switches,
+    /// Whether each element is a seed (weak element).
+    pub seeds: Vec<bool>,
+}
+
+impl Setup {
+    /// Builds the lattice and derives everything; refuses an unstable dt unless `allow_unstable`.
+    pub fn new(scene: Scene, allow_unstable: bool) -> Result<Setup> {
+        let lattice = Lattice::build(scene.lattice.rows, scene.lattice.columns, scene.material.d);
+        let derived = Derived::new(&scene, &lattice, allow_unstable)?;
+        let switches = Switches::new(&scene, &derived);
+        let mut seeds = vec![false; lattice.len()];
+        for &[r, c] in &scene.seeds.elements {
+            seeds[lattice.index(r, c)] = true;
+        }
+        Ok(Setup {
+            scene,
+            lattice,
+            derived,
+            switches,
+            seeds,
+        })
+    }
+
+    pub fn model<T: Real>(&self) -> Model<T> {
+        Model::new(&self.scene, &self.lattice, &self.derived, &self.seeds)
+    }
+
+    /// Inward displacement of each wall after `compressive_step` compressive steps
+    /// (an integer count times the step size, never a running sum: MODEL §5).
+    pub fn wall_disp(&self, compressive_step: u64) -> [f64; 4] {
+        let w = &self.scene.walls;
+        let step = [w.step_x, w.step_x, w.step_y, w.step_y];
+        std::array::from_fn(|k| {
+            if self.scene.wall_moves(k) {
+                compressive_step as f64 * step[k]
+            } else {
+                0.0
+            }
+        })
+    }
+
+    /// Time steps of the whole run, or of its first `compressive_steps`.
+    pub fn time_steps(&self, compressive_steps: u64) -> u64 {
+        compressive_steps * self.scene.loading.substeps as u64
+    }
+}
