@@ -23,7 +23,8 @@ pub fn reference_scene(rows: usize, columns: usize, compressive_steps: u64) -> S
     let text = format!(
         "[lattice]\nrows = {rows}\ncolumns = {columns}\n[loading]\ncompressive_steps = {compressive_steps}\n"
     );
-    Scene::parse(&text, &format!("reference_{rows}x{columns}")).expect("the reference scene is valid")
+    Scene::parse(&text, &format!("reference_{rows}x{columns}"))
+        .expect("the reference scene is valid")
 }
 
 /// Times `engine` over `compressive_steps` compressive steps of the loaded elastic phase.
@@ -42,7 +43,10 @@ pub fn time_engine(setup: &Setup, engine: &mut dyn Engine, compressive_steps: u6
     let seconds = start.elapsed().as_secs_f64();
     let time_steps = setup.time_steps(compressive_steps);
     BenchRow {
-        lattice: format!("{}×{}", setup.scene.lattice.rows, setup.scene.lattice.columns),
+        lattice: format!(
+            "{}×{}",
+            setup.scene.lattice.rows, setup.scene.lattice.columns
+        ),
         elements: setup.lattice.len(),
         backend: engine.describe(),
         time_steps,
@@ -52,8 +56,14 @@ pub fn time_engine(setup: &Setup, engine: &mut dyn Engine, compressive_steps: u6
 }
 
 /// Benchmarks the CPU reference in precision `T` with `threads` threads.
-pub fn bench_cpu<T: Real>(rows: usize, columns: usize, threads: usize, compressive_steps: u64) -> BenchRow {
-    let setup = Setup::new(reference_scene(rows, columns, compressive_steps + 1), false).expect("reference setup");
+pub fn bench_cpu<T: Real>(
+    rows: usize,
+    columns: usize,
+    threads: usize,
+    compressive_steps: u64,
+) -> BenchRow {
+    let setup = Setup::new(reference_scene(rows, columns, compressive_steps + 1), false)
+        .expect("reference setup");
     let mut engine = CpuEngine::<T>::new(&setup, threads);
     time_engine(&setup, &mut engine, compressive_steps)
 }

@@ -7,7 +7,7 @@ use crate::measure::{self, Row};
 use crate::real::Real;
 use crate::setup::Setup;
 use crate::state::{status, Model, State, StepCtx, WALL_EVENT};
-use crate::step::{time_step, Exec};
+use crate::step::{Exec, StepCounts};
 
 /// A compaction or a bond break.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
@@ -83,52 +83,72 @@ impl<T: Real> CpuEngine<T> {
         }
     }
 
-    /// Advances one time step with the given context and logs its events.
-    pub fn step(&mut self, setup: &Setup, ctx: &StepCtx<T>, disp: [f64; 4], events: &mut Vec<Event>) {
-        let counts = time_step(&self.exec, &self.model, &setup.switches, ctx, &mut self.state);
-        self.steps += 1;
-        if counts.breaks > 0 {
-            for (b, s) in self.state.bond_status.iter().enumerate() {
-                if s & status::BROKE_NOW != 0 {
-                    let f = self.state.bond[b];
-                    events.push(Event {
-                        step: self.steps,
-                        kind: if s & status::STATE_MASK == status::BROKEN_TENSION {
-                            EventKind::BreakTension
-                        } else {
-                            EventKind::BreakShear
-                        },
-                        index: b,
-                        number: 0,
-                        fn_: f.fn_.to_f64(),
-                        fs: f.fs.abs().to_f64(),
-                        wall: None,
-                        sigma_yy: f64::NAN,
-                    });
-                }
+    /// Runs the substeps of compressive step `cs`, logging events.
+    pub fn advance(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) {
+        let first = self.steps;
+        let disp = setup.wall_disp(cs);
+        let ctx = |s: u32| step_ctx::<T>(setup, cs, s).1;
+        let substeps = setup.scene.loading.substeps;
+        let mut log = |s: u32, counts: StepCounts, st: &mut State<T>| {
+            log_events(setup, st, first + s as u64 + 1, disp, counts, events)
+        };
+        self.exec.run_steps(
+            &self.model,
+            &setup.switches,
+            &mut self.state,
+            substeps,
+            &ctx,
+            &mut log,
+        );
+        self.steps += substeps as u64;
+    }
+}
+
+/// Appends the breaks and compactions of the time step just done (number `step`).
+pub fn log_events<T: Real>(
+    setup: &Setup,
+    st: &State<T>,
+    step: u64,
+    disp: [f64; 4],
+    counts: StepCounts,
+    events: &mut Vec<Event>,
+) {
+    if counts.breaks > 0 {
+        for (b, s) in st.bond_status.iter().enumerate() {
+            if s & status::BROKE_NOW != 0 {
+                let f = st.bond[b];
+                events.push(Event {
+                    step,
+                    kind: if s & status::STATE_MASK == status::BROKEN_TENSION {
+                        EventKind::BreakTension
+                    } else {
+                        EventKind::BreakShear
+                    },
+                    index: b,
+                    number: 0,
+                    fn_: f.fn_.to_f64(),
+                    fs: f.fs.abs().to_f64(),
+                    wall: None,
+                    sigma_yy: f64::NAN,
+                });
             }
         }
-        if counts.compactions > 0 {
-            let sigma_yy = measure::wall_stress(setup, &self.state, disp).0;
-            for (i, f) in self.state.flags.iter().enumerate() {
-                if f.event != 0 {
-                    let a = self.state.aux[i];
-                    events.push(Event {
-                        step: self.steps,
-                        kind: EventKind::Compaction,
-                        index: i,
-                        number: f.compactions,
-                        fn_: a.ev_fn.to_f64(),
-                        fs: a.ev_fs.to_f64(),
-                        wall: (f.event & WALL_EVENT != 0).then_some((f.event & 3) as u8),
-                        sigma_yy,
-                    });
-                }
-            }
-        }
-        if counts.breaks > 0 {
-            for s in self.state.bond_status.iter_mut() {
-                *s &= !status::BROKE_NOW;
+    }
+    if counts.compactions > 0 {
+        let sigma_yy = measure::wall_stress(setup, st, disp).0;
+        for (i, f) in st.flags.iter().enumerate() {
+            if f.event != 0 {
+                let a = st.aux[i];
+                events.push(Event {
+                    step,
+                    kind: EventKind::Compaction,
+                    index: i,
+                    number: f.compactions,
+                    fn_: a.ev_fn.to_f64(),
+                    fs: a.ev_fs.to_f64(),
+                    wall: (f.event & WALL_EVENT != 0).then_some((f.event & 3) as u8),
+                    sigma_yy,
+                });
             }
         }
     }
@@ -138,7 +158,11 @@ impl<T: Real> CpuEngine<T> {
 pub fn step_ctx<T: Real>(setup: &Setup, cs: u64, s: u32) -> ([f64; 4], StepCtx<T>) {
     let substeps = setup.scene.loading.substeps;
     let disp = setup.wall_disp(cs);
-    let next = if s + 1 < substeps { disp } else { setup.wall_disp(cs + 1) };
+    let next = if s + 1 < substeps {
+        disp
+    } else {
+        setup.wall_disp(cs + 1)
+    };
     let ctx = StepCtx {
         wall_disp: disp.map(T::of),
         wall_disp_next: next.map(T::of),
@@ -158,10 +182,7 @@ impl<T: Real> Engine for CpuEngine<T> {
     }
 
     fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
-        for s in 0..setup.scene.loading.substeps {
-            let (disp, ctx) = step_ctx::<T>(setup, cs, s);
-            self.step(setup, &ctx, disp, events);
-        }
+        self.advance(setup, cs, events);
         Ok(())
     }
 

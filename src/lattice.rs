@@ -31,7 +31,11 @@ impl Lattice {
         let mut pos = Vec::new();
         let mut row_col = Vec::new();
         for row in 0..rows {
-            let (n, x0) = if row % 2 == 0 { (columns, r) } else { (columns - 1, d) };
+            let (n, x0) = if row.is_multiple_of(2) {
+                (columns, r)
+            } else {
+                (columns - 1, d)
+            };
             for col in 0..n {
                 pos.push([x0 + col as f64 * d, r + row as f64 * dy]);
                 row_col.push([row as u32, col as u32]);
@@ -57,7 +61,7 @@ impl Lattice {
             if row + 1 < rows {
                 // Upper neighbours: even rows see columns col−1 and col of the
                 // odd row above, odd rows see col and col+1 of the even row above.
-                let (left, right) = if row % 2 == 0 {
+                let (left, right) = if row.is_multiple_of(2) {
                     (col.checked_sub(1), Some(col))
                 } else {
                     (Some(col), Some(col + 1))
@@ -75,7 +79,7 @@ impl Lattice {
 
     /// Number of elements in row `row`.
     pub fn row_len(&self, row: usize) -> usize {
-        if row % 2 == 0 {
+        if row.is_multiple_of(2) {
             self.columns
         } else {
             self.columns - 1
@@ -191,13 +195,17 @@ mod tests {
         for i in 0..lat.len() {
             let degree = start[i + 1] - start[i];
             let [row, col] = lat.row_col[i];
-            let edge = row == 0 || row == 12 || col == 0 || col as usize == lat.row_len(row as usize) - 1;
+            let edge =
+                row == 0 || row == 12 || col == 0 || col as usize == lat.row_len(row as usize) - 1;
             if !edge {
                 assert_eq!(degree, 6, "element {i}");
             }
-            assert!(degree >= 2 && degree <= 6);
+            assert!((2..=6).contains(&degree));
             let touches = gaps[i].iter().filter(|&&g| g == 0.0).count();
-            assert_eq!(touches > 0, row == 0 || row == 12 || (row % 2 == 0 && (col == 0 || col == 47)));
+            assert_eq!(
+                touches > 0,
+                row == 0 || row == 12 || (row % 2 == 0 && (col == 0 || col == 47))
+            );
         }
     }
 

@@ -14,7 +14,11 @@ use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 
 #[derive(Parser)]
-#[command(name = "cbdem", version, about = "Compaction bands in porous sandstone: a bonded lattice DEM with an elliptical yield cap")]
+#[command(
+    name = "cbdem",
+    version,
+    about = "Compaction bands in porous sandstone: a bonded lattice DEM with an elliptical yield cap"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -110,15 +114,33 @@ fn real_main() -> Result<()> {
         Command::Check { scene } => {
             let setup = Setup::new(Scene::load(&scene)?, false)?;
             let d = &setup.derived;
-            println!("scene {} is valid: {} elements, {} bonds", setup.scene.name, d.elements, d.bonds);
-            println!("  Kn = {:.4e} N/m   Ks = {:.4e} N/m   Kw = {:.4e} N/m", d.kn, d.ks, d.kw);
-            println!("  Fb = {:.4} N   Fs0 = {:.4} N   mu_p = {:.4}   Ff = {:.4} N   Xb = {:.4e} m", d.fb, d.fs0, d.mu_p, d.ff, d.xb);
-            println!("  m = {:.4e} kg   R0 = {:.4e} m   shrink per compaction = {:.4e} m", d.mass, d.radius, d.shrink);
+            println!(
+                "scene {} is valid: {} elements, {} bonds",
+                setup.scene.name, d.elements, d.bonds
+            );
+            println!(
+                "  Kn = {:.4e} N/m   Ks = {:.4e} N/m   Kw = {:.4e} N/m",
+                d.kn, d.ks, d.kw
+            );
+            println!(
+                "  Fb = {:.4} N   Fs0 = {:.4} N   mu_p = {:.4}   Ff = {:.4} N   Xb = {:.4e} m",
+                d.fb, d.fs0, d.mu_p, d.ff, d.xb
+            );
+            println!(
+                "  m = {:.4e} kg   R0 = {:.4e} m   shrink per compaction = {:.4e} m",
+                d.mass, d.radius, d.shrink
+            );
             println!(
                 "  dt = {:.3e} s = {:.3} of the critical step {:.3e} s",
                 setup.scene.loading.dt, d.dt_fraction, d.dt_crit
             );
-            let on: Vec<&str> = setup.switches.list().iter().filter(|s| s.1).map(|s| s.0).collect();
+            let on: Vec<&str> = setup
+                .switches
+                .list()
+                .iter()
+                .filter(|s| s.1)
+                .map(|s| s.0)
+                .collect();
             println!("  kernel features on: {}", on.join(", "));
             Ok(())
         }
@@ -128,7 +150,15 @@ fn real_main() -> Result<()> {
                 for threads in [1, 2] {
                     rows.push(bench::bench_cpu::<f64>(r, c, threads, steps));
                     rows.push(bench::bench_cpu::<f32>(r, c, threads, steps));
-                    eprintln!("{}", rows.last().map(|r| format!("{} {}: {:.3e} element-steps/s", r.lattice, r.backend, r.element_steps_per_s)).unwrap_or_default());
+                    eprintln!(
+                        "{}",
+                        rows.last()
+                            .map(|r| format!(
+                                "{} {}: {:.3e} element-steps/s",
+                                r.lattice, r.backend, r.element_steps_per_s
+                            ))
+                            .unwrap_or_default()
+                    );
                 }
             }
             print!("{}", bench::table(&rows));
@@ -137,7 +167,12 @@ fn real_main() -> Result<()> {
     }
 }
 
-fn run_with_progress(setup: &Setup, engine: &mut dyn Engine, total: u64, quiet: bool) -> Result<RunOutput> {
+fn run_with_progress(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    total: u64,
+    quiet: bool,
+) -> Result<RunOutput> {
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
@@ -165,16 +200,29 @@ fn run_with_progress(setup: &Setup, engine: &mut dyn Engine, total: u64, quiet: 
 
 fn print_summary(out: &RunOutput, dir: &Path) {
     let s = &out.summary;
-    println!("{} on {}: {} compressive steps, {} time steps", s.scene, s.backend, s.compressive_steps, s.time_steps);
+    println!(
+        "{} on {}: {} compressive steps, {} time steps",
+        s.scene, s.backend, s.compressive_steps, s.time_steps
+    );
     println!(
         "  compactions {} ({} elements), bond breaks {} tension + {} shear",
         s.compactions, s.compacted_elements, s.breaks_tension, s.breaks_shear
     );
-    println!("  peak σyy {:.2} MPa at εyy {:.4} %", s.peak_sigma_yy / 1e6, s.peak_eps_yy * 100.0);
+    println!(
+        "  peak σyy {:.2} MPa at εyy {:.4} %",
+        s.peak_sigma_yy / 1e6,
+        s.peak_eps_yy * 100.0
+    );
     match (s.onset_sigma_yy, s.onset_time_step) {
-        (Some(sig), Some(step)) => println!("  onset (first non-seed compaction) σyy {:.2} MPa at time step {step}", sig / 1e6),
+        (Some(sig), Some(step)) => println!(
+            "  onset (first non-seed compaction) σyy {:.2} MPa at time step {step}",
+            sig / 1e6
+        ),
         _ => println!("  no non-seed element compacted"),
     }
-    println!("  wall time {:.2} s, {:.3e} element-steps/s", s.wall_time_s, s.element_steps_per_s);
+    println!(
+        "  wall time {:.2} s, {:.3e} element-steps/s",
+        s.wall_time_s, s.element_steps_per_s
+    );
     println!("  outputs in {}", dir.display());
 }

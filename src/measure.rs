@@ -36,7 +36,10 @@ pub fn wall_stress<T: Real>(setup: &Setup, state: &State<T>, disp: [f64; 4]) -> 
     let d = setup.lattice.d;
     let width = setup.lattice.width - disp[0] - disp[1];
     let height = setup.lattice.height - disp[2] - disp[3];
-    (0.5 * (f[2] + f[3]) / (width * d), 0.5 * (f[0] + f[1]) / (height * d))
+    (
+        0.5 * (f[2] + f[3]) / (width * d),
+        0.5 * (f[0] + f[1]) / (height * d),
+    )
 }
 
 /// Measures the state after `compressive_step` compressive steps.
@@ -83,7 +86,11 @@ pub fn element_stress<T: Real>(setup: &Setup, state: &State<T>) -> Vec<[f64; 3]>
             };
             for &e in &adj[start[i] as usize..start[i + 1] as usize] {
                 let b = state.bond[(e >> 1) as usize];
-                let (n, fn_, fs) = ([b.n[0].to_f64(), b.n[1].to_f64()], b.fn_.to_f64(), b.fs.to_f64());
+                let (n, fn_, fs) = (
+                    [b.n[0].to_f64(), b.n[1].to_f64()],
+                    b.fn_.to_f64(),
+                    b.fs.to_f64(),
+                );
                 // Force on the second element Fn·n − Fs·t; its contact point lies along −n.
                 let f2 = [fn_ * n[0] + fs * n[1], fn_ * n[1] - fs * n[0]];
                 if e & 1 == 1 {

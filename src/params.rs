@@ -62,7 +62,11 @@ impl Derived {
         let conv = convert(&rock, m.conversion);
         let o = &scene.interelement;
         let kn = o.kn.unwrap_or(conv.kn);
-        let ks = if o.shear { o.ks.unwrap_or(conv.ks) } else { 0.0 };
+        let ks = if o.shear {
+            o.ks.unwrap_or(conv.ks)
+        } else {
+            0.0
+        };
         let fb = o.fb.unwrap_or(conv.fb) * o.fb_factor;
         let fs0 = o.fs0.unwrap_or(conv.fs0);
         let mu_p = o.mu_p.unwrap_or(conv.mu_p);
@@ -121,7 +125,11 @@ fn omega_bound(lattice: &Lattice, k_bond: f64, kw: f64, mass: f64) -> (f64, Stri
     let gaps = lattice.wall_gaps();
     let mut best = (0.0, 0, 0);
     for i in 0..lattice.len() {
-        let walls = if kw > 0.0 { gaps[i].iter().filter(|&&g| g == 0.0).count() } else { 0 };
+        let walls = if kw > 0.0 {
+            gaps[i].iter().filter(|&&g| g == 0.0).count()
+        } else {
+            0
+        };
         let lambda = (2.0 * degree[i] as f64 * k_bond + walls as f64 * kw) / mass;
         if lambda > best.0 {
             best = (lambda, degree[i], walls);

@@ -86,7 +86,9 @@ pub fn events_csv(out: &RunOutput) -> String {
             e.number,
             e.fn_,
             e.fs,
-            e.wall.map_or(String::new(), |w| crate::scene::WALL_NAMES[w as usize].to_string()),
+            e.wall
+                .map_or(String::new(), |w| crate::scene::WALL_NAMES[w as usize]
+                    .to_string()),
             if e.sigma_yy.is_nan() {
                 String::new()
             } else {

@@ -86,8 +86,14 @@ pub fn run(
         time_steps,
         compactions: last.map_or(0, |r| r.compactions),
         compacted_elements: last.map_or(0, |r| r.compacted),
-        breaks_tension: events.iter().filter(|e| e.kind == EventKind::BreakTension).count(),
-        breaks_shear: events.iter().filter(|e| e.kind == EventKind::BreakShear).count(),
+        breaks_tension: events
+            .iter()
+            .filter(|e| e.kind == EventKind::BreakTension)
+            .count(),
+        breaks_shear: events
+            .iter()
+            .filter(|e| e.kind == EventKind::BreakShear)
+            .count(),
         peak_sigma_yy: peak.map_or(0.0, |r| r.sigma_yy),
         peak_eps_yy: peak.map_or(0.0, |r| r.eps_yy),
         onset_sigma_yy: onset.map(|e| e.sigma_yy),

@@ -254,13 +254,23 @@ fn check(ok: bool, field: &str, value: impl std::fmt::Display, allowed: &str) ->
 
 fn positive(v: Option<f64>, default: f64, field: &str) -> Result<f64> {
     let x = v.unwrap_or(default);
-    check(x.is_finite() && x > 0.0, field, x, "must be a finite number > 0")?;
+    check(
+        x.is_finite() && x > 0.0,
+        field,
+        x,
+        "must be a finite number > 0",
+    )?;
     Ok(x)
 }
 
 fn non_negative(v: Option<f64>, default: f64, field: &str) -> Result<f64> {
     let x = v.unwrap_or(default);
-    check(x.is_finite() && x >= 0.0, field, x, "must be a finite number ≥ 0")?;
+    check(
+        x.is_finite() && x >= 0.0,
+        field,
+        x,
+        "must be a finite number ≥ 0",
+    )?;
     Ok(x)
 }
 
@@ -364,7 +374,12 @@ impl Scene {
 
         let c = &f.cap;
         let k = c.k.unwrap_or(2.0);
-        check(!k.is_nan() && k > 0.0, "cap.k", k, "must be > 0 (inf for a cap on Fn alone)")?;
+        check(
+            !k.is_nan() && k > 0.0,
+            "cap.k",
+            k,
+            "must be > 0 (inf for a cap on Fn alone)",
+        )?;
         let k_strips = c.k_strips.clone().unwrap_or_default();
         for (n, ks) in k_strips.iter().enumerate() {
             check(
@@ -381,7 +396,13 @@ impl Scene {
             epsilon,
             "must be > 0 and < 0.5 (radius shrink per compaction as a fraction of R0)",
         )?;
-        let max_compactions = count(c.max_compactions, Some(2), 0, "cap.max_compactions", "an integer ≥ 0")? as u32;
+        let max_compactions = count(
+            c.max_compactions,
+            Some(2),
+            0,
+            "cap.max_compactions",
+            "an integer ≥ 0",
+        )? as u32;
         check(
             epsilon * max_compactions as f64 <= 0.5,
             "cap.max_compactions",
@@ -397,7 +418,13 @@ impl Scene {
             max_compactions,
         };
 
-        let rows = count(f.lattice.rows, None, 1, "lattice.rows", "an integer ≥ 1 (rows of the hexagonal packing)")?;
+        let rows = count(
+            f.lattice.rows,
+            None,
+            1,
+            "lattice.rows",
+            "an integer ≥ 1 (rows of the hexagonal packing)",
+        )?;
         let columns = count(
             f.lattice.columns,
             None,
@@ -424,7 +451,14 @@ impl Scene {
             "must be a finite number > 0 (factor on Ff of the seed elements)",
         )?;
         let mut elements = Vec::new();
-        for (n, [r, col]) in f.seeds.elements.clone().unwrap_or_default().into_iter().enumerate() {
+        for (n, [r, col]) in f
+            .seeds
+            .elements
+            .clone()
+            .unwrap_or_default()
+            .into_iter()
+            .enumerate()
+        {
             check(
                 r >= 0 && (r as usize) < lattice.rows,
                 &format!("seeds.elements[{n}]"),
@@ -471,15 +505,25 @@ impl Scene {
                 "loading.compressive_steps",
                 "an integer ≥ 1",
             )? as u64,
-            substeps: count(l.substeps, Some(50), 1, "loading.substeps", "an integer ≥ 1 (time steps per compressive step)")?
-                as u32,
+            substeps: count(
+                l.substeps,
+                Some(50),
+                1,
+                "loading.substeps",
+                "an integer ≥ 1 (time steps per compressive step)",
+            )? as u32,
             dt: positive(l.dt, 4e-8, "loading.dt")?,
             eta: non_negative(l.eta, 0.5023, "loading.eta")?,
             gravity: non_negative(l.gravity, 0.0, "loading.gravity")?,
         };
         let output = Output {
-            every: count(f.output.every, Some(10), 1, "output.every", "an integer ≥ 1 (compressive steps per CSV row)")?
-                as u64,
+            every: count(
+                f.output.every,
+                Some(10),
+                1,
+                "output.every",
+                "an integer ≥ 1 (compressive steps per CSV row)",
+            )? as u64,
         };
         Ok(Scene {
             name: f.name.unwrap_or_else(|| default_name.to_string()),

@@ -201,7 +201,13 @@ impl<T: Real> Model<T> {
             .collect();
         let elem_ff = seeds
             .iter()
-            .map(|&s| T::of(if s { derived.ff * scene.seeds.factor } else { derived.ff }))
+            .map(|&s| {
+                T::of(if s {
+                    derived.ff * scene.seeds.factor
+                } else {
+                    derived.ff
+                })
+            })
             .collect();
         let gaps = lattice.wall_gaps();
         let boundary = derived.kw == 0.0;

@@ -8,14 +8,77 @@
 //! reverse. Every invocation writes only its own item, so splitting a phase
 //! over threads cannot change a single bit of the result.
 
-use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::cpu;
 use crate::real::Real;
-use crate::state::{Model, State, StepCtx};
+use crate::state::{Aux, BondForce, ElemFlags, Kin, Model, State, StepCtx};
 use crate::switches::Switches;
 
-/// Runs phases on one thread or on a fixed-size rayon pool.
+/// The callback that logs a time step's events, given the state to itself.
+pub type EventFn<'a, T> = dyn FnMut(u32, StepCounts, &mut State<T>) + Send + 'a;
+
+/// What one time step changed, for the event log.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepCounts {
+    pub breaks: usize,
+    pub compactions: usize,
+}
+
+/// Phase 1 over bonds `first..first + bond.len()`; returns the breaks.
+pub fn bond_phase<T: Real>(
+    model: &Model<T>,
+    sw: &Switches,
+    kin: &[Kin<T>],
+    flags: &[ElemFlags],
+    first: usize,
+    bond: &mut [BondForce<T>],
+    status: &mut [u32],
+) -> usize {
+    let mut broke = 0;
+    for (k, (force, st)) in bond.iter_mut().zip(status.iter_mut()).enumerate() {
+        cpu::bond_forces(first + k, model, sw, kin, flags, *st, force);
+        broke += cpu::break_check(model, sw, force, st) as usize;
+    }
+    broke
+}
+
+/// Phase 2 over elements `first..first + kin.len()`; returns the compactions.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "one argument per array the phase binds"
+)]
+pub fn element_phase<T: Real>(
+    model: &Model<T>,
+    sw: &Switches,
+    ctx: &StepCtx<T>,
+    bond: &[BondForce<T>],
+    first: usize,
+    kin: &mut [Kin<T>],
+    aux: &mut [Aux<T>],
+    flags: &mut [ElemFlags],
+) -> usize {
+    let mut compacted = 0;
+    for (k, ((kin, aux), flags)) in kin
+        .iter_mut()
+        .zip(aux.iter_mut())
+        .zip(flags.iter_mut())
+        .enumerate()
+    {
+        let i = first + k;
+        cpu::wall_contacts(i, model, sw, ctx, kin, flags, aux);
+        compacted += cpu::yield_check(i, model, sw, ctx, bond, flags, aux) as usize;
+        cpu::integrate(i, model, sw, ctx, bond, kin, aux);
+        cpu::shrink(flags);
+    }
+    compacted
+}
+
+/// Runs time steps on one thread or on a fixed team of threads.
+///
+/// With several threads the team stays together for a whole batch of time
+/// steps (one compressive step) and meets at a barrier between phases: a
+/// rayon fork–join per phase costs as much as the phase itself at 618 elements.
 pub struct Exec {
     pool: Option<rayon::ThreadPool>,
     threads: usize,
@@ -42,79 +105,205 @@ impl Exec {
         self.threads
     }
 
-    /// Calls `f(first_index, chunk_a, chunk_b, chunk_c)` over equal chunks of
-    /// three parallel arrays (one chunk per thread) and sums what it returns.
-    fn run3<A: Send, B: Send, C: Send>(
+    /// Runs `n` time steps; `ctx(s)` gives step s's context, and `on_events`
+    /// is called (with the state to itself) after each step that broke a bond
+    /// or compacted an element.
+    pub fn run_steps<T: Real>(
         &self,
-        a: &mut [A],
-        b: &mut [B],
-        c: &mut [C],
-        f: impl Fn(usize, &mut [A], &mut [B], &mut [C]) -> usize + Sync,
-    ) -> usize {
-        match &self.pool {
-            None => f(0, a, b, c),
-            Some(pool) => {
-                let chunk = a.len().div_ceil(self.threads).max(1);
-                pool.install(|| {
-                    a.par_chunks_mut(chunk)
-                        .zip(b.par_chunks_mut(chunk))
-                        .zip(c.par_chunks_mut(chunk))
-                        .enumerate()
-                        .map(|(k, ((a, b), c))| f(k * chunk, a, b, c))
-                        .sum()
-                })
+        model: &Model<T>,
+        sw: &Switches,
+        st: &mut State<T>,
+        n: u32,
+        ctx: &(dyn Fn(u32) -> StepCtx<T> + Sync),
+        on_events: &mut EventFn<'_, T>,
+    ) {
+        let Some(pool) = &self.pool else {
+            for s in 0..n {
+                let c = ctx(s);
+                let State {
+                    kin,
+                    aux,
+                    flags,
+                    bond,
+                    bond_status,
+                } = &mut *st;
+                let breaks = bond_phase(model, sw, kin, flags, 0, bond, bond_status);
+                let compactions = element_phase(model, sw, &c, bond, 0, kin, aux, flags);
+                if breaks + compactions > 0 {
+                    on_events(
+                        s,
+                        StepCounts {
+                            breaks,
+                            compactions,
+                        },
+                        st,
+                    );
+                }
+            }
+            return;
+        };
+        let team = Team::new(self.threads, st);
+        let on_events = std::sync::Mutex::new(on_events);
+        pool.broadcast(|b| team.work(b.index(), model, sw, n, ctx, &on_events));
+    }
+}
+
+/// A raw view of the state shared by a team of threads; see [`Team::work`] for why it is sound.
+struct Team<T> {
+    threads: usize,
+    state: *mut State<T>,
+    kin: *mut Kin<T>,
+    aux: *mut Aux<T>,
+    flags: *mut ElemFlags,
+    bond: *mut BondForce<T>,
+    status: *mut u32,
+    elements: usize,
+    bonds: usize,
+    barrier: SpinBarrier,
+    /// Breaks and compactions of the last steps, in three rotating slots.
+    counts: [[AtomicUsize; 2]; 3],
+}
+
+// SAFETY: the pointers are only dereferenced under the phase discipline of `work`.
+unsafe impl<T: Send> Sync for Team<T> {}
+unsafe impl<T: Send> Send for Team<T> {}
+
+impl<T: Real> Team<T> {
+    fn new(threads: usize, st: &mut State<T>) -> Team<T> {
+        Team {
+            threads,
+            kin: st.kin.as_mut_ptr(),
+            aux: st.aux.as_mut_ptr(),
+            flags: st.flags.as_mut_ptr(),
+            bond: st.bond.as_mut_ptr(),
+            status: st.bond_status.as_mut_ptr(),
+            elements: st.kin.len(),
+            bonds: st.bond.len(),
+            state: st,
+            barrier: SpinBarrier::new(threads),
+            counts: Default::default(),
+        }
+    }
+
+    fn range(&self, len: usize, k: usize) -> (usize, usize) {
+        let chunk = len.div_ceil(self.threads);
+        let start = (k * chunk).min(len);
+        (start, (start + chunk).min(len) - start)
+    }
+
+    /// Thread `k`'s share of `n` time steps.
+    ///
+    /// Soundness: in phase 1 every thread makes shared slices of the element
+    /// arrays (which nobody writes in phase 1) and a mutable slice of its own
+    /// disjoint chunk of the bond arrays; in phase 2 the reverse. All slices of
+    /// a phase are dropped before the barrier that ends it. The event callback
+    /// runs on thread 0 between two barriers, while every other thread waits
+    /// holding no slice.
+    fn work(
+        &self,
+        k: usize,
+        model: &Model<T>,
+        sw: &Switches,
+        n: u32,
+        ctx: &(dyn Fn(u32) -> StepCtx<T> + Sync),
+        on_events: &std::sync::Mutex<&mut EventFn<'_, T>>,
+    ) {
+        let (b0, bn) = self.range(self.bonds, k);
+        let (e0, en) = self.range(self.elements, k);
+        for s in 0..n {
+            let slot = &self.counts[s as usize % 3];
+            if k == 0 {
+                for c in &self.counts[(s as usize + 1) % 3] {
+                    c.store(0, Ordering::Relaxed);
+                }
+            }
+            let c = ctx(s);
+            // SAFETY: see above; phase 1.
+            let broke = unsafe {
+                let kin = std::slice::from_raw_parts(self.kin, self.elements);
+                let flags = std::slice::from_raw_parts(self.flags, self.elements);
+                let bond = std::slice::from_raw_parts_mut(self.bond.add(b0), bn);
+                let status = std::slice::from_raw_parts_mut(self.status.add(b0), bn);
+                bond_phase(model, sw, kin, flags, b0, bond, status)
+            };
+            slot[0].fetch_add(broke, Ordering::Relaxed);
+            self.barrier.wait();
+            // SAFETY: see above; phase 2.
+            let compacted = unsafe {
+                let bond = std::slice::from_raw_parts(self.bond, self.bonds);
+                let kin = std::slice::from_raw_parts_mut(self.kin.add(e0), en);
+                let aux = std::slice::from_raw_parts_mut(self.aux.add(e0), en);
+                let flags = std::slice::from_raw_parts_mut(self.flags.add(e0), en);
+                element_phase(model, sw, &c, bond, e0, kin, aux, flags)
+            };
+            slot[1].fetch_add(compacted, Ordering::Relaxed);
+            self.barrier.wait();
+            let counts = StepCounts {
+                breaks: slot[0].load(Ordering::Relaxed),
+                compactions: slot[1].load(Ordering::Relaxed),
+            };
+            if counts.breaks + counts.compactions > 0 {
+                if k == 0 {
+                    // SAFETY: every other thread is waiting at the barrier below.
+                    let st = unsafe { &mut *self.state };
+                    (on_events.lock().expect("event callback panicked"))(s, counts, st);
+                }
+                self.barrier.wait();
             }
         }
     }
 }
 
-/// What one time step changed, for the event log.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct StepCounts {
-    pub breaks: usize,
-    pub compactions: usize,
+/// A sense-reversing barrier that spins briefly, then yields: the phases are
+/// a few microseconds long, far below a futex wake-up, but a spinning thread
+/// must not starve a descheduled team mate on a busy 2-core machine.
+struct SpinBarrier {
+    threads: usize,
+    arrived: AtomicUsize,
+    generation: AtomicUsize,
 }
 
-/// Advances the state by one time step.
+impl SpinBarrier {
+    fn new(threads: usize) -> SpinBarrier {
+        SpinBarrier {
+            threads,
+            arrived: AtomicUsize::new(0),
+            generation: AtomicUsize::new(0),
+        }
+    }
+
+    fn wait(&self) {
+        let gen = self.generation.load(Ordering::Acquire);
+        if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
+            self.arrived.store(0, Ordering::Relaxed);
+            self.generation
+                .store(gen.wrapping_add(1), Ordering::Release);
+            return;
+        }
+        let mut spins = 0u32;
+        while self.generation.load(Ordering::Acquire) == gen {
+            if spins < 2000 {
+                std::hint::spin_loop();
+                spins += 1;
+            } else {
+                std::thread::yield_now();
+            }
+        }
+    }
+}
+
+/// Advances the state by one time step on one thread (tests and checks).
 pub fn time_step<T: Real>(
-    exec: &Exec,
     model: &Model<T>,
     sw: &Switches,
     ctx: &StepCtx<T>,
     st: &mut State<T>,
 ) -> StepCounts {
-    let State {
-        kin,
-        aux,
-        flags,
-        bond,
-        bond_status,
-    } = st;
-    let breaks = {
-        let (kin, flags) = (&*kin, &*flags);
-        let mut unused: Vec<()> = vec![(); bond.len()];
-        exec.run3(bond, bond_status, &mut unused, |first, bond, status, _| {
-            let mut broke = 0;
-            for (k, (force, st)) in bond.iter_mut().zip(status.iter_mut()).enumerate() {
-                cpu::bond_forces(first + k, model, sw, kin, flags, *st, force);
-                broke += cpu::break_check(model, sw, force, st) as usize;
-            }
-            broke
-        })
-    };
-    let compactions = {
-        let bond = &*bond;
-        exec.run3(kin, aux, flags, |first, kin, aux, flags| {
-            let mut compacted = 0;
-            for (k, ((kin, aux), flags)) in kin.iter_mut().zip(aux.iter_mut()).zip(flags.iter_mut()).enumerate() {
-                let i = first + k;
-                cpu::wall_contacts(i, model, sw, ctx, kin, flags, aux);
-                compacted += cpu::yield_check(i, model, sw, ctx, bond, flags, aux) as usize;
-                cpu::integrate(i, model, sw, ctx, bond, kin, aux);
-                cpu::shrink(flags);
-            }
-            compacted
-        })
-    };
-    StepCounts { breaks, compactions }
+    let mut counts = StepCounts::default();
+    Exec {
+        pool: None,
+        threads: 1,
+    }
+    .run_steps(model, sw, st, 1, &|_| *ctx, &mut |_, c, _| counts = c);
+    counts
 }

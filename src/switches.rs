@@ -76,7 +76,10 @@ impl Switches {
             ("SHRINK_ONE_END", self.shrink_one_end),
             ("CAP_ON_WALLS", self.cap_on_walls),
             ("TENSION_LIMIT_FS0", self.tension_limit_fs0),
-            ("CAP_ONCE_PER_COMPRESSIVE_STEP", self.cap_once_per_compressive_step),
+            (
+                "CAP_ONCE_PER_COMPRESSIVE_STEP",
+                self.cap_once_per_compressive_step,
+            ),
             ("REPEAT_AFTER_RELIEF", self.repeat_after_relief),
         ]
     }

@@ -34,14 +34,23 @@ pub fn bond_forces<T: Real>(
     let d = [r0[0] + du[0], r0[1] + du[1]];
     let len = dot(d, d).sqrt();
     let stretch = (T::of(2.0) * dot(r0, du) + dot(du, du)) / (len + l0);
-    let shrunk = radius_loss(flags[i].compactions, p.shrink) + radius_loss(flags[j].compactions, p.shrink);
+    let shrunk =
+        radius_loss(flags[i].compactions, p.shrink) + radius_loss(flags[j].compactions, p.shrink);
     let xn = overlap0 - shrunk - stretch;
     let n = [d[0] / len, d[1] / len];
     let t = [-n[1], n[0]];
     let ut = dot(du, t);
     let intact = bond_status & status::STATE_MASK == status::INTACT;
-    out.fn_ = if intact { p.kn * xn } else { p.kn * xn.max(T::ZERO) };
-    out.fs = if sw.shear { p.ks * (ut - out.slip) } else { T::ZERO };
+    out.fn_ = if intact {
+        p.kn * xn
+    } else {
+        p.kn * xn.max(T::ZERO)
+    };
+    out.fs = if sw.shear {
+        p.ks * (ut - out.slip)
+    } else {
+        T::ZERO
+    };
     out.n = n;
     out.xn = xn;
     out.ut = ut;

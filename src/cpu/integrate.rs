@@ -41,7 +41,11 @@ pub fn integrate<T: Real>(
             f[1] -= fy;
         }
     }
-    let fixed = if sw.wall_springs { 0 } else { model.elem_fixed[i] };
+    let fixed = if sw.wall_springs {
+        0
+    } else {
+        model.elem_fixed[i]
+    };
     if fixed != 0 {
         // Reactions that hold the boundary layer on its walls.
         let r = [-f[0], f[0], -f[1], f[1]];

@@ -3,6 +3,10 @@
 //! Each function handles one invocation (one bond or one element); the
 //! stepper in [`crate::step`] turns "one invocation per item" into loops.
 //! They read the same Pod arrays the GPU gets.
+#![expect(
+    clippy::needless_range_loop,
+    reason = "index loops over walls and components, written as the WGSL twins are"
+)]
 
 pub mod bond_forces;
 pub mod break_check;

@@ -27,7 +27,11 @@ pub fn yield_check<T: Real>(
     flags.event = 0;
     let ff = model.elem_ff[i];
     let ff2 = ff * ff;
-    let inv_k = if sw.per_element_k { model.elem_inv_k[i] } else { model.params.inv_k };
+    let inv_k = if sw.per_element_k {
+        model.elem_inv_k[i]
+    } else {
+        model.params.inv_k
+    };
     let mut best_q = T::ZERO;
     let mut best = 0u32;
     let mut best_fn = T::ZERO;
@@ -42,7 +46,8 @@ pub fn yield_check<T: Real>(
             let q = f.fn_ * f.fn_ + s * s;
             if q >= ff2 {
                 at_cap = true;
-                if q > best_q && (!sw.shrink_one_end || more_loaded(i, e, q, ff2, model, sw, bonds)) {
+                if q > best_q && (!sw.shrink_one_end || more_loaded(i, e, q, ff2, model, sw, bonds))
+                {
                     best_q = q;
                     best = 1 + b as u32;
                     best_fn = f.fn_;
@@ -101,8 +106,16 @@ fn more_loaded<T: Real>(
     let j = model.bond_ends[b][(1 - (e & 1)) as usize] as usize;
     let f = bonds[b];
     let ff_j = model.elem_ff[j];
-    let inv_k_j = if sw.per_element_k { model.elem_inv_k[j] } else { model.params.inv_k };
-    let s = if sw.cap_shear { f.fs * inv_k_j } else { T::ZERO };
+    let inv_k_j = if sw.per_element_k {
+        model.elem_inv_k[j]
+    } else {
+        model.params.inv_k
+    };
+    let s = if sw.cap_shear {
+        f.fs * inv_k_j
+    } else {
+        T::ZERO
+    };
     let q_j = f.fn_ * f.fn_ + s * s;
     let lhs = q_i * (ff_j * ff_j);
     let rhs = q_j * ff2_i;
