@@ -52,6 +52,8 @@ pub trait Engine {
     fn describe(&self) -> String;
     /// Runs the `substeps` time steps of compressive step `cs` (from 1), appending events.
     fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()>;
+    /// The run will end at compressive step `last` (a backend may work ahead up to there).
+    fn set_horizon(&mut self, _last: u64) {}
     /// Measures the state at the end of compressive step `cs`.
     fn measure(&mut self, setup: &Setup, cs: u64) -> Row;
     /// The state in float64, for checks and pictures.

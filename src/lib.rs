@@ -9,6 +9,7 @@ pub mod bench;
 pub mod cpu;
 pub mod engine;
 pub mod error;
+pub mod gpu;
 pub mod lattice;
 pub mod material;
 pub mod measure;

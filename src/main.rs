@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use cbdem::bench;
 use cbdem::engine::{CpuEngine, Engine};
+use cbdem::gpu::GpuEngine;
 use cbdem::report;
 use cbdem::run::{run, RunOutput};
 use cbdem::scene::Scene;
@@ -26,7 +27,12 @@ struct Cli {
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Backend {
+    /// The CPU reference (f64 or f32).
     Cpu,
+    /// WGSL kernels on a wgpu adapter (f32).
+    Gpu,
+    /// The GPU when an adapter is found, else the CPU.
+    Auto,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -45,6 +51,9 @@ enum Command {
         out: Option<PathBuf>,
         #[arg(long, value_enum, default_value = "cpu")]
         backend: Backend,
+        /// GPU adapter whose name contains this (else WGPU_ADAPTER_NAME, else the default).
+        #[arg(long)]
+        adapter: Option<String>,
         /// Precision of the CPU backend (f64 is the reference).
         #[arg(long, value_enum, default_value = "f64")]
         precision: Precision,
@@ -63,12 +72,18 @@ enum Command {
     },
     /// Validate a scene and print its derived parameters.
     Check { scene: PathBuf },
-    /// Element-steps per second of the CPU backend on the small and large lattices.
+    /// Element-steps per second of the backends on the small and large lattices (and larger with --backend gpu).
     Bench {
         /// Compressive steps (of 50 time steps) to time per configuration.
         #[arg(long, default_value_t = 40)]
         steps: u64,
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: Backend,
+        #[arg(long)]
+        adapter: Option<String>,
     },
+    /// List the GPU adapters with the limits that matter here.
+    Info,
 }
 
 fn main() {
@@ -83,7 +98,8 @@ fn real_main() -> Result<()> {
         Command::Run {
             scene,
             out,
-            backend: Backend::Cpu,
+            backend,
+            adapter,
             precision,
             threads,
             steps,
@@ -96,9 +112,22 @@ fn real_main() -> Result<()> {
                 bail!("--steps 0: a run needs at least one compressive step");
             }
             let out_dir = out.unwrap_or_else(|| Path::new("out").join(&setup.scene.name));
-            let mut engine: Box<dyn Engine> = match precision {
-                Precision::F64 => Box::new(CpuEngine::<f64>::new(&setup, threads)),
-                Precision::F32 => Box::new(CpuEngine::<f32>::new(&setup, threads)),
+            let cpu = |precision| -> Box<dyn Engine> {
+                match precision {
+                    Precision::F64 => Box::new(CpuEngine::<f64>::new(&setup, threads)),
+                    Precision::F32 => Box::new(CpuEngine::<f32>::new(&setup, threads)),
+                }
+            };
+            let mut engine: Box<dyn Engine> = match backend {
+                Backend::Cpu => cpu(precision),
+                Backend::Gpu => Box::new(GpuEngine::new(&setup, adapter.as_deref())?),
+                Backend::Auto => match GpuEngine::new(&setup, adapter.as_deref()) {
+                    Ok(g) => Box::new(g),
+                    Err(e) => {
+                        eprintln!("auto backend: {e}; using the CPU");
+                        cpu(precision)
+                    }
+                },
             };
             let output = run_with_progress(&setup, engine.as_mut(), total, quiet)?;
             report::write_outputs(&out_dir, &setup, &output)
@@ -144,8 +173,54 @@ fn real_main() -> Result<()> {
             println!("  kernel features on: {}", on.join(", "));
             Ok(())
         }
-        Command::Bench { steps } => {
+        Command::Info => {
+            let all = cbdem::gpu::context::adapters();
+            if all.is_empty() {
+                println!("no GPU adapters (install a Vulkan driver, e.g. mesa-vulkan-drivers)");
+            }
+            for (info, limits, features) in all {
+                println!(
+                    "{} ({:?}, {:?}, driver {})",
+                    info.name, info.backend, info.device_type, info.driver_info
+                );
+                println!(
+                    "  max storage buffer binding {} B, max buffer {} B, {} storage buffers per stage, {} workgroups per dimension, {} invocations per workgroup",
+                    limits.max_storage_buffer_binding_size,
+                    limits.max_buffer_size,
+                    limits.max_storage_buffers_per_shader_stage,
+                    limits.max_compute_workgroups_per_dimension,
+                    limits.max_compute_invocations_per_workgroup
+                );
+                println!(
+                    "  f64 in shaders: {}",
+                    features.contains(wgpu::Features::SHADER_F64)
+                );
+            }
+            Ok(())
+        }
+        Command::Bench {
+            steps,
+            backend,
+            adapter,
+        } => {
             let mut rows = Vec::new();
+            if backend != Backend::Cpu {
+                for (r, c) in [(13, 48), (27, 96), (224, 448), (708, 1414)] {
+                    let cs = if r * c > 100_000 { 2 } else { steps };
+                    let setup = Setup::new(bench::reference_scene(r, c, cs + 2), false)?;
+                    let mut gpu = GpuEngine::new(&setup, adapter.as_deref())?;
+                    rows.push(bench::time_engine(&setup, &mut gpu, cs));
+                    rows.push(bench::bench_cpu::<f32>(r, c, 2, cs));
+                    for row in &rows[rows.len() - 2..] {
+                        eprintln!(
+                            "{} {}: {:.3e} element-steps/s",
+                            row.lattice, row.backend, row.element_steps_per_s
+                        );
+                    }
+                }
+                print!("{}", bench::table(&rows));
+                return Ok(());
+            }
             for (r, c) in [(13, 48), (27, 96)] {
                 for threads in [1, 2] {
                     rows.push(bench::bench_cpu::<f64>(r, c, threads, steps));

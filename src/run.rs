@@ -57,6 +57,7 @@ pub fn run(
     let mut rows = Vec::with_capacity(compressive_steps as usize);
     let mut events = Vec::new();
     let mut stopped = None;
+    engine.set_horizon(compressive_steps);
     for cs in 1..=compressive_steps {
         engine.compressive_step(setup, cs, &mut events)?;
         if let Err(e) = engine.guard(setup, cs) {

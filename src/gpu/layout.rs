@@ -1,0 +1,142 @@
+//! Pod structs that exist only on the GPU side; each has a WGSL twin of the same name in `shaders/common.wgsl`.
+//!
+//! `tests/shaders.rs` checks every size and member offset against naga's layout.
+
+use bytemuck::{Pod, Zeroable};
+
+/// Uniform parameters (WGSL `Params`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Params {
+    /// Normal stiffness Kn (N/m).
+    pub kn: f32,
+    /// Shear stiffness Ks (N/m).
+    pub ks: f32,
+    /// Tensile breaking force Fb (N).
+    pub fb: f32,
+    /// Initial shear resistance Fs0 (N).
+    pub fs0: f32,
+    /// Interelement friction μp.
+    pub mu_p: f32,
+    /// Wall stiffness Kw (N/m).
+    pub kw: f32,
+    /// Viscous damping η (N·s/m).
+    pub eta: f32,
+    /// Element mass (kg).
+    pub mass: f32,
+    /// Time step (s).
+    pub dt: f32,
+    /// Radius lost per compaction ε·R0 (m).
+    pub shrink: f32,
+    /// Gravitational acceleration (m/s², −y).
+    pub gravity: f32,
+    /// Uniform 1/k (0 for k = ∞).
+    pub inv_k: f32,
+    /// Most compactions per element.
+    pub max_compactions: u32,
+    /// Number of elements.
+    pub n_elements: u32,
+    /// Number of bonds.
+    pub n_bonds: u32,
+    /// Capacity of the event buffer.
+    pub event_capacity: u32,
+}
+
+/// Static data of one bond (WGSL `BondStatic`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct BondStatic {
+    /// First element.
+    pub i: u32,
+    /// Second element.
+    pub j: u32,
+    /// Initial bond vector x_j − x_i (m).
+    pub r0: [f32; 2],
+    /// Initial length (m).
+    pub l0: f32,
+    /// Initial overlap R0i + R0j − L0 (m).
+    pub overlap0: f32,
+}
+
+/// Static data of one element (WGSL `ElemStatic`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct ElemStatic {
+    /// Initial gap to each wall (left, right, bottom, top) (m).
+    pub gap: [f32; 4],
+    /// Failure force Ff (N).
+    pub ff: f32,
+    /// 1/k (0 for k = ∞).
+    pub inv_k: f32,
+    /// First entry of the element's bond list in `adj`.
+    pub adj_start: u32,
+    /// One past its last entry.
+    pub adj_end: u32,
+    /// Walls that drive the element (boundary-layer reading), one bit each.
+    pub fixed: u32,
+    /// Padding to the WGSL struct's 16-byte alignment.
+    pub pad0: u32,
+    /// Padding.
+    pub pad1: u32,
+    /// Padding.
+    pub pad2: u32,
+}
+
+/// Context of one time step, at a 256-byte stride in a dynamic uniform buffer (WGSL `StepCtx`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct StepCtx {
+    /// Inward displacement of each wall in this step (m).
+    pub wall_disp: [f32; 4],
+    /// The same in the next step (m).
+    pub wall_disp_next: [f32; 4],
+    /// 1 when the cap is checked in this step.
+    pub check_cap: u32,
+    /// Global time-step number (from 1), written into events.
+    pub step: u32,
+    /// Row of the `measures` buffer this compressive step writes.
+    pub row: u32,
+    /// Padding.
+    pub pad: u32,
+}
+
+/// One event in the append buffer (WGSL `Event`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
+pub struct Event {
+    /// Time step (from 1).
+    pub step: u32,
+    /// 0 compaction, 1 tension break, 2 shear break.
+    pub kind: u32,
+    /// Element or bond.
+    pub index: u32,
+    /// Compaction number (0 for breaks).
+    pub number: u32,
+    /// Fn of the contact (N).
+    pub fn_: f32,
+    /// |Fs| of the contact (N).
+    pub fs: f32,
+    /// The element's `event` code (bond + 1, or WALL_EVENT | wall).
+    pub wall: u32,
+    /// Padding.
+    pub pad: u32,
+}
+
+/// Reductions of one compressive step (WGSL `Measure`).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct Measure {
+    /// Sum of wall forces on each wall (N).
+    pub wall: [f32; 4],
+    /// Kinetic energy (J).
+    pub kinetic: f32,
+    /// Largest |u| (m).
+    pub max_u: f32,
+    /// Largest |v| (m/s).
+    pub max_v: f32,
+    /// 1 if any displacement or velocity is not finite.
+    pub bad: u32,
+}
+
+/// Byte stride of [`StepCtx`] entries (the minimum uniform dynamic-offset alignment).
+pub const CTX_STRIDE: u64 = 256;

@@ -1,0 +1,149 @@
+//! Without a GPU: every shader and every variant parses and validates with naga, and every
+//! struct shared with WGSL has the size and member offsets naga lays out.
+
+use std::mem::{offset_of, size_of};
+
+use cbdem::gpu::{layout, shaders};
+use cbdem::state::{Aux, BondForce, ElemFlags, Kin};
+
+fn module() -> (naga::Module, naga::valid::ModuleInfo) {
+    let src = shaders::source();
+    let module =
+        naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+    (module, info)
+}
+
+#[test]
+fn every_shader_file_parses_on_its_own_with_common() {
+    for (name, src) in shaders::FILES.iter().skip(1) {
+        // Kernels call each other only through step.wgsl; each file with common.wgsl must parse.
+        if *name == "step" {
+            continue;
+        }
+        let text = format!("{}\n{}", shaders::FILES[0].1, src);
+        naga::front::wgsl::parse_str(&text)
+            .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&text)));
+    }
+}
+
+#[test]
+fn every_variant_validates_for_every_entry_point() {
+    let (module, info) = module();
+    let names: Vec<&str> = cbdem::switches::Switches::list(&all(false))
+        .iter()
+        .map(|s| s.0)
+        .collect();
+    let mut variants: Vec<naga::back::PipelineConstants> = Vec::new();
+    for base in [0.0, 1.0] {
+        variants.push(names.iter().map(|n| (n.to_string(), base)).collect());
+        for flip in &names {
+            variants.push(
+                names
+                    .iter()
+                    .map(|n| (n.to_string(), if n == flip { 1.0 - base } else { base }))
+                    .collect(),
+            );
+        }
+    }
+    for v in &variants {
+        for entry in shaders::ENTRY_POINTS {
+            let (m, i) = naga::back::pipeline_constants::process_overrides(
+                &module,
+                &info,
+                Some((naga::ShaderStage::Compute, entry)),
+                v,
+            )
+            .unwrap_or_else(|e| panic!("{entry} with {v:?}: {e}"));
+            // The specialised module still validates, and compiles to SPIR-V.
+            naga::back::spv::write_vec(&m, &i, &Default::default(), None)
+                .unwrap_or_else(|e| panic!("{entry}: {e}"));
+        }
+    }
+    assert_eq!(variants.len(), 2 * (names.len() + 1));
+}
+
+fn all(on: bool) -> cbdem::switches::Switches {
+    cbdem::switches::Switches {
+        shear: on,
+        breakage: on,
+        cap: on,
+        cap_shear: on,
+        per_element_k: on,
+        gravity: on,
+        wall_springs: on,
+        shrink_one_end: on,
+        cap_on_walls: on,
+        tension_limit_fs0: on,
+        cap_once_per_compressive_step: on,
+        repeat_after_relief: on,
+    }
+}
+
+#[test]
+fn every_switch_is_an_override_constant_in_the_shaders() {
+    let (module, _) = module();
+    let overrides: Vec<String> = module
+        .overrides
+        .iter()
+        .filter_map(|(_, o)| o.name.clone())
+        .collect();
+    for (name, _) in all(true).list() {
+        assert!(
+            overrides.iter().any(|o| o == name),
+            "switch {name} has no WGSL override"
+        );
+    }
+}
+
+/// (size, [(member, offset)]) of a WGSL struct.
+fn wgsl_layout(module: &naga::Module, name: &str) -> (usize, Vec<(String, usize)>) {
+    for (_, ty) in module.types.iter() {
+        if ty.name.as_deref() == Some(name) {
+            if let naga::TypeInner::Struct { members, span } = &ty.inner {
+                return (
+                    *span as usize,
+                    members
+                        .iter()
+                        .map(|m| (m.name.clone().unwrap(), m.offset as usize))
+                        .collect(),
+                );
+            }
+        }
+    }
+    panic!("no WGSL struct {name}");
+}
+
+macro_rules! check_layout {
+    ($module:expr, $wgsl:literal, $rust:ty, [$($field:ident => $member:literal),* $(,)?]) => {{
+        let (size, members) = wgsl_layout(&$module, $wgsl);
+        assert_eq!(size, size_of::<$rust>(), "size of {}", $wgsl);
+        let rust: Vec<(&str, usize)> = vec![$(($member, offset_of!($rust, $field))),*];
+        assert_eq!(rust.len(), members.len(), "member count of {}", $wgsl);
+        for ((name, offset), (wname, woffset)) in rust.iter().zip(&members) {
+            assert_eq!(name, wname, "member order of {}", $wgsl);
+            assert_eq!(offset, woffset, "offset of {}.{}", $wgsl, name);
+        }
+    }};
+}
+
+#[test]
+fn rust_structs_match_the_wgsl_layout() {
+    let (m, _) = module();
+    check_layout!(m, "Kin", Kin<f32>, [u => "u", u_comp => "u_comp", v => "v", a => "a"]);
+    check_layout!(m, "Aux", Aux<f32>, [wall => "wall", ev_fn => "ev_fn", ev_fs => "ev_fs", _pad => "pad"]);
+    check_layout!(m, "ElemFlags", ElemFlags, [compactions => "compactions", armed => "armed", event => "event", _pad => "pad"]);
+    check_layout!(m, "BondForce", BondForce<f32>, [fn_ => "fn_", fs => "fs", n => "n", xn => "xn", ut => "ut", slip => "slip", _pad => "pad"]);
+    check_layout!(m, "BondStatic", layout::BondStatic, [i => "i", j => "j", r0 => "r0", l0 => "l0", overlap0 => "overlap0"]);
+    check_layout!(m, "ElemStatic", layout::ElemStatic, [gap => "gap", ff => "ff", inv_k => "inv_k", adj_start => "adj_start", adj_end => "adj_end", fixed => "fixed", pad0 => "pad0", pad1 => "pad1", pad2 => "pad2"]);
+    check_layout!(m, "Params", layout::Params, [kn => "kn", ks => "ks", fb => "fb", fs0 => "fs0", mu_p => "mu_p", kw => "kw", eta => "eta", mass => "mass", dt => "dt", shrink => "shrink", gravity => "gravity", inv_k => "inv_k", max_compactions => "max_compactions", n_elements => "n_elements", n_bonds => "n_bonds", event_capacity => "event_capacity"]);
+    check_layout!(m, "StepCtx", layout::StepCtx, [wall_disp => "wall_disp", wall_disp_next => "wall_disp_next", check_cap => "check_cap", step => "step", row => "row", pad => "pad"]);
+    check_layout!(m, "Event", layout::Event, [step => "step", kind => "kind", index => "index", number => "number", fn_ => "fn_", fs => "fs", wall => "wall", pad => "pad"]);
+    check_layout!(m, "Measure", layout::Measure, [wall => "wall", kinetic => "kinetic", max_u => "max_u", max_v => "max_v", bad => "bad"]);
+    assert!(size_of::<layout::StepCtx>() as u64 <= layout::CTX_STRIDE);
+}
