@@ -117,8 +117,10 @@ impl GpuEngine {
             ("step contexts", BATCH * substeps * CTX_STRIDE),
         ];
         for (what, bytes) in sizes {
-            let limit =
-                (gpu.limits.max_storage_buffer_binding_size as u64).min(gpu.limits.max_buffer_size);
+            let limit = gpu
+                .limits
+                .max_storage_buffer_binding_size
+                .min(gpu.limits.max_buffer_size);
             if bytes > limit {
                 return Err(Error::Gpu(format!(
                     "scene too large for {}: the {what} buffer needs {bytes} bytes, the adapter allows {limit} \

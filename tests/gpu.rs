@@ -1,0 +1,230 @@
+//! The GPU backend against the CPU reference on whatever adapter is there (lavapipe in CI).
+//!
+//! With `CI` set, a missing adapter fails these tests; elsewhere they are skipped with the reason.
+
+use cbdem::engine::{CpuEngine, Engine, EventKind};
+use cbdem::gpu::GpuEngine;
+use cbdem::run::{run, RunOutput};
+use cbdem::scene::Scene;
+use cbdem::setup::Setup;
+use cbdem::state::State;
+
+fn gpu(setup: &Setup) -> Option<GpuEngine> {
+    match GpuEngine::new(setup, None) {
+        Ok(g) => Some(g),
+        Err(e) if std::env::var_os("CI").is_some() => {
+            panic!("CI is set but the GPU backend is unavailable: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipping GPU test: {e}");
+            None
+        }
+    }
+}
+
+fn scene(extra: &str, substeps: u32) -> Setup {
+    let text = format!(
+        "[lattice]\nrows = 13\ncolumns = 48\n[seeds]\nelements = [[6, 23], [6, 24], [5, 23], [7, 23]]\n\
+         [loading]\ncompressive_steps = 18000\nsubsteps = {substeps}\n{extra}"
+    );
+    Setup::new(Scene::parse(&text, "small").unwrap(), false).unwrap()
+}
+
+/// The small model loaded 20× faster per compressive step (900 compressive steps reach the
+/// strain of the full 18,000), so that its whole loading history fits a CI test.
+fn fast(extra: &str) -> Setup {
+    let text = format!(
+        "[lattice]\nrows = 13\ncolumns = 48\n[seeds]\nelements = [[6, 23], [6, 24], [5, 23], [7, 23]]\n\
+         [walls]\nstep_y = 4.08e-8\nstep_x = 1.226e-8\n[loading]\ncompressive_steps = 900\n{extra}"
+    );
+    Setup::new(Scene::parse(&text, "small_fast").unwrap(), false).unwrap()
+}
+
+fn advance(setup: &Setup, engine: &mut dyn Engine, compressive_steps: u64) -> State<f64> {
+    engine.set_horizon(compressive_steps);
+    let mut events = Vec::new();
+    for cs in 1..=compressive_steps {
+        engine.compressive_step(setup, cs, &mut events).unwrap();
+    }
+    engine.state_f64()
+}
+
+/// Largest |Δu| relative to the largest |u|, and the same for bond normal forces.
+fn distance(a: &State<f64>, b: &State<f64>) -> (f64, f64) {
+    let (mut du, mut u) = (0.0f64, 0.0f64);
+    for (x, y) in a.kin.iter().zip(&b.kin) {
+        for c in 0..2 {
+            du = du.max((x.u[c] - y.u[c]).abs());
+            u = u.max(x.u[c].abs());
+        }
+    }
+    let (mut df, mut f) = (0.0f64, 0.0f64);
+    for (x, y) in a.bond.iter().zip(&b.bond) {
+        df = df.max((x.fn_ - y.fn_).abs());
+        f = f.max(x.fn_.abs());
+    }
+    (du / u, df / f)
+}
+
+#[test]
+fn one_time_step_and_1000_time_steps_agree_with_the_cpu_in_f32() {
+    for (substeps, compressive_steps, tol) in [(1u32, 1u64, 1e-6), (50, 20, 1e-5)] {
+        let setup = scene("", substeps);
+        let Some(mut g) = gpu(&setup) else { return };
+        let gpu_state = advance(&setup, &mut g, compressive_steps);
+        let cpu32 = advance(
+            &setup,
+            &mut CpuEngine::<f32>::new(&setup, 2),
+            compressive_steps,
+        );
+        let cpu64 = advance(
+            &setup,
+            &mut CpuEngine::<f64>::new(&setup, 2),
+            compressive_steps,
+        );
+        let (du, df) = distance(&gpu_state, &cpu32);
+        let (du64, df64) = distance(&gpu_state, &cpu64);
+        let (cu64, cf64) = distance(&cpu32, &cpu64);
+        println!(
+            "{} time steps: GPU vs CPU f32: |Δu| {du:.2e}, |ΔFn| {df:.2e}; GPU vs CPU f64: {du64:.2e}, {df64:.2e}; CPU f32 vs f64: {cu64:.2e}, {cf64:.2e} (relative to max)",
+            substeps as u64 * compressive_steps
+        );
+        assert!(
+            du < tol && df < tol,
+            "GPU and CPU f32 differ by {du:e} (u), {df:e} (Fn)"
+        );
+        assert!(
+            du64 < 1e-4 && df64 < 1e-4,
+            "GPU far from f64: {du64:e}, {df64:e}"
+        );
+        assert_eq!(gpu_state.flags, cpu32.flags);
+        assert_eq!(gpu_state.bond_status, cpu32.bond_status);
+    }
+}
+
+fn full_run(setup: &Setup, engine: &mut dyn Engine) -> RunOutput {
+    run(setup, engine, setup.scene.loading.compressive_steps, |_| {}).unwrap()
+}
+
+#[test]
+fn first_compactions_match_and_the_whole_run_follows_the_f64_reference() {
+    let setup = fast("");
+    let Some(mut g) = gpu(&setup) else { return };
+    let on_gpu = full_run(&setup, &mut g);
+    let cpu32 = full_run(&setup, &mut CpuEngine::<f32>::new(&setup, 2));
+    let cpu64 = full_run(&setup, &mut CpuEngine::<f64>::new(&setup, 2));
+    let compactions = |o: &RunOutput| -> Vec<(u64, usize)> {
+        o.events
+            .iter()
+            .filter(|e| e.kind == EventKind::Compaction)
+            .map(|e| (e.step, e.index))
+            .collect()
+    };
+    let (g, c32, c64) = (
+        compactions(&on_gpu),
+        compactions(&cpu32),
+        compactions(&cpu64),
+    );
+    println!(
+        "compactions: GPU {}, CPU f32 {}, CPU f64 {}",
+        g.len(),
+        c32.len(),
+        c64.len()
+    );
+    assert!(g.len() >= 20, "only {} compactions", g.len());
+    assert_eq!(
+        g[..20],
+        c32[..20],
+        "first 20 compaction events (time step, element), GPU vs CPU f32"
+    );
+    // Stress–strain: relative L2 distance of the σyy curves from the f64 reference.
+    let l2 = |a: &RunOutput| {
+        let num: f64 = a
+            .rows
+            .iter()
+            .zip(&cpu64.rows)
+            .map(|(x, y)| (x.sigma_yy - y.sigma_yy).powi(2))
+            .sum();
+        let den: f64 = cpu64.rows.iter().map(|y| y.sigma_yy.powi(2)).sum();
+        (num / den).sqrt()
+    };
+    // Band: overlap (Jaccard) of the sets of compacted elements.
+    let set = |o: &RunOutput| -> std::collections::BTreeSet<usize> {
+        o.events
+            .iter()
+            .filter(|e| e.kind == EventKind::Compaction)
+            .map(|e| e.index)
+            .collect()
+    };
+    let jaccard = |a: &RunOutput| {
+        let (x, y) = (set(a), set(&cpu64));
+        x.intersection(&y).count() as f64 / x.union(&y).count().max(1) as f64
+    };
+    let (eg, e32) = (l2(&on_gpu), l2(&cpu32));
+    let (jg, j32) = (jaccard(&on_gpu), jaccard(&cpu32));
+    println!("σyy curve vs CPU f64: GPU {eg:.3e}, CPU f32 {e32:.3e}; compacted-set overlap: GPU {jg:.3}, CPU f32 {j32:.3}");
+    assert!(eg < 0.05, "GPU stress–strain curve {eg} from f64");
+    assert!(jg > 0.5, "GPU band overlaps the f64 band by only {jg}");
+}
+
+#[test]
+fn two_gpu_runs_are_bit_identical() {
+    let setup = fast("");
+    let Some(mut a) = gpu(&setup) else { return };
+    let mut b = gpu(&setup).unwrap();
+    let (sa, sb) = (advance(&setup, &mut a, 300), advance(&setup, &mut b, 300));
+    assert!(sa == sb, "two GPU runs differ");
+}
+
+#[test]
+fn a_scene_without_the_cap_runs_a_pipeline_without_it_with_the_same_result() {
+    // cap.enabled = false compiles the cap out (CAP = false); Ff = 1e9 N keeps it in but unreachable.
+    let off = fast("[cap]\nenabled = false\n");
+    let unreachable = fast("[interelement]\nFf = 1e9\n");
+    assert!(!off.switches.cap && unreachable.switches.cap);
+    let cpu_off = advance(&off, &mut CpuEngine::<f32>::new(&off, 1), 300);
+    let cpu_on = advance(
+        &unreachable,
+        &mut CpuEngine::<f32>::new(&unreachable, 1),
+        300,
+    );
+    assert!(
+        cpu_off == cpu_on,
+        "CPU: cap compiled out differs from cap unreachable"
+    );
+    let Some(mut g_off) = gpu(&off) else { return };
+    let mut g_on = gpu(&unreachable).unwrap();
+    let (a, b) = (
+        advance(&off, &mut g_off, 300),
+        advance(&unreachable, &mut g_on, 300),
+    );
+    assert!(a == b, "GPU: cap compiled out differs from cap unreachable");
+    assert!(a.kin.iter().any(|k| k.u[1] != 0.0), "the scene was loaded");
+}
+
+#[test]
+fn a_scene_too_large_for_the_adapter_is_refused_with_the_numbers() {
+    // 4000 × 4000 elements: the bond buffer alone is ~1.5 GB, beyond a 128 MiB binding.
+    let text = "[lattice]\nrows = 4000\ncolumns = 4000\n[loading]\ncompressive_steps = 1\n";
+    let setup = Setup::new(Scene::parse(text, "huge").unwrap(), false).unwrap();
+    match GpuEngine::new(&setup, None) {
+        Ok(_) => panic!("a 16e6-element scene was accepted"),
+        Err(e) => {
+            let msg = e.to_string();
+            if msg.contains("no GPU adapter") && std::env::var_os("CI").is_none() {
+                eprintln!("skipping: {msg}");
+                return;
+            }
+            assert!(msg.contains("too large") && msg.contains("bytes"), "{msg}");
+        }
+    }
+}
+
+#[test]
+fn an_unknown_adapter_name_is_a_clear_error() {
+    let setup = scene("", 1);
+    let e = GpuEngine::new(&setup, Some("no-such-adapter-xyz"))
+        .err()
+        .expect("must fail");
+    assert!(e.to_string().contains("no-such-adapter-xyz"), "{e}");
+}
