@@ -30,10 +30,13 @@ pub fn reference_scene(rows: usize, columns: usize, compressive_steps: u64) -> S
 /// Times `engine` over `compressive_steps` compressive steps of the loaded elastic phase.
 pub fn time_engine(setup: &Setup, engine: &mut dyn Engine, compressive_steps: u64) -> BenchRow {
     let mut events = Vec::new();
-    // One compressive step first, untimed, so allocation and thread start-up are not counted.
+    // One compressive step first, untimed, so allocation, pipeline compilation and thread
+    // start-up are not counted; then the horizon lets a GPU batch the timed steps.
+    engine.set_horizon(1);
     engine
         .compressive_step(setup, 1, &mut events)
         .expect("benchmark step");
+    engine.set_horizon(compressive_steps + 1);
     let start = Instant::now();
     for cs in 2..compressive_steps + 2 {
         engine

@@ -96,7 +96,12 @@ impl GpuEngine {
         let n_elements = model.elements() as u32;
         let n_bonds = model.bonds() as u32;
         let substeps = setup.scene.loading.substeps as u64;
-        let event_capacity = (4 * (n_elements + n_bonds)).max(65536);
+        // Events of one batch; more raise the overflow flag, which is an error, never a silent loss.
+        let event_bytes = std::mem::size_of::<layout::Event>() as u64;
+        let event_capacity = ((n_elements + n_bonds) as u64)
+            .max(65536)
+            .min(gpu.limits.max_storage_buffer_binding_size / event_bytes)
+            as u32;
         let sizes = [
             (
                 "bond forces",
