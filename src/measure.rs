@@ -33,6 +33,11 @@ pub fn wall_stress<T: Real>(setup: &Setup, state: &State<T>, disp: [f64; 4]) -> 
             *fw += a.wall[w].to_f64();
         }
     }
+    stress_from_wall_forces(setup, f, disp)
+}
+
+/// (σyy, σxx) from the total force on each wall (left, right, bottom, top) and the walls' displacements.
+pub fn stress_from_wall_forces(setup: &Setup, f: [f64; 4], disp: [f64; 4]) -> (f64, f64) {
     let d = setup.lattice.d;
     let width = setup.lattice.width - disp[0] - disp[1];
     let height = setup.lattice.height - disp[2] - disp[3];

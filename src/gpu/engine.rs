@@ -144,7 +144,7 @@ impl GpuEngine {
                 gpu.limits.max_compute_workgroups_per_dimension
             )));
         }
-        let buf = Self::buffers(&gpu, setup, &model, &state, event_capacity, substeps);
+        let buf = Self::buffers(&gpu, &model, &state, event_capacity, substeps);
         let device = &gpu.device;
         let mut entries = vec![uniform(0, false)];
         for b in 1..=11 {
@@ -158,7 +158,7 @@ impl GpuEngine {
             label: Some("step ctx"),
             entries: &[uniform(0, true)],
         });
-        let statics = Self::statics(device, setup, &model);
+        let statics = Self::statics(device, &model);
         fn bind(b: u32, buffer: &wgpu::Buffer) -> wgpu::BindGroupEntry<'_> {
             wgpu::BindGroupEntry {
                 binding: b,
@@ -242,7 +242,6 @@ impl GpuEngine {
 
     fn buffers(
         gpu: &GpuContext,
-        setup: &Setup,
         model: &Model<f32>,
         state: &State<f32>,
         event_capacity: u32,
@@ -268,7 +267,6 @@ impl GpuEngine {
             n_bonds: model.bonds() as u32,
             event_capacity,
         };
-        let _ = setup;
         let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
             device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some(label),
@@ -314,7 +312,7 @@ impl GpuEngine {
     }
 
     /// Bond statics, element statics and the bond lists, packed from the model.
-    fn statics(device: &wgpu::Device, _setup: &Setup, model: &Model<f32>) -> [wgpu::Buffer; 3] {
+    fn statics(device: &wgpu::Device, model: &Model<f32>) -> [wgpu::Buffer; 3] {
         let bonds: Vec<layout::BondStatic> = (0..model.bonds())
             .map(|b| layout::BondStatic {
                 i: model.bond_ends[b][0],
@@ -451,7 +449,7 @@ impl GpuEngine {
             let cs = first + k as u64;
             let last_step = self.steps_done + (k as u64 + 1) * substeps as u64;
             let disp = setup.wall_disp(cs);
-            let sigma_yy = self::sigma(setup, &m, disp).0;
+            let (sigma_yy, sigma_xx) = sigma(setup, &m, disp);
             let mut events = Vec::new();
             while let Some(e) = raw.next_if(|e| e.step as u64 <= last_step) {
                 let kind = match e.kind {
@@ -481,7 +479,6 @@ impl GpuEngine {
                     },
                 });
             }
-            let (sigma_yy, sigma_xx) = sigma(setup, &m, disp);
             let row = Row {
                 compressive_step: cs,
                 eps_yy: (disp[2] + disp[3]) / setup.lattice.height,
@@ -510,14 +507,7 @@ impl GpuEngine {
 }
 
 fn sigma(setup: &Setup, m: &layout::Measure, disp: [f64; 4]) -> (f64, f64) {
-    let f = m.wall.map(|x| x as f64);
-    let d = setup.lattice.d;
-    let width = setup.lattice.width - disp[0] - disp[1];
-    let height = setup.lattice.height - disp[2] - disp[3];
-    (
-        0.5 * (f[2] + f[3]) / (width * d),
-        0.5 * (f[0] + f[1]) / (height * d),
-    )
+    crate::measure::stress_from_wall_forces(setup, m.wall.map(|x| x as f64), disp)
 }
 
 impl Engine for GpuEngine {
