@@ -17,6 +17,7 @@ override TENSION_LIMIT_FS0: bool = false;
 override CAP_ONCE_PER_COMPRESSIVE_STEP: bool = false;
 override REPEAT_AFTER_RELIEF: bool = false;
 override WORKGROUP: u32 = 64u;
+override FUSED_WORKGROUP: u32 = 256u;
 
 const INTACT: u32 = 0u;
 const BROKEN_TENSION: u32 = 1u;
@@ -104,7 +105,13 @@ struct StepCtx {
     check_cap: u32,
     step: u32,
     row: u32,
-    pad: u32,
+    slot: u32,
+}
+
+// One StepCtx per 256-byte slot: the same buffer is the dynamic uniform `ctx` and the array `step_slots`.
+struct StepSlot {
+    c: StepCtx,
+    pad: array<vec4<u32>, 13>,
 }
 
 struct Event {
@@ -143,6 +150,7 @@ struct Measure {
 @group(0) @binding(9) var<storage, read_write> events: array<Event>;
 @group(0) @binding(10) var<storage, read_write> event_meta: EventMeta;
 @group(0) @binding(11) var<storage, read_write> measures: array<Measure>;
+@group(0) @binding(12) var<storage, read> step_slots: array<StepSlot>;
 @group(1) @binding(0) var<uniform> ctx: StepCtx;
 
 fn radius_loss(compactions: u32) -> f32 {

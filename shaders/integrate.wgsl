@@ -1,6 +1,6 @@
 // Twin of src/cpu/integrate.rs: gathers an element's forces in bond order and advances it by velocity Verlet.
 
-fn integrate(i: u32) {
+fn integrate(i: u32, c: StepCtx) {
     let e = elem_static[i];
     var f = vec2<f32>(0.0);
     for (var k = e.adj_start; k < e.adj_end; k++) {
@@ -54,7 +54,7 @@ fn integrate(i: u32) {
         k.u[c] = sum;
     }
     if fixed != 0u {
-        let next = ctx.wall_disp_next;
+        let next = c.wall_disp_next;
         let prescribed = vec4<f32>(next.x, -next.y, next.z, -next.w);
         for (var w = 0u; w < 4u; w++) {
             if (fixed & (1u << w)) != 0u {

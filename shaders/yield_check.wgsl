@@ -35,7 +35,7 @@ fn more_loaded(i: u32, entry: u32, q_i: f32, ff2_i: f32) -> bool {
     return compressive_load(i) >= compressive_load(j);
 }
 
-fn yield_check(i: u32) -> bool {
+fn yield_check(i: u32, c: StepCtx) -> bool {
     if !CAP {
         return false;
     }
@@ -89,7 +89,7 @@ fn yield_check(i: u32) -> bool {
     if REPEAT_AFTER_RELIEF && !at_cap {
         fl.armed = 1u;
     }
-    let allowed = ctx.check_cap != 0u && fl.compactions < params.max_compactions
+    let allowed = c.check_cap != 0u && fl.compactions < params.max_compactions
         && (!REPEAT_AFTER_RELIEF || fl.armed == 1u);
     var compacts = false;
     if allowed && best != 0u {

@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 
 use cbdem::bench;
 use cbdem::engine::{CpuEngine, Engine};
+use cbdem::gpu::layout::GpuPath;
 use cbdem::gpu::GpuEngine;
 use cbdem::report;
 use cbdem::run::{run, RunOutput};
@@ -36,6 +37,23 @@ enum Backend {
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+enum PathArg {
+    /// Two dispatches per time step, many workgroups.
+    Dispatches,
+    /// One dispatch per compressive step in a single workgroup.
+    Fused,
+}
+
+impl From<PathArg> for GpuPath {
+    fn from(p: PathArg) -> GpuPath {
+        match p {
+            PathArg::Dispatches => GpuPath::Dispatches,
+            PathArg::Fused => GpuPath::Fused,
+        }
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum Precision {
     F64,
     F32,
@@ -54,6 +72,9 @@ enum Command {
         /// GPU adapter whose name contains this (else WGPU_ADAPTER_NAME, else the default).
         #[arg(long)]
         adapter: Option<String>,
+        /// GPU path (default: fused for small scenes on a real GPU, dispatches otherwise).
+        #[arg(long, value_enum)]
+        gpu_path: Option<PathArg>,
         /// Precision of the CPU backend (f64 is the reference).
         #[arg(long, value_enum, default_value = "f64")]
         precision: Precision,
@@ -100,6 +121,7 @@ fn real_main() -> Result<()> {
             out,
             backend,
             adapter,
+            gpu_path,
             precision,
             threads,
             steps,
@@ -120,14 +142,21 @@ fn real_main() -> Result<()> {
             };
             let mut engine: Box<dyn Engine> = match backend {
                 Backend::Cpu => cpu(precision),
-                Backend::Gpu => Box::new(GpuEngine::new(&setup, adapter.as_deref())?),
-                Backend::Auto => match GpuEngine::new(&setup, adapter.as_deref()) {
-                    Ok(g) => Box::new(g),
-                    Err(e) => {
-                        eprintln!("auto backend: {e}; using the CPU");
-                        cpu(precision)
+                Backend::Gpu => Box::new(GpuEngine::with_path(
+                    &setup,
+                    adapter.as_deref(),
+                    gpu_path.map(Into::into),
+                )?),
+                Backend::Auto => {
+                    match GpuEngine::with_path(&setup, adapter.as_deref(), gpu_path.map(Into::into))
+                    {
+                        Ok(g) => Box::new(g),
+                        Err(e) => {
+                            eprintln!("auto backend: {e}; using the CPU");
+                            cpu(precision)
+                        }
                     }
-                },
+                }
             };
             let output = run_with_progress(&setup, engine.as_mut(), total, quiet)?;
             report::write_outputs(&out_dir, &setup, &output)
@@ -208,10 +237,18 @@ fn real_main() -> Result<()> {
                 for (r, c) in [(13, 48), (27, 96), (224, 448), (708, 1414)] {
                     let cs = if r * c > 100_000 { 2 } else { steps };
                     let setup = Setup::new(bench::reference_scene(r, c, cs + 2), false)?;
-                    let mut gpu = GpuEngine::new(&setup, adapter.as_deref())?;
-                    rows.push(bench::time_engine(&setup, &mut gpu, cs));
+                    let before = rows.len();
+                    let paths: &[GpuPath] = if r * c <= 8192 {
+                        &[GpuPath::Dispatches, GpuPath::Fused]
+                    } else {
+                        &[GpuPath::Dispatches]
+                    };
+                    for &path in paths {
+                        let mut gpu = GpuEngine::with_path(&setup, adapter.as_deref(), Some(path))?;
+                        rows.push(bench::time_engine(&setup, &mut gpu, cs));
+                    }
                     rows.push(bench::bench_cpu::<f32>(r, c, 2, cs));
-                    for row in &rows[rows.len() - 2..] {
+                    for row in &rows[before..] {
                         eprintln!(
                             "{} {}: {:.3e} element-steps/s",
                             row.lattice, row.backend, row.element_steps_per_s

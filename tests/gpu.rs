@@ -168,6 +168,37 @@ fn first_compactions_match_and_the_whole_run_follows_the_f64_reference() {
 }
 
 #[test]
+fn the_fused_path_agrees_with_the_dispatch_path() {
+    use cbdem::gpu::layout::GpuPath;
+    let setup = fast("");
+    let Some(_) = gpu(&setup) else { return };
+    let mut d = GpuEngine::with_path(&setup, None, Some(GpuPath::Dispatches)).unwrap();
+    let mut f = GpuEngine::with_path(&setup, None, Some(GpuPath::Fused)).unwrap();
+    let (a, b) = (
+        full_run_n(&setup, &mut d, 300),
+        full_run_n(&setup, &mut f, 300),
+    );
+    let (du, df) = distance(&a.1, &b.1);
+    println!("fused vs dispatches after 15,000 time steps: |Δu| {du:.2e}, |ΔFn| {df:.2e} (relative), bit-identical: {}", a.1 == b.1);
+    // Same functions in the same order per item: on lavapipe the two paths agree bit for bit.
+    assert!(
+        a.1 == b.1,
+        "fused and dispatch paths differ: {du:e} (u), {df:e} (Fn)"
+    );
+    assert_eq!(a.0, b.0, "the σyy rows of the two paths");
+}
+
+fn full_run_n(setup: &Setup, engine: &mut dyn Engine, n: u64) -> (Vec<f64>, State<f64>) {
+    let out = run(setup, engine, n, |_| {}).unwrap();
+    let rows = out
+        .rows
+        .iter()
+        .map(|r| (r.sigma_yy * 1e-3).round())
+        .collect();
+    (rows, engine.state_f64())
+}
+
+#[test]
 fn two_gpu_runs_are_bit_identical() {
     let setup = fast("");
     let Some(mut a) = gpu(&setup) else { return };

@@ -142,7 +142,8 @@ fn rust_structs_match_the_wgsl_layout() {
     check_layout!(m, "BondStatic", layout::BondStatic, [i => "i", j => "j", r0 => "r0", l0 => "l0", overlap0 => "overlap0"]);
     check_layout!(m, "ElemStatic", layout::ElemStatic, [gap => "gap", ff => "ff", inv_k => "inv_k", adj_start => "adj_start", adj_end => "adj_end", fixed => "fixed", pad0 => "pad0", pad1 => "pad1", pad2 => "pad2"]);
     check_layout!(m, "Params", layout::Params, [kn => "kn", ks => "ks", fb => "fb", fs0 => "fs0", mu_p => "mu_p", kw => "kw", eta => "eta", mass => "mass", dt => "dt", shrink => "shrink", gravity => "gravity", inv_k => "inv_k", max_compactions => "max_compactions", n_elements => "n_elements", n_bonds => "n_bonds", event_capacity => "event_capacity"]);
-    check_layout!(m, "StepCtx", layout::StepCtx, [wall_disp => "wall_disp", wall_disp_next => "wall_disp_next", check_cap => "check_cap", step => "step", row => "row", pad => "pad"]);
+    check_layout!(m, "StepCtx", layout::StepCtx, [wall_disp => "wall_disp", wall_disp_next => "wall_disp_next", check_cap => "check_cap", step => "step", row => "row", slot => "slot"]);
+    assert_eq!(wgsl_layout(&m, "StepSlot").0 as u64, layout::CTX_STRIDE);
     check_layout!(m, "Event", layout::Event, [step => "step", kind => "kind", index => "index", number => "number", fn_ => "fn_", fs => "fs", wall => "wall", pad => "pad"]);
     check_layout!(m, "Measure", layout::Measure, [wall => "wall", kinetic => "kinetic", max_u => "max_u", max_v => "max_v", bad => "bad"]);
     assert!(size_of::<layout::StepCtx>() as u64 <= layout::CTX_STRIDE);

@@ -10,7 +10,7 @@ use std::collections::VecDeque;
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::layout::{self, CTX_STRIDE};
+use super::layout::{self, GpuPath, CTX_STRIDE};
 use super::shaders;
 use crate::engine::{check_state, step_ctx, Engine, Event, EventKind};
 use crate::error::{Error, Result};
@@ -47,6 +47,8 @@ pub struct GpuEngine {
     bond_pipe: wgpu::ComputePipeline,
     elem_pipe: wgpu::ComputePipeline,
     measure_pipe: wgpu::ComputePipeline,
+    fused_pipe: wgpu::ComputePipeline,
+    path: GpuPath,
     bg0: wgpu::BindGroup,
     bg1: wgpu::BindGroup,
     buf: Buffers,
@@ -88,9 +90,30 @@ fn uniform(binding: u32, dynamic: bool) -> wgpu::BindGroupLayoutEntry {
 }
 
 impl GpuEngine {
-    /// Uploads the scene; refuses it with the numbers if a buffer exceeds the adapter's limits.
+    /// Uploads the scene with the path [`GpuEngine::choose_path`] picks.
     pub fn new(setup: &Setup, adapter: Option<&str>) -> Result<GpuEngine> {
+        Self::with_path(setup, adapter, None)
+    }
+
+    /// The fused path where the scene fits one workgroup's reach and the adapter is a real GPU
+    /// (small scenes are then bound by dispatch latency); many dispatches otherwise. On a CPU
+    /// adapter such as lavapipe one workgroup runs on one core, so dispatches win there.
+    pub fn choose_path(info: &wgpu::AdapterInfo, elements: usize) -> GpuPath {
+        if info.device_type != wgpu::DeviceType::Cpu && elements <= 8192 {
+            GpuPath::Fused
+        } else {
+            GpuPath::Dispatches
+        }
+    }
+
+    /// Uploads the scene; refuses it with the numbers if a buffer exceeds the adapter's limits.
+    pub fn with_path(
+        setup: &Setup,
+        adapter: Option<&str>,
+        path: Option<GpuPath>,
+    ) -> Result<GpuEngine> {
         let gpu = GpuContext::new(adapter)?;
+        let path = path.unwrap_or_else(|| Self::choose_path(&gpu.info, setup.lattice.len()));
         let model = setup.model::<f32>();
         let state = State::new(&model);
         let n_elements = model.elements() as u32;
@@ -147,8 +170,8 @@ impl GpuEngine {
         let buf = Self::buffers(&gpu, &model, &state, event_capacity, substeps);
         let device = &gpu.device;
         let mut entries = vec![uniform(0, false)];
-        for b in 1..=11 {
-            entries.push(storage(matches!(b, 6..=8), b));
+        for b in 1..=12 {
+            entries.push(storage(matches!(b, 6..=8 | 12), b));
         }
         let bgl0 = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("state"),
@@ -181,6 +204,7 @@ impl GpuEngine {
                 bind(9, &buf.events),
                 bind(10, &buf.meta),
                 bind(11, &buf.measures),
+                bind(12, &buf.ctx),
             ],
         });
         let bg1 = device.create_bind_group(&wgpu::BindGroupDescriptor {
@@ -218,12 +242,18 @@ impl GpuEngine {
                 cache: None,
             })
         };
-        let (bond_pipe, elem_pipe, measure_pipe) =
-            (pipe("bond_phase"), pipe("element_phase"), pipe("measure"));
+        let (bond_pipe, elem_pipe, measure_pipe, fused_pipe) = (
+            pipe("bond_phase"),
+            pipe("element_phase"),
+            pipe("measure"),
+            pipe("fused_steps"),
+        );
         Ok(GpuEngine {
             bond_pipe,
             elem_pipe,
             measure_pipe,
+            fused_pipe,
+            path,
             bg0,
             bg1,
             buf,
@@ -306,7 +336,9 @@ impl GpuEngine {
             ctx: empty(
                 "step ctx",
                 BATCH * substeps * CTX_STRIDE,
-                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+                wgpu::BufferUsages::UNIFORM
+                    | wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST,
             ),
         }
     }
@@ -396,7 +428,7 @@ impl GpuEngine {
                     check_cap: c.check_cap as u32,
                     step: (self.steps_done + idx + 1) as u32,
                     row: k as u32,
-                    pad: 0,
+                    slot: idx as u32,
                 };
                 let at = (idx * CTX_STRIDE) as usize;
                 ctx_bytes[at..at + std::mem::size_of::<layout::StepCtx>()]
@@ -416,15 +448,24 @@ impl GpuEngine {
             let bond_groups = self.n_bonds.div_ceil(shaders::WORKGROUP);
             let elem_groups = self.n_elements.div_ceil(shaders::WORKGROUP);
             for k in 0..count {
-                for s in 0..substeps {
-                    let offset = ((k * substeps as u64 + s as u64) * CTX_STRIDE) as u32;
-                    pass.set_bind_group(1, &self.bg1, &[offset]);
-                    if bond_groups > 0 {
-                        pass.set_pipeline(&self.bond_pipe);
-                        pass.dispatch_workgroups(bond_groups, 1, 1);
+                let offset = |s: u32| ((k * substeps as u64 + s as u64) * CTX_STRIDE) as u32;
+                match self.path {
+                    GpuPath::Dispatches => {
+                        for s in 0..substeps {
+                            pass.set_bind_group(1, &self.bg1, &[offset(s)]);
+                            if bond_groups > 0 {
+                                pass.set_pipeline(&self.bond_pipe);
+                                pass.dispatch_workgroups(bond_groups, 1, 1);
+                            }
+                            pass.set_pipeline(&self.elem_pipe);
+                            pass.dispatch_workgroups(elem_groups, 1, 1);
+                        }
                     }
-                    pass.set_pipeline(&self.elem_pipe);
-                    pass.dispatch_workgroups(elem_groups, 1, 1);
+                    GpuPath::Fused => {
+                        pass.set_bind_group(1, &self.bg1, &[offset(0)]);
+                        pass.set_pipeline(&self.fused_pipe);
+                        pass.dispatch_workgroups(1, 1, 1);
+                    }
                 }
                 pass.set_pipeline(&self.measure_pipe);
                 pass.dispatch_workgroups(1, 1, 1);
@@ -512,7 +553,11 @@ fn sigma(setup: &Setup, m: &layout::Measure, disp: [f64; 4]) -> (f64, f64) {
 
 impl Engine for GpuEngine {
     fn describe(&self) -> String {
-        format!("gpu f32 {}", self.gpu.describe())
+        let path = match self.path {
+            GpuPath::Dispatches => "dispatches",
+            GpuPath::Fused => "fused",
+        };
+        format!("gpu f32 {path} {}", self.gpu.describe())
     }
 
     fn set_horizon(&mut self, last: u64) {

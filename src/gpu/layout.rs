@@ -94,10 +94,10 @@ pub struct StepCtx {
     pub check_cap: u32,
     /// Global time-step number (from 1), written into events.
     pub step: u32,
-    /// Row of the `measures` buffer this compressive step writes.
+    /// Row of the `measures` buffer this compressive step writes (slots of one compressive step share it).
     pub row: u32,
-    /// Padding.
-    pub pad: u32,
+    /// This entry's own slot index (where a fused dispatch starts reading `step_slots`).
+    pub slot: u32,
 }
 
 /// One event in the append buffer (WGSL `Event`).
@@ -138,5 +138,15 @@ pub struct Measure {
     pub bad: u32,
 }
 
-/// Byte stride of [`StepCtx`] entries (the minimum uniform dynamic-offset alignment).
+/// Byte stride of [`StepCtx`] entries (the minimum uniform dynamic-offset alignment); WGSL `StepSlot` is one.
 pub const CTX_STRIDE: u64 = 256;
+
+/// How the time steps of a compressive step are dispatched.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GpuPath {
+    /// Two dispatches per time step (`bond_phase`, `element_phase`), many workgroups.
+    Dispatches,
+    /// One dispatch per compressive step, one workgroup looping over its time steps (`fused_steps`).
+    Fused,
+}

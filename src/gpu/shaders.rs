@@ -28,10 +28,13 @@ pub const FILES: [(&str, &str); 9] = [
 ];
 
 /// Entry points of the composed module.
-pub const ENTRY_POINTS: [&str; 3] = ["bond_phase", "element_phase", "measure"];
+pub const ENTRY_POINTS: [&str; 4] = ["bond_phase", "element_phase", "fused_steps", "measure"];
 
 /// Threads per workgroup of the two phases.
 pub const WORKGROUP: u32 = 64;
+
+/// Threads of the single workgroup of the fused path.
+pub const FUSED_WORKGROUP: u32 = 256;
 
 /// The composed module source.
 pub fn source() -> String {
@@ -46,5 +49,6 @@ pub fn constants(sw: &Switches) -> Vec<(&'static str, f64)> {
         .map(|&(name, on)| (name, if on { 1.0 } else { 0.0 }))
         .collect();
     c.push(("WORKGROUP", WORKGROUP as f64));
+    c.push(("FUSED_WORKGROUP", FUSED_WORKGROUP as f64));
     c
 }
