@@ -10,10 +10,14 @@ use cbdem::bench;
 use cbdem::engine::{CpuEngine, Engine};
 use cbdem::gpu::layout::GpuPath;
 use cbdem::gpu::GpuEngine;
+use cbdem::measure::Row;
+use cbdem::render::{plot, ColorBy, FrameStyle, Frames};
 use cbdem::report;
-use cbdem::run::{run, RunOutput};
+use cbdem::run::{run_observed, RunOutput};
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
+use cbdem::snapshot::Snapshot;
+use cbdem::state::State;
 
 #[derive(Parser)]
 #[command(
@@ -90,6 +94,30 @@ enum Command {
         /// No progress bar and no summary.
         #[arg(long)]
         quiet: bool,
+        /// Compressive steps between frames (default: the scene's output.frames_every; 0: none).
+        #[arg(long)]
+        frames_every: Option<u64>,
+        /// What the frames' colours show.
+        #[arg(long, value_enum, default_value = "state")]
+        color_by: ColorBy,
+        /// Leave broken bonds out of the frames.
+        #[arg(long)]
+        no_bonds: bool,
+    },
+    /// Remake frames (and band.gif) from a finished run's snapshots.
+    Render {
+        /// The run's output folder.
+        dir: PathBuf,
+        /// Only the snapshot of this compressive step (no movie).
+        #[arg(long)]
+        step: Option<u64>,
+        #[arg(long, value_enum, default_value = "state")]
+        color_by: ColorBy,
+        #[arg(long)]
+        no_bonds: bool,
+        /// Frame width in pixels.
+        #[arg(long, default_value_t = 1600)]
+        width: u32,
     },
     /// Validate a scene and print its derived parameters.
     Check { scene: PathBuf },
@@ -127,6 +155,9 @@ fn real_main() -> Result<()> {
             steps,
             allow_unstable,
             quiet,
+            frames_every,
+            color_by,
+            no_bonds,
         } => {
             let setup = Setup::new(Scene::load(&scene)?, allow_unstable)?;
             let total = steps.unwrap_or(setup.scene.loading.compressive_steps);
@@ -158,11 +189,74 @@ fn real_main() -> Result<()> {
                     }
                 }
             };
-            let output = run_with_progress(&setup, engine.as_mut(), total, quiet)?;
+            let frames_every = frames_every.unwrap_or(setup.scene.output.frames_every);
+            let style = FrameStyle {
+                color_by,
+                bonds: !no_bonds,
+                ..Default::default()
+            };
+            let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
+            let mut frames = if frames_every > 0 {
+                match Frames::new(&out_dir, extent, style, true) {
+                    Ok(f) => Some(f),
+                    Err(e) => {
+                        eprintln!("frames skipped: {e}");
+                        None
+                    }
+                }
+            } else {
+                None
+            };
+            let snap_dir = out_dir.join("snapshots");
+            if frames_every > 0 {
+                std::fs::create_dir_all(&snap_dir)
+                    .with_context(|| format!("creating {}", snap_dir.display()))?;
+            }
+            let mut on_frame = |row: &Row, st: &State<f64>| -> cbdem::Result<()> {
+                let snap = Snapshot::new(&setup, st, row);
+                snap.save(&snap_dir.join(format!("{:06}.json", row.compressive_step)))?;
+                if let Some(f) = frames.as_mut() {
+                    f.frame(&snap)?;
+                }
+                Ok(())
+            };
+            let output = run_with_progress(
+                &setup,
+                engine.as_mut(),
+                total,
+                quiet,
+                frames_every,
+                &mut on_frame,
+            )?;
+            let frame_count = frames.as_ref().map_or(0, |f| f.count);
+            let gif_start = std::time::Instant::now();
+            if let Some(f) = frames {
+                f.finish()?;
+            }
+            let gif_seconds = gif_start.elapsed().as_secs_f64();
             report::write_outputs(&out_dir, &setup, &output)
                 .with_context(|| format!("writing {}", out_dir.display()))?;
+            let onset = output
+                .summary
+                .onset_eps_yy
+                .zip(output.summary.onset_sigma_yy);
+            plot::stress_strain_png(
+                &out_dir.join("stress_strain.png"),
+                &format!("{} — {}", setup.scene.name, output.summary.backend),
+                &output.rows,
+                onset,
+            )?;
             if !quiet {
                 print_summary(&output, &out_dir);
+                if frame_count > 0 {
+                    let s = &output.summary;
+                    println!(
+                        "  {frame_count} frames (every {frames_every} compressive steps) in {:.2} s = {:.1} % of the wall time; band.gif closed in {:.2} s",
+                        s.frame_time_s,
+                        100.0 * s.frame_time_s / s.wall_time_s,
+                        gif_seconds
+                    );
+                }
             }
             if let Some(why) = output.stopped {
                 bail!("{why} (outputs up to there are in {})", out_dir.display());
@@ -200,6 +294,66 @@ fn real_main() -> Result<()> {
                 .map(|s| s.0)
                 .collect();
             println!("  kernel features on: {}", on.join(", "));
+            Ok(())
+        }
+        Command::Render {
+            dir,
+            step,
+            color_by,
+            no_bonds,
+            width,
+        } => {
+            let snap_dir = dir.join("snapshots");
+            let mut paths: Vec<PathBuf> = std::fs::read_dir(&snap_dir)
+                .with_context(|| {
+                    format!(
+                        "{} has no snapshots (run with --frames-every N)",
+                        dir.display()
+                    )
+                })?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "json"))
+                .collect();
+            paths.sort();
+            if let Some(s) = step {
+                let want = snap_dir.join(format!("{s:06}.json"));
+                if !paths.contains(&want) {
+                    let have: Vec<String> = paths
+                        .iter()
+                        .filter_map(|p| {
+                            p.file_stem()
+                                .map(|s| s.to_string_lossy().trim_start_matches('0').to_string())
+                        })
+                        .collect();
+                    bail!(
+                        "no snapshot of compressive step {s}; there are: {}",
+                        have.join(", ")
+                    );
+                }
+                paths = vec![want];
+            }
+            if paths.is_empty() {
+                bail!("{} holds no snapshots", snap_dir.display());
+            }
+            let first = Snapshot::load(&paths[0])?;
+            let style = FrameStyle {
+                width,
+                color_by,
+                bonds: !no_bonds,
+            };
+            let mut frames = Frames::new(&dir, first.extent_mm, style, step.is_none())?;
+            for p in &paths {
+                let out = frames.frame(&Snapshot::load(p)?)?;
+                if step.is_some() {
+                    println!("{}", out.display());
+                }
+            }
+            let n = frames.count;
+            let seconds = frames.finish()?;
+            println!(
+                "{n} frame(s) in {seconds:.2} s into {}",
+                dir.join(Frames::names(color_by).0).display()
+            );
             Ok(())
         }
         Command::Info => {
@@ -284,6 +438,8 @@ fn run_with_progress(
     engine: &mut dyn Engine,
     total: u64,
     quiet: bool,
+    frames_every: u64,
+    on_frame: &mut dyn FnMut(&Row, &State<f64>) -> cbdem::Result<()>,
 ) -> Result<RunOutput> {
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
@@ -299,13 +455,14 @@ fn run_with_progress(
     let elements = setup.lattice.len() as f64;
     let substeps = setup.scene.loading.substeps as f64;
     let start = std::time::Instant::now();
-    let output = run(setup, engine, total, |cs| {
-        if cs % 20 == 0 {
+    let progress = |cs: u64| {
+        if cs.is_multiple_of(20) {
             bar.set_position(cs);
             let rate = elements * substeps * cs as f64 / start.elapsed().as_secs_f64().max(1e-9);
             bar.set_message(format!("{rate:.2e} element-steps/s"));
         }
-    })?;
+    };
+    let output = run_observed(setup, engine, total, progress, frames_every, on_frame)?;
     bar.finish_and_clear();
     Ok(output)
 }

@@ -39,9 +39,15 @@ pub struct Summary {
     pub onset_sigma_yy: Option<f64>,
     pub onset_time_step: Option<u64>,
     pub onset_element: Option<usize>,
+    /// εyy at the end of the compressive step of that compaction.
+    pub onset_eps_yy: Option<f64>,
     pub final_sigma_yy: f64,
     pub final_eps_yy: f64,
+    /// Whole run, frames included (s).
     pub wall_time_s: f64,
+    /// Part of the wall time spent on snapshots and frames (s).
+    pub frame_time_s: f64,
+    /// Element-steps per second of the simulation alone (frames excluded).
     pub element_steps_per_s: f64,
     pub stopped: Option<String>,
 }
@@ -51,12 +57,33 @@ pub fn run(
     setup: &Setup,
     engine: &mut dyn Engine,
     compressive_steps: u64,
+    progress: impl FnMut(u64),
+) -> Result<RunOutput> {
+    run_observed(
+        setup,
+        engine,
+        compressive_steps,
+        progress,
+        0,
+        &mut |_, _| Ok(()),
+    )
+}
+
+/// Like [`run`], and calls `on_frame(row, state)` every `frame_every` compressive steps
+/// (0: never) and after the last one; its time is counted apart from the simulation's.
+pub fn run_observed(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
     mut progress: impl FnMut(u64),
+    frame_every: u64,
+    on_frame: &mut dyn FnMut(&Row, &crate::state::State<f64>) -> Result<()>,
 ) -> Result<RunOutput> {
     let start = Instant::now();
     let mut rows = Vec::with_capacity(compressive_steps as usize);
     let mut events = Vec::new();
     let mut stopped = None;
+    let mut frame_seconds = 0.0;
     engine.set_horizon(compressive_steps);
     for cs in 1..=compressive_steps {
         engine.compressive_step(setup, cs, &mut events)?;
@@ -64,10 +91,22 @@ pub fn run(
             stopped = Some(e.to_string());
             break;
         }
-        rows.push(engine.measure(setup, cs));
+        let row = engine.measure(setup, cs);
+        rows.push(row);
+        if frame_every > 0 && (cs % frame_every == 0 || cs == compressive_steps) {
+            let t = Instant::now();
+            on_frame(&row, &engine.state_f64())?;
+            frame_seconds += t.elapsed().as_secs_f64();
+        }
         progress(cs);
     }
+    if frame_every > 0 && stopped.is_some() {
+        if let Some(row) = rows.last() {
+            on_frame(row, &engine.state_f64())?;
+        }
+    }
     let wall = start.elapsed().as_secs_f64();
+    let sim = wall - frame_seconds;
     let done = rows.len() as u64;
     let time_steps = setup.time_steps(done);
     let onset = events
@@ -100,10 +139,17 @@ pub fn run(
         onset_sigma_yy: onset.map(|e| e.sigma_yy),
         onset_time_step: onset.map(|e| e.step),
         onset_element: onset.map(|e| e.index),
+        onset_eps_yy: onset.and_then(|e| {
+            let cs = e.step.div_ceil(setup.scene.loading.substeps as u64);
+            rows.iter()
+                .find(|r| r.compressive_step == cs)
+                .map(|r| r.eps_yy)
+        }),
         final_sigma_yy: last.map_or(0.0, |r| r.sigma_yy),
         final_eps_yy: last.map_or(0.0, |r| r.eps_yy),
         wall_time_s: wall,
-        element_steps_per_s: (setup.lattice.len() as f64 * time_steps as f64) / wall.max(1e-9),
+        frame_time_s: frame_seconds,
+        element_steps_per_s: (setup.lattice.len() as f64 * time_steps as f64) / sim.max(1e-9),
         stopped: stopped.clone(),
     };
     Ok(RunOutput {

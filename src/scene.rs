@@ -138,6 +138,8 @@ pub struct LoadingFile {
 pub struct OutputFile {
     /// Compressive steps between rows of stress_strain.csv.
     pub every: Option<i64>,
+    /// Compressive steps between frames (0: none).
+    pub frames_every: Option<i64>,
 }
 
 /// A validated scene: every value in force, defaults filled in.
@@ -234,6 +236,7 @@ pub struct Loading {
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct Output {
     pub every: u64,
+    pub frames_every: u64,
 }
 
 /// Wall order used everywhere (state arrays, kernels, CSV): left, right, bottom, top.
@@ -523,6 +526,13 @@ impl Scene {
                 1,
                 "output.every",
                 "an integer ≥ 1 (compressive steps per CSV row)",
+            )? as u64,
+            frames_every: count(
+                f.output.frames_every,
+                Some(500),
+                0,
+                "output.frames_every",
+                "an integer ≥ 0 (compressive steps per frame; 0 for none)",
             )? as u64,
         };
         Ok(Scene {

@@ -1,0 +1,349 @@
+//! One frame of band growth: discs from the GPU, then title, legend, scale bar, walls and bonds drawn over them.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use plotters::prelude::*;
+
+use super::discs::{Disc, DiscRenderer};
+use super::movie::Movie;
+use crate::error::{Error, Result};
+use crate::snapshot::Snapshot;
+
+/// What the disc colours show.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum ColorBy {
+    /// Intact, compacted once, compacted twice (or more), seed.
+    State,
+    /// Element σyy (Love–Weber), MPa.
+    Stress,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct FrameStyle {
+    /// Image width in pixels (the height follows the model's aspect).
+    pub width: u32,
+    pub color_by: ColorBy,
+    /// Draw broken bonds as short segments.
+    pub bonds: bool,
+}
+
+impl Default for FrameStyle {
+    fn default() -> FrameStyle {
+        FrameStyle {
+            width: 1600,
+            color_by: ColorBy::State,
+            bonds: true,
+        }
+    }
+}
+
+/// State colours (sRGB): chosen to differ in lightness as well as hue, so they read in grey too.
+pub const INTACT: [u8; 3] = [222, 212, 190];
+pub const ONCE: [u8; 3] = [245, 150, 40];
+pub const TWICE: [u8; 3] = [180, 20, 30];
+pub const SEED: [u8; 3] = [40, 90, 215];
+
+const TOP: u32 = 70;
+const BOTTOM: u32 = 100;
+const MARGIN: u32 = 40;
+
+/// Pixel mapping of the model: x to the right, y up, 0 at the initial bottom-left corner.
+#[derive(Debug, Clone, Copy)]
+pub struct Layout {
+    pub width: u32,
+    pub height: u32,
+    pub px_per_mm: f64,
+}
+
+impl Layout {
+    pub fn new(width: u32, extent_mm: [f64; 2]) -> Layout {
+        let px_per_mm = (width - 2 * MARGIN) as f64 / extent_mm[0];
+        let model = (extent_mm[1] * px_per_mm).ceil() as u32;
+        Layout {
+            width,
+            height: TOP + model + BOTTOM,
+            px_per_mm,
+        }
+    }
+
+    /// Pixel position of a point given in mm.
+    pub fn px(&self, x_mm: f64, y_mm: f64) -> (f64, f64) {
+        (
+            MARGIN as f64 + x_mm * self.px_per_mm,
+            (self.height - BOTTOM) as f64 - y_mm * self.px_per_mm,
+        )
+    }
+}
+
+fn rgb(c: [u8; 3]) -> [f32; 4] {
+    [
+        c[0] as f32 / 255.0,
+        c[1] as f32 / 255.0,
+        c[2] as f32 / 255.0,
+        1.0,
+    ]
+}
+
+/// State colour of an element.
+pub fn state_color(compactions: u32, seed: bool) -> [u8; 3] {
+    match (seed, compactions) {
+        (true, _) => SEED,
+        (false, 0) => INTACT,
+        (false, 1) => ONCE,
+        _ => TWICE,
+    }
+}
+
+/// Range of the stress colour bar (MPa): 0 to the 98th percentile, so a few hot spots don't wash it out.
+fn stress_range(s: &Snapshot) -> (f32, f32) {
+    let mut v: Vec<f32> = s
+        .stress_yy
+        .iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .collect();
+    v.sort_by(f32::total_cmp);
+    let hi = v.get(v.len() * 98 / 100).copied().unwrap_or(1.0).max(1e-3);
+    (0.0, hi)
+}
+
+/// Renders frames of one run; keeps the time spent so the run can report it.
+pub struct Frames {
+    renderer: DiscRenderer,
+    layout: Layout,
+    style: FrameStyle,
+    dir: PathBuf,
+    movie: Option<Movie>,
+    /// Seconds spent rendering and writing frames.
+    pub seconds: f64,
+    pub count: usize,
+}
+
+impl Frames {
+    /// Frames of a model of `extent_mm` into `dir/frames/` and, when `movie`, `dir/band.gif`
+    /// (`frames_stress/` and `band_stress.gif` when coloured by stress).
+    pub fn new(dir: &Path, extent_mm: [f64; 2], style: FrameStyle, movie: bool) -> Result<Frames> {
+        super::fonts();
+        let layout = Layout::new(style.width, extent_mm);
+        let (folder, gif) = Self::names(style.color_by);
+        let frames = dir.join(folder);
+        std::fs::create_dir_all(&frames).map_err(|source| Error::Output {
+            path: frames.clone(),
+            source,
+        })?;
+        let movie = if movie {
+            Some(Movie::create(&dir.join(gif), layout.width, layout.height)?)
+        } else {
+            None
+        };
+        Ok(Frames {
+            renderer: DiscRenderer::new(layout.width, layout.height)?,
+            layout,
+            style,
+            dir: dir.to_path_buf(),
+            movie,
+            seconds: 0.0,
+            count: 0,
+        })
+    }
+
+    /// Renders, writes `frames/NNNNNN.png` (NNNNNN = compressive step) and adds it to the movie.
+    pub fn frame(&mut self, snap: &Snapshot) -> Result<PathBuf> {
+        let start = Instant::now();
+        let rgb = self.image(snap)?;
+        let path = self
+            .dir
+            .join(Self::names(self.style.color_by).0)
+            .join(format!("{:06}.png", snap.compressive_step));
+        write_png(
+            &path,
+            self.layout.width,
+            self.layout.height,
+            &rgb,
+            png::Compression::Fast,
+        )?;
+        if let Some(m) = &mut self.movie {
+            m.add(&rgb)?;
+        }
+        self.seconds += start.elapsed().as_secs_f64();
+        self.count += 1;
+        Ok(path)
+    }
+
+    /// Frame folder and movie file for a colouring.
+    pub fn names(color_by: ColorBy) -> (&'static str, &'static str) {
+        match color_by {
+            ColorBy::State => ("frames", "band.gif"),
+            ColorBy::Stress => ("frames_stress", "band_stress.gif"),
+        }
+    }
+
+    pub fn finish(self) -> Result<f64> {
+        let start = Instant::now();
+        if let Some(m) = self.movie {
+            m.finish()?;
+        }
+        Ok(self.seconds + start.elapsed().as_secs_f64())
+    }
+
+    /// The frame as tightly packed RGB rows.
+    pub fn image(&self, snap: &Snapshot) -> Result<Vec<u8>> {
+        let l = self.layout;
+        let range = stress_range(snap);
+        let discs: Vec<Disc> = (0..snap.x.len())
+            .map(|i| {
+                let (px, py) = l.px(snap.x[i] as f64, snap.y[i] as f64);
+                let color = match self.style.color_by {
+                    ColorBy::State => rgb(state_color(snap.compactions[i], snap.seed[i])),
+                    ColorBy::Stress => {
+                        let c = ViridisRGB.get_color_normalized(
+                            snap.stress_yy[i].clamp(range.0, range.1),
+                            range.0,
+                            range.1,
+                        );
+                        rgb([c.0, c.1, c.2])
+                    }
+                };
+                Disc {
+                    center: [px as f32, py as f32],
+                    radius: (snap.r[i] as f64 * l.px_per_mm) as f32,
+                    color,
+                }
+            })
+            .collect();
+        let rgba = self.renderer.render(&discs)?;
+        let mut rgb: Vec<u8> = rgba.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
+        self.overlay(&mut rgb, snap, range)
+            .map_err(|e| Error::Gpu(format!("drawing the frame overlay: {e}")))?;
+        Ok(rgb)
+    }
+
+    fn overlay(
+        &self,
+        rgb: &mut [u8],
+        s: &Snapshot,
+        range: (f32, f32),
+    ) -> std::result::Result<(), Box<dyn std::error::Error>> {
+        let l = self.layout;
+        let root = BitMapBackend::with_buffer(rgb, (l.width, l.height)).into_drawing_area();
+        let px = |x: f64, y: f64| {
+            let (a, b) = l.px(x, y);
+            (a.round() as i32, b.round() as i32)
+        };
+        // Walls.
+        let [wl, wr, wb, wt] = s.walls_mm;
+        let wall = ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(3);
+        for pts in [
+            [(wl, wb), (wl, wt)],
+            [(wr, wb), (wr, wt)],
+            [(wl, wb), (wr, wb)],
+            [(wl, wt), (wr, wt)],
+        ] {
+            root.draw(&PathElement::new(pts.map(|(x, y)| px(x, y)).to_vec(), wall))?;
+        }
+        if self.style.bonds {
+            let bond = ShapeStyle::from(&BLACK).stroke_width(2);
+            for &[i, j] in &s.broken {
+                let (i, j) = (i as usize, j as usize);
+                // A short segment across the gap: the middle third of the centre line.
+                let (xi, yi, xj, yj) = (s.x[i] as f64, s.y[i] as f64, s.x[j] as f64, s.y[j] as f64);
+                let a = (xi + (xj - xi) / 3.0, yi + (yj - yi) / 3.0);
+                let b = (xi + 2.0 * (xj - xi) / 3.0, yi + 2.0 * (yj - yi) / 3.0);
+                root.draw(&PathElement::new(vec![px(a.0, a.1), px(b.0, b.1)], bond))?;
+            }
+        }
+        let title = TextStyle::from(("sans-serif", 30).into_font()).color(&BLACK);
+        root.draw_text(
+            &format!(
+                "{}   k = {}   σyy = {:.2} MPa   εyy = {:.3} %   compressive step {}",
+                s.scene,
+                s.k,
+                s.sigma_yy * 1e-6,
+                s.eps_yy * 100.0,
+                s.compressive_step
+            ),
+            &title,
+            (MARGIN as i32, 20),
+        )?;
+        let text = TextStyle::from(("sans-serif", 24).into_font()).color(&BLACK);
+        let y0 = (l.height - BOTTOM + 45) as i32;
+        match self.style.color_by {
+            ColorBy::State => {
+                let mut x = MARGIN as i32;
+                for (c, label) in [
+                    (INTACT, "intact"),
+                    (ONCE, "compacted once"),
+                    (TWICE, "compacted twice"),
+                    (SEED, "seed"),
+                ] {
+                    root.draw(&Circle::new(
+                        (x + 12, y0 + 12),
+                        12,
+                        ShapeStyle::from(&RGBColor(c[0], c[1], c[2])).filled(),
+                    ))?;
+                    root.draw(&Circle::new(
+                        (x + 12, y0 + 12),
+                        12,
+                        ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1),
+                    ))?;
+                    root.draw_text(label, &text, (x + 32, y0))?;
+                    x += 60 + 14 * label.len() as i32;
+                }
+            }
+            ColorBy::Stress => {
+                let (x0, w) = (MARGIN as i32, 400);
+                for k in 0..w {
+                    let v = range.0 + (range.1 - range.0) * k as f32 / w as f32;
+                    let c = ViridisRGB.get_color_normalized(v, range.0, range.1);
+                    root.draw(&Rectangle::new(
+                        [(x0 + k, y0), (x0 + k + 1, y0 + 24)],
+                        c.filled(),
+                    ))?;
+                }
+                root.draw_text(&format!("{:.0}", range.0), &text, (x0, y0 + 28))?;
+                root.draw_text(
+                    &format!("{:.0} MPa", range.1),
+                    &text,
+                    (x0 + w - 40, y0 + 28),
+                )?;
+                root.draw_text("element σyy (Love–Weber)", &text, (x0 + w + 20, y0))?;
+            }
+        }
+        // Scale bar: 5 mm.
+        let bar_mm = 5.0;
+        let bar = (bar_mm * l.px_per_mm).round() as i32;
+        let xe = (l.width - MARGIN) as i32;
+        root.draw(&Rectangle::new(
+            [(xe - bar, y0 + 8), (xe, y0 + 16)],
+            BLACK.filled(),
+        ))?;
+        root.draw_text("5 mm", &text, (xe - bar / 2 - 25, y0 + 22))?;
+        root.present()?;
+        Ok(())
+    }
+}
+
+/// Writes RGB rows as a PNG; frames use `Compression::Fast` (~15 ms a frame instead of ~500 ms),
+/// single plots the default for files half the size.
+pub fn write_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    rgb: &[u8],
+    compression: png::Compression,
+) -> Result<()> {
+    let out = |source| Error::Output {
+        path: path.to_path_buf(),
+        source,
+    };
+    let file = std::fs::File::create(path).map_err(out)?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    enc.set_compression(compression);
+    let to_io = |e: png::EncodingError| out(std::io::Error::other(e.to_string()));
+    let mut w = enc.write_header().map_err(to_io)?;
+    w.write_image_data(rgb).map_err(to_io)?;
+    Ok(())
+}

@@ -1,0 +1,22 @@
+//! Pictures of a run: GPU-rendered frames with overlays, the GIF movie, the stress–strain plot.
+
+pub mod discs;
+pub mod frame;
+pub mod movie;
+pub mod plot;
+
+pub use frame::{ColorBy, FrameStyle, Frames};
+
+/// Registers the embedded DejaVu Sans as plotters' "sans-serif", once.
+pub(crate) fn fonts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        use plotters::style::FontStyle;
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Bold, dejavu::sans::bold());
+    });
+}

@@ -1,0 +1,120 @@
+//! stress_strain.png: σyy and σxx against εyy, compactions on a second axis, the onset marked.
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::measure::Row;
+
+/// Draws the curve; `onset` is (εyy, σyy) of the first non-seed compaction.
+pub fn stress_strain_png(
+    path: &Path,
+    title: &str,
+    rows: &[Row],
+    onset: Option<(f64, f64)>,
+) -> Result<()> {
+    super::fonts();
+    let (w, h) = (1200, 800);
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    draw(&mut rgb, (w, h), title, rows, onset).map_err(|e| Error::Output {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e.to_string()),
+    })?;
+    super::frame::write_png(path, w, h, &rgb, png::Compression::Best)
+}
+
+fn draw(
+    rgb: &mut [u8],
+    size: (u32, u32),
+    title: &str,
+    rows: &[Row],
+    onset: Option<(f64, f64)>,
+) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+    root.fill(&WHITE)?;
+    let eps_max = rows.iter().map(|r| r.eps_yy * 100.0).fold(1e-9, f64::max);
+    let s_max = rows
+        .iter()
+        .map(|r| r.sigma_yy.max(r.sigma_xx) * 1e-6)
+        .fold(1e-9, f64::max)
+        * 1.08;
+    let c_max = rows
+        .iter()
+        .map(|r| r.compactions as f64)
+        .fold(1.0, f64::max)
+        * 1.08;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 30))
+        .margin(20)
+        .x_label_area_size(55)
+        .y_label_area_size(75)
+        .right_y_label_area_size(75)
+        .build_cartesian_2d(0.0..eps_max, 0.0..s_max)?
+        .set_secondary_coord(0.0..eps_max, 0.0..c_max);
+    chart
+        .configure_mesh()
+        .x_desc("vertical strain εyy (%)")
+        .y_desc("wall stress (MPa)")
+        .label_style(("sans-serif", 20))
+        .axis_desc_style(("sans-serif", 22))
+        .draw()?;
+    chart
+        .configure_secondary_axes()
+        .y_desc("compactions")
+        .label_style(("sans-serif", 20))
+        .axis_desc_style(("sans-serif", 22))
+        .draw()?;
+    let blue = RGBColor(30, 80, 200);
+    let green = RGBColor(20, 140, 60);
+    let red = RGBColor(200, 30, 30);
+    chart
+        .draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.eps_yy * 100.0, r.sigma_yy * 1e-6)),
+            blue.stroke_width(2),
+        ))?
+        .label("σyy")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], blue.stroke_width(2)));
+    chart
+        .draw_series(LineSeries::new(
+            rows.iter().map(|r| (r.eps_yy * 100.0, r.sigma_xx * 1e-6)),
+            green.stroke_width(2),
+        ))?
+        .label("σxx")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], green.stroke_width(2)));
+    chart
+        .draw_secondary_series(LineSeries::new(
+            rows.iter()
+                .map(|r| (r.eps_yy * 100.0, r.compactions as f64)),
+            red.stroke_width(2),
+        ))?
+        .label("compactions (right axis)")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], red.stroke_width(2)));
+    if let Some((e, s)) = onset {
+        let e = e * 100.0;
+        chart.draw_series(std::iter::once(PathElement::new(
+            vec![(e, 0.0), (e, s_max)],
+            BLACK.stroke_width(1),
+        )))?;
+        chart
+            .draw_series(std::iter::once(Circle::new(
+                (e, s * 1e-6),
+                7,
+                BLACK.filled(),
+            )))?
+            .label(format!(
+                "first non-seed compaction, σyy = {:.1} MPa",
+                s * 1e-6
+            ))
+            .legend(|(x, y)| Circle::new((x + 12, y), 6, BLACK.filled()));
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .label_font(("sans-serif", 20))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
