@@ -5,6 +5,7 @@
 //! kernels of [`cpu`] in order) to [`run`] (the loading protocol) and
 //! [`report`] (the output folder).
 
+pub mod analysis;
 pub mod bench;
 pub mod cpu;
 pub mod engine;
@@ -14,6 +15,7 @@ pub mod lattice;
 pub mod material;
 pub mod measure;
 pub mod params;
+pub mod pipeline;
 pub mod readings;
 pub mod real;
 pub mod render;
@@ -24,6 +26,7 @@ pub mod setup;
 pub mod snapshot;
 pub mod state;
 pub mod step;
+pub mod sweep;
 pub mod switches;
 
 pub use error::{Error, Result};

@@ -7,17 +7,15 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 
 use cbdem::bench;
-use cbdem::engine::{CpuEngine, Engine};
 use cbdem::gpu::layout::GpuPath;
 use cbdem::gpu::GpuEngine;
-use cbdem::measure::Row;
-use cbdem::render::{plot, ColorBy, FrameStyle, Frames};
-use cbdem::report;
-use cbdem::run::{run_observed, RunOutput};
+use cbdem::pipeline::{self, Precision};
+use cbdem::render::{ColorBy, FrameStyle, Frames};
+use cbdem::run::RunOutput;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 use cbdem::snapshot::Snapshot;
-use cbdem::state::State;
+use cbdem::sweep;
 
 #[derive(Parser)]
 #[command(
@@ -55,12 +53,6 @@ impl From<PathArg> for GpuPath {
             PathArg::Fused => GpuPath::Fused,
         }
     }
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
-enum Precision {
-    F64,
-    F32,
 }
 
 #[derive(Subcommand)]
@@ -133,9 +125,33 @@ enum Command {
     },
     /// List the GPU adapters with the limits that matter here.
     Info,
+    /// Run many scenes (one per core on the CPU) and write report.md and contact_sheet.png.
+    Sweep {
+        /// Scene files and folders of scene files.
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: Backend,
+        #[arg(long, value_enum, default_value = "f64")]
+        precision: Precision,
+        /// Scenes at a time (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Only rebuild report.md and contact_sheet.png from the folders of an earlier sweep.
+        #[arg(long)]
+        report_only: bool,
+    },
 }
 
 fn main() {
+    // Die quietly on a closed pipe (`cbdem check … | head`) instead of panicking in println!.
+    #[cfg(unix)]
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     if let Err(e) = real_main() {
         eprintln!("error: {e:#}");
         std::process::exit(1);
@@ -165,96 +181,46 @@ fn real_main() -> Result<()> {
                 bail!("--steps 0: a run needs at least one compressive step");
             }
             let out_dir = out.unwrap_or_else(|| Path::new("out").join(&setup.scene.name));
-            let cpu = |precision| -> Box<dyn Engine> {
-                match precision {
-                    Precision::F64 => Box::new(CpuEngine::<f64>::new(&setup, threads)),
-                    Precision::F32 => Box::new(CpuEngine::<f32>::new(&setup, threads)),
-                }
+            let path = gpu_path.map(Into::into);
+            let backend = match backend {
+                Backend::Cpu => pipeline::Backend::Cpu { precision, threads },
+                Backend::Gpu => pipeline::Backend::Gpu { adapter, path },
+                Backend::Auto => pipeline::Backend::Auto {
+                    precision,
+                    threads,
+                    adapter,
+                    path,
+                },
             };
-            let mut engine: Box<dyn Engine> = match backend {
-                Backend::Cpu => cpu(precision),
-                Backend::Gpu => Box::new(GpuEngine::with_path(
-                    &setup,
-                    adapter.as_deref(),
-                    gpu_path.map(Into::into),
-                )?),
-                Backend::Auto => {
-                    match GpuEngine::with_path(&setup, adapter.as_deref(), gpu_path.map(Into::into))
-                    {
-                        Ok(g) => Box::new(g),
-                        Err(e) => {
-                            eprintln!("auto backend: {e}; using the CPU");
-                            cpu(precision)
-                        }
-                    }
-                }
-            };
+            let mut engine = pipeline::engine(&setup, &backend)?;
             let frames_every = frames_every.unwrap_or(setup.scene.output.frames_every);
             let style = FrameStyle {
                 color_by,
                 bonds: !no_bonds,
                 ..Default::default()
             };
-            let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
-            let mut frames = if frames_every > 0 {
-                match Frames::new(&out_dir, extent, style, true) {
-                    Ok(f) => Some(f),
-                    Err(e) => {
-                        eprintln!("frames skipped: {e}");
-                        None
-                    }
-                }
-            } else {
-                None
-            };
-            let snap_dir = out_dir.join("snapshots");
-            if frames_every > 0 {
-                std::fs::create_dir_all(&snap_dir)
-                    .with_context(|| format!("creating {}", snap_dir.display()))?;
-            }
-            let mut on_frame = |row: &Row, st: &State<f64>| -> cbdem::Result<()> {
-                let snap = Snapshot::new(&setup, st, row);
-                snap.save(&snap_dir.join(format!("{:06}.json", row.compressive_step)))?;
-                if let Some(f) = frames.as_mut() {
-                    f.frame(&snap)?;
-                }
-                Ok(())
-            };
-            let output = run_with_progress(
+            let bar = progress_bar(total, quiet, &setup);
+            let (output, frames) = pipeline::run_to_folder(
                 &setup,
                 engine.as_mut(),
                 total,
-                quiet,
                 frames_every,
-                &mut on_frame,
-            )?;
-            let frame_count = frames.as_ref().map_or(0, |f| f.count);
-            let gif_start = std::time::Instant::now();
-            if let Some(f) = frames {
-                f.finish()?;
-            }
-            let gif_seconds = gif_start.elapsed().as_secs_f64();
-            report::write_outputs(&out_dir, &setup, &output)
-                .with_context(|| format!("writing {}", out_dir.display()))?;
-            let onset = output
-                .summary
-                .onset_eps_yy
-                .zip(output.summary.onset_sigma_yy);
-            plot::stress_strain_png(
-                &out_dir.join("stress_strain.png"),
-                &format!("{} — {}", setup.scene.name, output.summary.backend),
-                &output.rows,
-                onset,
-            )?;
+                style,
+                &out_dir,
+                |cs| bar.tick(cs),
+            )
+            .with_context(|| format!("running {} into {}", setup.scene.name, out_dir.display()))?;
+            bar.done();
             if !quiet {
                 print_summary(&output, &out_dir);
-                if frame_count > 0 {
+                if frames.frames > 0 {
                     let s = &output.summary;
                     println!(
-                        "  {frame_count} frames (every {frames_every} compressive steps) in {:.2} s = {:.1} % of the wall time; band.gif closed in {:.2} s",
+                        "  {} frames (every {frames_every} compressive steps) in {:.2} s = {:.1} % of the wall time; band.gif closed in {:.2} s",
+                        frames.frames,
                         s.frame_time_s,
                         100.0 * s.frame_time_s / s.wall_time_s,
-                        gif_seconds
+                        frames.gif_seconds
                     );
                 }
             }
@@ -356,6 +322,77 @@ fn real_main() -> Result<()> {
             );
             Ok(())
         }
+        Command::Sweep {
+            scenes,
+            out,
+            backend,
+            precision,
+            jobs,
+            report_only,
+        } => {
+            let files = sweep::scene_files(&scenes)?;
+            if files.is_empty() {
+                bail!("no scene files in {scenes:?}");
+            }
+            let jobs = if jobs == 0 {
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            } else {
+                jobs
+            };
+            let start = std::time::Instant::now();
+            if !report_only {
+                let backend = match backend {
+                    Backend::Cpu => pipeline::Backend::Cpu {
+                        precision,
+                        threads: 1,
+                    },
+                    Backend::Gpu => pipeline::Backend::Gpu {
+                        adapter: None,
+                        path: None,
+                    },
+                    Backend::Auto => pipeline::Backend::Auto {
+                        precision,
+                        threads: 1,
+                        adapter: None,
+                        path: None,
+                    },
+                };
+                let bar = if std::io::stderr().is_terminal() {
+                    indicatif::ProgressBar::new(files.len() as u64)
+                } else {
+                    indicatif::ProgressBar::hidden()
+                };
+                bar.set_style(
+                    indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} scenes, ETA {eta} {msg}")
+                        .expect("valid template"),
+                );
+                let outcomes = sweep::run_all(&files, &out, &backend, jobs, &|name, k, n| {
+                    bar.set_position(k as u64);
+                    bar.set_message(name.to_string());
+                    if bar.is_hidden() {
+                        eprintln!("[{k}/{n}] {name} done");
+                    }
+                })?;
+                bar.finish_and_clear();
+                for o in &outcomes {
+                    if let Err(e) = &o.result {
+                        eprintln!("{}: {e}", o.name);
+                    }
+                }
+            }
+            let seconds = start.elapsed().as_secs_f64();
+            let names: Vec<String> = files
+                .iter()
+                .map(|f| Scene::load(f).map(|s| s.name))
+                .collect::<cbdem::Result<_>>()?;
+            let report = cbdem::analysis::sweep_report::write(
+                &out,
+                &names,
+                (!report_only).then_some(seconds),
+            )?;
+            println!("{}", report.display());
+            Ok(())
+        }
         Command::Info => {
             let all = cbdem::gpu::context::adapters();
             if all.is_empty() {
@@ -433,14 +470,14 @@ fn real_main() -> Result<()> {
     }
 }
 
-fn run_with_progress(
-    setup: &Setup,
-    engine: &mut dyn Engine,
-    total: u64,
-    quiet: bool,
-    frames_every: u64,
-    on_frame: &mut dyn FnMut(&Row, &State<f64>) -> cbdem::Result<()>,
-) -> Result<RunOutput> {
+/// A progress bar with ETA and element-steps/s; hidden when stderr is not a terminal or with --quiet.
+struct Progress {
+    bar: indicatif::ProgressBar,
+    start: std::time::Instant,
+    element_steps_per_cs: f64,
+}
+
+fn progress_bar(total: u64, quiet: bool, setup: &Setup) -> Progress {
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
@@ -452,19 +489,26 @@ fn run_with_progress(
         )
         .expect("valid template"),
     );
-    let elements = setup.lattice.len() as f64;
-    let substeps = setup.scene.loading.substeps as f64;
-    let start = std::time::Instant::now();
-    let progress = |cs: u64| {
+    Progress {
+        bar,
+        start: std::time::Instant::now(),
+        element_steps_per_cs: setup.lattice.len() as f64 * setup.scene.loading.substeps as f64,
+    }
+}
+
+impl Progress {
+    fn tick(&self, cs: u64) {
         if cs.is_multiple_of(20) {
-            bar.set_position(cs);
-            let rate = elements * substeps * cs as f64 / start.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!("{rate:.2e} element-steps/s"));
+            self.bar.set_position(cs);
+            let rate = self.element_steps_per_cs * cs as f64
+                / self.start.elapsed().as_secs_f64().max(1e-9);
+            self.bar.set_message(format!("{rate:.2e} element-steps/s"));
         }
-    };
-    let output = run_observed(setup, engine, total, progress, frames_every, on_frame)?;
-    bar.finish_and_clear();
-    Ok(output)
+    }
+
+    fn done(&self) {
+        self.bar.finish_and_clear();
+    }
 }
 
 fn print_summary(out: &RunOutput, dir: &Path) {
@@ -489,8 +533,35 @@ fn print_summary(out: &RunOutput, dir: &Path) {
         ),
         _ => println!("  no non-seed element compacted"),
     }
+    if let Some(b) = &s.band {
+        if b.band.segments.is_empty() {
+            println!("  no band segment of 5 or more elements");
+        } else {
+            let segs: Vec<String> = b
+                .band
+                .segments
+                .iter()
+                .map(|g| format!("γ {:.0}° over {:.1} mm", g.gamma_deg, g.length_mm))
+                .collect();
+            println!(
+                "  band: {} elements, {} (mean thickness {:.1} elements), {} turn(s)",
+                b.band_elements,
+                segs.join("; "),
+                b.band.mean_thickness,
+                b.band.turns.len()
+            );
+        }
+        if let (Some(sig), Some(eps)) = (b.onset_sigma_yy, b.onset_eps_yy) {
+            println!(
+                "  onset (first regular interior compaction) σyy {:.2} MPa at εyy {:.4} %, σxx before it {:.2} MPa",
+                sig * 1e-6,
+                eps * 100.0,
+                b.propagation_sigma_xx.unwrap_or(f64::NAN) * 1e-6
+            );
+        }
+    }
     println!(
-        "  wall time {:.2} s, {:.3e} element-steps/s",
+        "  wall time {:.2} s, {:.3e} element-steps/s (simulation alone)",
         s.wall_time_s, s.element_steps_per_s
     );
     println!("  outputs in {}", dir.display());

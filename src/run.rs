@@ -50,6 +50,8 @@ pub struct Summary {
     /// Element-steps per second of the simulation alone (frames excluded).
     pub element_steps_per_s: f64,
     pub stopped: Option<String>,
+    /// Band geometry and onset of the final state (filled in by the pipeline).
+    pub band: Option<crate::analysis::run_band::BandReport>,
 }
 
 /// Runs `compressive_steps` compressive steps, calling `progress(done)` after each.
@@ -151,6 +153,7 @@ pub fn run_observed(
         frame_time_s: frame_seconds,
         element_steps_per_s: (setup.lattice.len() as f64 * time_steps as f64) / sim.max(1e-9),
         stopped: stopped.clone(),
+        band: None,
     };
     Ok(RunOutput {
         rows,

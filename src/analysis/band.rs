@@ -1,0 +1,269 @@
+//! Band segments of a set of compacted element centres, and each segment's failure angle γ to σ1.
+//!
+//! Lines are found greedily, deterministically: every pair of points 2–12 d apart proposes a
+//! line; the one with most points within 0.3 d of it wins (ties: smallest squared
+//! residual, then first pair). Its points are split into runs at gaps over 1.6 d; the longest
+//! run is refitted by principal axes, widened to the band's whole thickness (contiguous
+//! perpendicular offsets), refitted again, reported and removed. This repeats while a run of
+//! at least 5 elements remains. σ1 is vertical (y): γ = 90° is a band perpendicular to σ1.
+
+use serde::Serialize;
+
+#[derive(Debug, Clone, Serialize, PartialEq)]
+pub struct Segment {
+    /// Ends of the segment along its axis (mm).
+    pub start: [f64; 2],
+    pub end: [f64; 2],
+    /// Angle between the segment and σ1 (the y axis), 0–90°.
+    pub gamma_deg: f64,
+    /// Signed direction angle from +x, in (−90°, 90°] (positive: rising to the right).
+    pub slope_deg: f64,
+    pub length_mm: f64,
+    /// Mean thickness in elements across.
+    pub thickness: f64,
+    pub elements: usize,
+}
+
+#[derive(Debug, Clone, Serialize, PartialEq, Default)]
+pub struct Band {
+    /// Segments ordered by the x of their centres.
+    pub segments: Vec<Segment>,
+    /// Where consecutive segments meet (mm).
+    pub turns: Vec<[f64; 2]>,
+    pub length_mm: f64,
+    pub mean_thickness: f64,
+    pub elements: usize,
+}
+
+const MIN_RUN: usize = 5;
+
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
+    a[0] * b[0] + a[1] * b[1]
+}
+
+/// Centroid and principal direction (unit) of points.
+fn principal(points: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
+    let n = points.len() as f64;
+    let c = [
+        points.iter().map(|p| p[0]).sum::<f64>() / n,
+        points.iter().map(|p| p[1]).sum::<f64>() / n,
+    ];
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in points {
+        let q = sub(*p, c);
+        sxx += q[0] * q[0];
+        sxy += q[0] * q[1];
+        syy += q[1] * q[1];
+    }
+    let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    (c, [theta.cos(), theta.sin()])
+}
+
+/// Splits points (given with their coordinate t along a line) into runs at gaps over `gap`.
+fn runs(mut items: Vec<(f64, usize)>, gap: f64) -> Vec<Vec<usize>> {
+    items.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    let mut last = f64::NEG_INFINITY;
+    for (t, i) in items {
+        if t - last > gap || out.is_empty() {
+            out.push(Vec::new());
+        }
+        out.last_mut().unwrap().push(i);
+        last = t;
+    }
+    out
+}
+
+/// Finds the band segments of `points` (mm) for elements of diameter `d` (mm).
+pub fn segments(points: &[[f64; 2]], d: f64) -> Band {
+    let w = 0.3 * d;
+    let mut alive: Vec<usize> = (0..points.len()).collect();
+    let mut segs = Vec::new();
+    loop {
+        if alive.len() < MIN_RUN {
+            break;
+        }
+        // Best line through a pair.
+        let mut best: Option<(usize, f64, [f64; 2], [f64; 2])> = None;
+        for (a, &i) in alive.iter().enumerate() {
+            for &j in &alive[a + 1..] {
+                let v = sub(points[j], points[i]);
+                let len = dot(v, v).sqrt();
+                if !(2.0 * d..=12.0 * d).contains(&len) {
+                    continue;
+                }
+                let u = [v[0] / len, v[1] / len];
+                let nrm = [-u[1], u[0]];
+                let (mut count, mut res) = (0usize, 0.0);
+                for &k in &alive {
+                    let off = dot(sub(points[k], points[i]), nrm);
+                    if off.abs() <= w {
+                        count += 1;
+                        res += off * off;
+                    }
+                }
+                let better = match best {
+                    None => true,
+                    Some((c, r, _, _)) => count > c || (count == c && res < r - 1e-12),
+                };
+                if better {
+                    best = Some((count, res, points[i], u));
+                }
+            }
+        }
+        let Some((_, _, p0, u)) = best else { break };
+        let nrm = [-u[1], u[0]];
+        let on_line: Vec<(f64, usize)> = alive
+            .iter()
+            .filter(|&&k| dot(sub(points[k], p0), nrm).abs() <= w)
+            .map(|&k| (dot(sub(points[k], p0), u), k))
+            .collect();
+        let run = runs(on_line, 1.6 * d)
+            .into_iter()
+            .max_by_key(|r| r.len())
+            .unwrap_or_default();
+        if run.len() < MIN_RUN {
+            break;
+        }
+        let run_pts: Vec<[f64; 2]> = run.iter().map(|&k| points[k]).collect();
+        let (c, u) = principal(&run_pts);
+        let nrm = [-u[1], u[0]];
+        let ts: Vec<f64> = run_pts.iter().map(|p| dot(sub(*p, c), u)).collect();
+        let (tmin, tmax) = ts
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+                (a.min(t), b.max(t))
+            });
+        // Widen to the whole thickness: offsets contiguous (steps ≤ 1.2 d) from the axis.
+        let mut beside: Vec<(f64, usize)> = alive
+            .iter()
+            .filter(|&&k| {
+                let t = dot(sub(points[k], c), u);
+                t >= tmin - 0.5 * d && t <= tmax + 0.5 * d
+            })
+            .map(|&k| (dot(sub(points[k], c), nrm), k))
+            .collect();
+        beside.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // Layers: groups of points at one offset (a lattice row parallel to the axis). Outward
+        // from the axis, a layer joins the band while it is adjacent (≤ 1.2 d) and runs along at
+        // least 60 % of the axis run; so parallel rows of a thick band join, a crossing band does not.
+        let mut layers: Vec<(f64, usize)> = Vec::new(); // (mean offset, count)
+        let mut layer_of = Vec::with_capacity(beside.len());
+        let mut last = f64::NEG_INFINITY;
+        for &(o, _) in &beside {
+            if o - last > 0.4 * d || layers.is_empty() {
+                layers.push((0.0, 0));
+            }
+            let l = layers.last_mut().unwrap();
+            l.0 += o;
+            l.1 += 1;
+            layer_of.push(layers.len() - 1);
+            last = o;
+        }
+        for l in &mut layers {
+            l.0 /= l.1 as f64;
+        }
+        let core = layers
+            .iter()
+            .enumerate()
+            .min_by(|a, b| a.1 .0.abs().total_cmp(&b.1 .0.abs()))
+            .map(|(k, _)| k)
+            .unwrap_or(0);
+        let wide_enough = |k: usize| layers[k].1 as f64 >= 0.6 * run.len() as f64;
+        let (mut first, mut past) = (core, core + 1);
+        while past < layers.len()
+            && layers[past].0 - layers[past - 1].0 <= 1.2 * d
+            && wide_enough(past)
+        {
+            past += 1;
+        }
+        while first > 0
+            && layers[first].0 - layers[first - 1].0 <= 1.2 * d
+            && wide_enough(first - 1)
+        {
+            first -= 1;
+        }
+        let (lo, hi) = (layers[first].0 - 0.3 * d, layers[past - 1].0 + 0.3 * d);
+        let _ = &layer_of;
+        let body: Vec<usize> = beside
+            .iter()
+            .filter(|x| x.0 >= lo && x.0 <= hi)
+            .map(|x| x.1)
+            .collect();
+        let body_pts: Vec<[f64; 2]> = body.iter().map(|&k| points[k]).collect();
+        let (c2, mut u2) = principal(&body_pts);
+        // A short, thick body can have its principal axis across: keep the run's axis then.
+        if body_pts.len() > run_pts.len() && dot(u2, u).abs() < 0.9 {
+            u2 = u;
+        }
+        if u2[0] < 0.0 || (u2[0] == 0.0 && u2[1] < 0.0) {
+            u2 = [-u2[0], -u2[1]];
+        }
+        let ts2: Vec<f64> = body_pts.iter().map(|p| dot(sub(*p, c2), u2)).collect();
+        let (a, b) = ts2
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+                (a.min(t), b.max(t))
+            });
+        let slope = u2[1].atan2(u2[0]).to_degrees();
+        segs.push(Segment {
+            start: [c2[0] + a * u2[0], c2[1] + a * u2[1]],
+            end: [c2[0] + b * u2[0], c2[1] + b * u2[1]],
+            gamma_deg: u2[1].abs().clamp(0.0, 1.0).acos().to_degrees(),
+            slope_deg: if slope <= -90.0 { slope + 180.0 } else { slope },
+            length_mm: b - a,
+            thickness: body.len() as f64 / run.len() as f64,
+            elements: body.len(),
+        });
+        alive.retain(|k| !body.contains(k));
+    }
+    segs.sort_by(|a, b| (a.start[0] + a.end[0]).total_cmp(&(b.start[0] + b.end[0])));
+    let mut turns = Vec::new();
+    for p in segs.windows(2) {
+        if let Some(x) = meeting(&p[0], &p[1], 2.5 * d) {
+            turns.push(x);
+        }
+    }
+    let elements = segs.iter().map(|s| s.elements).sum();
+    let length_mm: f64 = segs.iter().map(|s| s.length_mm).sum();
+    let mean_thickness = if elements > 0 {
+        segs.iter()
+            .map(|s| s.thickness * s.length_mm.max(d))
+            .sum::<f64>()
+            / segs.iter().map(|s| s.length_mm.max(d)).sum::<f64>()
+    } else {
+        0.0
+    };
+    Band {
+        segments: segs,
+        turns,
+        length_mm,
+        mean_thickness,
+        elements,
+    }
+}
+
+/// Intersection of two segments' lines if it lies within `reach` of an end of each.
+fn meeting(a: &Segment, b: &Segment, reach: f64) -> Option<[f64; 2]> {
+    let da = sub(a.end, a.start);
+    let db = sub(b.end, b.start);
+    let den = da[0] * db[1] - da[1] * db[0];
+    if den.abs() < 1e-9 * (dot(da, da) * dot(db, db)).sqrt().max(1e-30)
+        || (a.gamma_deg - b.gamma_deg).abs() < 5.0 && (a.slope_deg - b.slope_deg).abs() < 5.0
+    {
+        return None;
+    }
+    let r = sub(b.start, a.start);
+    let s = (r[0] * db[1] - r[1] * db[0]) / den;
+    let x = [a.start[0] + s * da[0], a.start[1] + s * da[1]];
+    let near = |seg: &Segment| {
+        let e1 = sub(x, seg.start);
+        let e2 = sub(x, seg.end);
+        dot(e1, e1).sqrt().min(dot(e2, e2).sqrt()) <= reach
+    };
+    (near(a) && near(b)).then_some(x)
+}

@@ -1,0 +1,5 @@
+//! What a finished run means: band geometry and onset, lab-test fits, sweep reports.
+
+pub mod band;
+pub mod run_band;
+pub mod sweep_report;

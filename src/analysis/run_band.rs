@@ -1,0 +1,100 @@
+//! Band geometry and onset of a finished run, from its events and final snapshot (MODEL §6).
+
+use serde::Serialize;
+
+use super::band::{segments, Band};
+use crate::engine::{Event, EventKind};
+use crate::measure::Row;
+use crate::setup::Setup;
+use crate::snapshot::Snapshot;
+
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct BandReport {
+    pub band: Band,
+    /// Compacted elements considered (connected to the seeds, none at a wall).
+    pub band_elements: usize,
+    /// σyy (Pa) and εyy at the first compaction of a regular interior element.
+    pub onset_sigma_yy: Option<f64>,
+    pub onset_eps_yy: Option<f64>,
+    /// σxx (Pa) at the compressive step before that compaction: the confinement under which the band set off.
+    pub propagation_sigma_xx: Option<f64>,
+}
+
+/// Elements of the band: compacted, not touching a wall at the start, not compacted through a
+/// wall contact, and connected (through the lattice's bonds) to a compacted seed; all compacted
+/// interior elements when no seed compacted.
+pub fn band_elements(setup: &Setup, compactions: &[u32], events: &[Event]) -> Vec<usize> {
+    let gaps = setup.lattice.wall_gaps();
+    let at_wall = |i: usize| gaps[i].contains(&0.0);
+    let mut through_wall = vec![false; compactions.len()];
+    for e in events
+        .iter()
+        .filter(|e| e.kind == EventKind::Compaction && e.wall.is_some())
+    {
+        through_wall[e.index] = true;
+    }
+    let keep: Vec<bool> = (0..compactions.len())
+        .map(|i| compactions[i] > 0 && !at_wall(i) && !through_wall[i])
+        .collect();
+    let (start, adj) = setup.lattice.adjacency();
+    let seeds: Vec<usize> = (0..keep.len())
+        .filter(|&i| keep[i] && setup.seeds[i])
+        .collect();
+    if seeds.is_empty() {
+        return (0..keep.len()).filter(|&i| keep[i]).collect();
+    }
+    let mut seen = vec![false; keep.len()];
+    let mut stack = seeds;
+    for &s in &stack {
+        seen[s] = true;
+    }
+    while let Some(i) = stack.pop() {
+        for &e in &adj[start[i] as usize..start[i + 1] as usize] {
+            let [a, b] = setup.lattice.bonds[(e >> 1) as usize];
+            let j = if a as usize == i { b } else { a } as usize;
+            if keep[j] && !seen[j] {
+                seen[j] = true;
+                stack.push(j);
+            }
+        }
+    }
+    (0..keep.len()).filter(|&i| seen[i]).collect()
+}
+
+/// Analyses a run: `rows` (stress–strain, any spacing), `events`, and the last snapshot.
+pub fn analyze(setup: &Setup, snap: &Snapshot, rows: &[Row], events: &[Event]) -> BandReport {
+    let members = band_elements(setup, &snap.compactions, events);
+    let pts: Vec<[f64; 2]> = members
+        .iter()
+        .map(|&i| [snap.x[i] as f64, snap.y[i] as f64])
+        .collect();
+    let band = segments(&pts, setup.lattice.d * 1e3);
+    let gaps = setup.lattice.wall_gaps();
+    let onset = events.iter().find(|e| {
+        e.kind == EventKind::Compaction
+            && !setup.seeds[e.index]
+            && !gaps[e.index].contains(&0.0)
+            && e.wall.is_none()
+    });
+    let substeps = setup.scene.loading.substeps as u64;
+    let (onset_eps_yy, propagation_sigma_xx) = match onset {
+        Some(e) => {
+            let cs = e.step.div_ceil(substeps);
+            let disp = setup.wall_disp(cs);
+            let before = rows
+                .iter()
+                .rev()
+                .find(|r| r.compressive_step < cs)
+                .map(|r| r.sigma_xx);
+            (Some((disp[2] + disp[3]) / setup.lattice.height), before)
+        }
+        None => (None, None),
+    };
+    BandReport {
+        band,
+        band_elements: members.len(),
+        onset_sigma_yy: onset.map(|e| e.sigma_yy),
+        onset_eps_yy,
+        propagation_sigma_xx,
+    }
+}

@@ -1,0 +1,320 @@
+//! report.md and contact_sheet.png of a sweep, rebuilt from the run folders alone.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use super::run_band::{analyze, BandReport};
+use crate::engine::{Event, EventKind};
+use crate::error::{Error, Result};
+use crate::measure::Row;
+use crate::scene::Scene;
+use crate::setup::Setup;
+use crate::snapshot::Snapshot;
+
+fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
+    move |source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The scene as it ran, from the `[scene]` table of resolved.toml.
+pub fn setup_of(dir: &Path) -> Result<Setup> {
+    let path = dir.join("resolved.toml");
+    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Toml {
+        path: path.clone(),
+        message: e.to_string(),
+    })?;
+    let scene = table.get("scene").ok_or_else(|| Error::Toml {
+        path: path.clone(),
+        message: "no [scene] table".into(),
+    })?;
+    let scene_text = toml::to_string(scene).expect("a TOML value re-serialises");
+    let scene = Scene::parse(&scene_text, "scene").map_err(|e| match e {
+        Error::Toml { message, .. } => Error::Toml {
+            path: path.clone(),
+            message,
+        },
+        other => other,
+    })?;
+    Setup::new(scene, true)
+}
+
+pub fn read_events(dir: &Path) -> Result<Vec<Event>> {
+    let path = dir.join("events.csv");
+    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+    let mut out = Vec::new();
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        if f.len() < 8 {
+            continue;
+        }
+        let kind = match f[1] {
+            "compaction" => EventKind::Compaction,
+            "break_tension" => EventKind::BreakTension,
+            _ => EventKind::BreakShear,
+        };
+        out.push(Event {
+            step: f[0].parse().unwrap_or(0),
+            kind,
+            index: f[2].parse().unwrap_or(0),
+            number: f[3].parse().unwrap_or(0),
+            fn_: f[4].parse().unwrap_or(f64::NAN),
+            fs: f[5].parse().unwrap_or(f64::NAN),
+            wall: crate::scene::WALL_NAMES
+                .iter()
+                .position(|w| *w == f[6])
+                .map(|w| w as u8),
+            sigma_yy: f[7].parse().unwrap_or(f64::NAN),
+        });
+    }
+    Ok(out)
+}
+
+pub fn read_rows(dir: &Path) -> Result<Vec<Row>> {
+    let path = dir.join("stress_strain.csv");
+    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
+    Ok(text
+        .lines()
+        .skip(1)
+        .filter_map(|line| {
+            let f: Vec<f64> = line
+                .split(',')
+                .map(|x| x.parse().unwrap_or(f64::NAN))
+                .collect();
+            (f.len() >= 9).then(|| Row {
+                compressive_step: f[0] as u64,
+                eps_yy: f[1],
+                eps_xx: f[2],
+                sigma_yy: f[3],
+                sigma_xx: f[4],
+                compacted: f[5] as usize,
+                compactions: f[6] as u64,
+                broken_bonds: f[7] as usize,
+                kinetic: f[8],
+            })
+        })
+        .collect())
+}
+
+/// The last snapshot of a run folder, with its path.
+pub fn last_snapshot(dir: &Path) -> Result<(PathBuf, Snapshot)> {
+    let snaps = dir.join("snapshots");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&snaps)
+        .map_err(io(&snaps))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    let last = files.pop().ok_or_else(|| Error::Io {
+        path: snaps.clone(),
+        source: std::io::Error::other("no snapshots"),
+    })?;
+    let snap = Snapshot::load(&last)?;
+    Ok((last, snap))
+}
+
+/// Everything the report says about one run folder.
+pub struct RunFacts {
+    pub name: String,
+    pub setup: Setup,
+    pub summary: serde_json::Value,
+    pub band: BandReport,
+    pub final_frame: Option<PathBuf>,
+}
+
+pub fn facts(dir: &Path) -> Result<RunFacts> {
+    let setup = setup_of(dir)?;
+    let spath = dir.join("summary.json");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(&spath).map_err(io(&spath))?,
+    )
+    .map_err(|e| Error::Toml {
+        path: spath.clone(),
+        message: e.to_string(),
+    })?;
+    let (snap_path, snap) = last_snapshot(dir)?;
+    let band = analyze(&setup, &snap, &read_rows(dir)?, &read_events(dir)?);
+    let frame = dir
+        .join("frames")
+        .join(snap_path.file_name().unwrap())
+        .with_extension("png");
+    Ok(RunFacts {
+        name: setup.scene.name.clone(),
+        final_frame: frame.exists().then_some(frame),
+        setup,
+        summary,
+        band,
+    })
+}
+
+/// "0.5", "inf", "0.5/1/2/1/0.5".
+pub fn k_label(setup: &Setup) -> String {
+    let c = &setup.scene.cap;
+    if c.k_strips.is_empty() {
+        format!("{}", c.k)
+    } else {
+        c.k_strips
+            .iter()
+            .map(|k| k.to_string())
+            .collect::<Vec<_>>()
+            .join("/")
+    }
+}
+
+/// γ of each segment, longest first, as "90 (12 mm), 45 (5 mm)".
+pub fn gamma_label(b: &BandReport) -> String {
+    let mut segs = b.band.segments.clone();
+    segs.sort_by(|a, b| b.length_mm.total_cmp(&a.length_mm));
+    if segs.is_empty() {
+        return "—".into();
+    }
+    segs.iter()
+        .map(|s| format!("{:.0}° ({:.0} mm)", s.gamma_deg, s.length_mm))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn mpa(v: Option<f64>) -> String {
+    v.map_or("—".into(), |x| format!("{:.1}", x * 1e-6))
+}
+
+/// Writes `out/report.md` and `out/contact_sheet.png` for the runs `names` under `out`.
+pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result<PathBuf> {
+    let mut md = String::from("# Sweep report\n\n");
+    if let Some(s) = sweep_seconds {
+        let _ = writeln!(md, "Sweep wall time: {s:.0} s ({} scenes).\n", names.len());
+    }
+    md += "γ: angle of each band segment to σ1 (90° = perpendicular to σ1), longest first, with its length. \
+           Onset: σyy at the first compaction of a regular interior element; σxx: confinement just before it.\n\n";
+    md += "| scene | k | Ff/Fs0 | Fb factor | γ of each segment | thickness | onset σyy (MPa) | σxx at propagation (MPa) | compactions | breaks | wall time (s) | element-steps/s |\n";
+    md += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    let mut tiles = Vec::new();
+    for name in names {
+        let dir = out.join(name);
+        match facts(&dir) {
+            Ok(f) => {
+                let s = &f.summary;
+                let num = |k: &str| s.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
+                let _ = writeln!(
+                    md,
+                    "| {} | {} | {} | {} | {} | {:.1} | {} | {} | {} | {} | {:.0} | {:.2e} |",
+                    f.name,
+                    k_label(&f.setup),
+                    f.setup.scene.interelement.ff.map_or(
+                        format!("{}", f.setup.scene.cap.c),
+                        |ff| format!("{:.2}", ff / f.setup.derived.fs0)
+                    ),
+                    f.setup.scene.interelement.fb_factor,
+                    gamma_label(&f.band),
+                    f.band.band.mean_thickness,
+                    mpa(f.band.onset_sigma_yy),
+                    mpa(f.band.propagation_sigma_xx),
+                    num("compactions"),
+                    num("breaks_tension") + num("breaks_shear"),
+                    num("wall_time_s"),
+                    num("element_steps_per_s"),
+                );
+                if let Some(p) = f.final_frame {
+                    tiles.push((f.name.clone(), p));
+                }
+            }
+            Err(e) => {
+                let _ = writeln!(md, "| {name} | run folder unreadable: {e} |||||||||||");
+            }
+        }
+    }
+    md += "\n![contact sheet](contact_sheet.png)\n";
+    let report = out.join("report.md");
+    std::fs::write(&report, md).map_err(|source| Error::Output {
+        path: report.clone(),
+        source,
+    })?;
+    if !tiles.is_empty() {
+        contact_sheet(&out.join("contact_sheet.png"), &tiles)?;
+    }
+    Ok(report)
+}
+
+fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
+    let file = std::fs::File::open(path).map_err(io(path))?;
+    let bad = |e: png::DecodingError| Error::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::other(e.to_string()),
+    };
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(bad)?;
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).map_err(bad)?;
+    buf.truncate(info.buffer_size());
+    let rgb = match info.color_type {
+        png::ColorType::Rgb => buf,
+        png::ColorType::Rgba => buf.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect(),
+        other => {
+            return Err(Error::Io {
+                path: path.to_path_buf(),
+                source: std::io::Error::other(format!("unexpected PNG colour type {other:?}")),
+            })
+        }
+    };
+    Ok((info.width, info.height, rgb))
+}
+
+/// Final frames at half size, two per row, each under its scene name.
+fn contact_sheet(path: &Path, tiles: &[(String, PathBuf)]) -> Result<()> {
+    crate::render::fonts();
+    let images: Vec<(String, u32, u32, Vec<u8>)> = tiles
+        .iter()
+        .map(|(n, p)| decode(p).map(|(w, h, rgb)| (n.clone(), w, h, rgb)))
+        .collect::<Result<_>>()?;
+    let cols = 2usize;
+    let tile_w = images.iter().map(|i| i.1 / 2).max().unwrap_or(800);
+    let label = 34u32;
+    let rows: Vec<&[(String, u32, u32, Vec<u8>)]> = images.chunks(cols).collect();
+    let row_h: Vec<u32> = rows
+        .iter()
+        .map(|r| r.iter().map(|i| i.2 / 2).max().unwrap_or(0) + label)
+        .collect();
+    let (w, h) = (tile_w * cols as u32, row_h.iter().sum::<u32>());
+    let mut sheet = vec![255u8; (w * h * 3) as usize];
+    let mut y0 = 0;
+    let mut labels = Vec::new();
+    for (r, row) in rows.iter().enumerate() {
+        for (c, (name, iw, ih, rgb)) in row.iter().enumerate() {
+            let x0 = c as u32 * tile_w;
+            labels.push((name.clone(), x0 + 10, y0 + 4));
+            for y in 0..ih / 2 {
+                for x in 0..(iw / 2).min(tile_w) {
+                    for ch in 0..3 {
+                        let at = |dy: u32, dx: u32| {
+                            rgb[(((2 * y + dy) * iw + 2 * x + dx) * 3 + ch) as usize] as u32
+                        };
+                        let v = (at(0, 0) + at(0, 1) + at(1, 0) + at(1, 1) + 2) / 4;
+                        sheet[(((y0 + label + y) * w + x0 + x) * 3 + ch) as usize] = v as u8;
+                    }
+                }
+            }
+        }
+        y0 += row_h[r];
+    }
+    {
+        let root = BitMapBackend::with_buffer(&mut sheet, (w, h)).into_drawing_area();
+        let style = TextStyle::from(("sans-serif", 26).into_font()).color(&BLACK);
+        for (name, x, y) in labels {
+            root.draw_text(&name, &style, (x as i32, y as i32))
+                .map_err(|e| Error::Io {
+                    path: path.to_path_buf(),
+                    source: std::io::Error::other(e.to_string()),
+                })?;
+        }
+        root.present().map_err(|e| Error::Io {
+            path: path.to_path_buf(),
+            source: std::io::Error::other(e.to_string()),
+        })?;
+    }
+    crate::render::frame::write_png(path, w, h, &sheet, png::Compression::Fast)
+}

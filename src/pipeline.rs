@@ -1,0 +1,155 @@
+//! A scene run into its output folder: engine, frames and snapshots, files, plot. Shared by `run` and `sweep`.
+
+use std::path::Path;
+
+use crate::engine::{CpuEngine, Engine};
+use crate::error::{Error, Result};
+use crate::gpu::layout::GpuPath;
+use crate::gpu::GpuEngine;
+use crate::measure::Row;
+use crate::render::{plot, FrameStyle, Frames};
+use crate::report;
+use crate::run::{run_observed, RunOutput};
+use crate::setup::Setup;
+use crate::snapshot::Snapshot;
+use crate::state::State;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Precision {
+    F64,
+    F32,
+}
+
+/// Which backend runs a scene.
+#[derive(Debug, Clone)]
+pub enum Backend {
+    Cpu {
+        precision: Precision,
+        threads: usize,
+    },
+    Gpu {
+        adapter: Option<String>,
+        path: Option<GpuPath>,
+    },
+    /// The GPU when an adapter is found, else the CPU.
+    Auto {
+        precision: Precision,
+        threads: usize,
+        adapter: Option<String>,
+        path: Option<GpuPath>,
+    },
+}
+
+pub fn engine(setup: &Setup, backend: &Backend) -> Result<Box<dyn Engine>> {
+    let cpu = |precision: Precision, threads: usize| -> Box<dyn Engine> {
+        match precision {
+            Precision::F64 => Box::new(CpuEngine::<f64>::new(setup, threads)),
+            Precision::F32 => Box::new(CpuEngine::<f32>::new(setup, threads)),
+        }
+    };
+    Ok(match backend {
+        Backend::Cpu { precision, threads } => cpu(*precision, *threads),
+        Backend::Gpu { adapter, path } => {
+            Box::new(GpuEngine::with_path(setup, adapter.as_deref(), *path)?)
+        }
+        Backend::Auto {
+            precision,
+            threads,
+            adapter,
+            path,
+        } => match GpuEngine::with_path(setup, adapter.as_deref(), *path) {
+            Ok(g) => Box::new(g),
+            Err(e) => {
+                eprintln!("auto backend: {e}; using the CPU");
+                cpu(*precision, *threads)
+            }
+        },
+    })
+}
+
+/// What `run_to_folder` did besides the run itself.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FrameReport {
+    pub frames: usize,
+    pub frames_every: u64,
+    /// Seconds to close band.gif after the run.
+    pub gif_seconds: f64,
+}
+
+/// Runs `compressive_steps` of the scene on `engine` and writes every output into `out_dir`.
+pub fn run_to_folder(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    frames_every: u64,
+    style: FrameStyle,
+    out_dir: &Path,
+    progress: impl FnMut(u64),
+) -> Result<(RunOutput, FrameReport)> {
+    let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
+    let mut frames = if frames_every > 0 {
+        match Frames::new(out_dir, extent, style, true) {
+            Ok(f) => Some(f),
+            Err(e) => {
+                eprintln!("{}: frames skipped: {e}", setup.scene.name);
+                None
+            }
+        }
+    } else {
+        None
+    };
+    let snap_dir = out_dir.join("snapshots");
+    if frames_every > 0 {
+        std::fs::create_dir_all(&snap_dir).map_err(|source| Error::Output {
+            path: snap_dir.clone(),
+            source,
+        })?;
+    }
+    let mut on_frame = |row: &Row, st: &State<f64>| -> Result<()> {
+        let snap = Snapshot::new(setup, st, row);
+        snap.save(&snap_dir.join(format!("{:06}.json", row.compressive_step)))?;
+        if let Some(f) = frames.as_mut() {
+            f.frame(&snap)?;
+        }
+        Ok(())
+    };
+    let mut output = run_observed(
+        setup,
+        engine,
+        compressive_steps,
+        progress,
+        frames_every,
+        &mut on_frame,
+    )?;
+    if let Some(last) = output.rows.last() {
+        let snap = Snapshot::new(setup, &engine.state_f64(), last);
+        output.summary.band = Some(crate::analysis::run_band::analyze(
+            setup,
+            &snap,
+            &output.rows,
+            &output.events,
+        ));
+    }
+    let mut rep = FrameReport {
+        frames: frames.as_ref().map_or(0, |f| f.count),
+        frames_every,
+        gif_seconds: 0.0,
+    };
+    let gif_start = std::time::Instant::now();
+    if let Some(f) = frames {
+        f.finish()?;
+    }
+    rep.gif_seconds = gif_start.elapsed().as_secs_f64();
+    report::write_outputs(out_dir, setup, &output)?;
+    let onset = output
+        .summary
+        .onset_eps_yy
+        .zip(output.summary.onset_sigma_yy);
+    plot::stress_strain_png(
+        &out_dir.join("stress_strain.png"),
+        &format!("{} — {}", setup.scene.name, output.summary.backend),
+        &output.rows,
+        onset,
+    )?;
+    Ok((output, rep))
+}

@@ -1,0 +1,104 @@
+//! Many scenes at once: one per core on the CPU (or several on one GPU), each into its own folder.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use rayon::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::pipeline::{self, Backend};
+use crate::render::FrameStyle;
+use crate::scene::Scene;
+use crate::setup::Setup;
+
+/// Scene files named directly or found (non-recursively, sorted) in named folders.
+pub fn scene_files(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    for a in args {
+        if a.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(a)
+                .map_err(|source| Error::Io {
+                    path: a.clone(),
+                    source,
+                })?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+                .collect();
+            found.sort();
+            files.extend(found);
+        } else {
+            files.push(a.clone());
+        }
+    }
+    Ok(files)
+}
+
+/// One scene's result in a sweep.
+pub struct Outcome {
+    pub name: String,
+    pub dir: PathBuf,
+    pub result: std::result::Result<crate::run::Summary, String>,
+}
+
+/// Runs every scene into `out/<name>/` with `jobs` scenes at a time (the longest first), each
+/// on one thread; `done(name, k, n)` is called as each finishes.
+pub fn run_all(
+    files: &[PathBuf],
+    out: &Path,
+    backend: &Backend,
+    jobs: usize,
+    done: &(dyn Fn(&str, usize, usize) + Sync),
+) -> Result<Vec<Outcome>> {
+    let mut setups = Vec::new();
+    for f in files {
+        setups.push(Setup::new(Scene::load(f)?, false)?);
+    }
+    let mut order: Vec<usize> = (0..setups.len()).collect();
+    let cost = |s: &Setup| s.lattice.len() as u64 * s.time_steps(s.scene.loading.compressive_steps);
+    order.sort_by_key(|&i| std::cmp::Reverse(cost(&setups[i])));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs.max(1))
+        .build()
+        .map_err(|e| Error::Gpu(format!("cannot start {jobs} sweep threads: {e}")))?;
+    let finished = AtomicUsize::new(0);
+    let n = setups.len();
+    let mut outcomes: Vec<(usize, Outcome)> = pool.install(|| {
+        order
+            .par_iter()
+            .with_max_len(1)
+            .map(|&i| {
+                let setup = &setups[i];
+                let dir = out.join(&setup.scene.name);
+                let result = pipeline::engine(setup, backend)
+                    .and_then(|mut engine| {
+                        pipeline::run_to_folder(
+                            setup,
+                            engine.as_mut(),
+                            setup.scene.loading.compressive_steps,
+                            setup.scene.output.frames_every,
+                            FrameStyle::default(),
+                            &dir,
+                            |_| {},
+                        )
+                    })
+                    .map(|(o, _)| o.summary)
+                    .map_err(|e| e.to_string());
+                done(
+                    &setup.scene.name,
+                    finished.fetch_add(1, Ordering::Relaxed) + 1,
+                    n,
+                );
+                (
+                    i,
+                    Outcome {
+                        name: setup.scene.name.clone(),
+                        dir,
+                        result,
+                    },
+                )
+            })
+            .collect()
+    });
+    outcomes.sort_by_key(|(i, _)| *i);
+    Ok(outcomes.into_iter().map(|(_, o)| o).collect())
+}
