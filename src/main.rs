@@ -10,7 +10,7 @@ use cbdem::bench;
 use cbdem::gpu::layout::GpuPath;
 use cbdem::gpu::GpuEngine;
 use cbdem::pipeline::{self, Precision};
-use cbdem::render::{ColorBy, FrameStyle, Frames};
+use cbdem::render::{plot, ColorBy, FrameStyle, Frames};
 use cbdem::run::RunOutput;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
@@ -125,6 +125,24 @@ enum Command {
     },
     /// List the GPU adapters with the limits that matter here.
     Info,
+    /// Write the readings report from a sweep of scenarios/readings (folders <reading>_k0.5 and <reading>_k2).
+    Readings {
+        /// The sweep's output folder.
+        dir: PathBuf,
+        /// Markdown file to write (final frames go to a `readings/` folder beside it).
+        #[arg(long)]
+        doc: PathBuf,
+        /// Wall time of the sweep to state in the report (s).
+        #[arg(long)]
+        sweep_seconds: Option<f64>,
+    },
+    /// Virtual lab tests on the scene's lattice: E, ν, tensile strength, UCS, yield stress.
+    Lab {
+        scene: PathBuf,
+        /// Output folder (default: out/<scene name>_lab).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run many scenes (one per core on the CPU) and write report.md and contact_sheet.png.
     Sweep {
         /// Scene files and folders of scene files.
@@ -391,6 +409,101 @@ fn real_main() -> Result<()> {
                 (!report_only).then_some(seconds),
             )?;
             println!("{}", report.display());
+            Ok(())
+        }
+        Command::Lab { scene, out } => {
+            let scene = Scene::load(&scene)?;
+            let dir = out.unwrap_or_else(|| Path::new("out").join(format!("{}_lab", scene.name)));
+            std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+            let t = std::time::Instant::now();
+            let r = cbdem::analysis::lab::run(&scene)?;
+            std::fs::write(dir.join("lab.json"), serde_json::to_string_pretty(&r)?)?;
+            let pct = |c: &cbdem::analysis::lab::Curve| -> Vec<(f64, f64)> {
+                c.eps_yy
+                    .iter()
+                    .zip(&c.sigma_yy)
+                    .map(|(e, s)| (e * 100.0, s * 1e-6))
+                    .collect()
+            };
+            let curves = [
+                (
+                    "lab_ucs.png",
+                    "uniaxial compression, cap off, sides free",
+                    &r.ucs_curve,
+                ),
+                (
+                    "lab_tension.png",
+                    "uniaxial tension, walls gripping the outer rows",
+                    &r.tension_curve,
+                ),
+                (
+                    "lab_yield.png",
+                    "compression, cap on, side walls fixed",
+                    &r.yield_curve,
+                ),
+            ];
+            for (file, title, c) in curves {
+                plot::curves_png(
+                    &dir.join(file),
+                    &format!("{} — {title}", scene.name),
+                    "|εyy| (%)",
+                    "|σyy| (MPa)",
+                    &[("σyy", pct(c))],
+                )?;
+            }
+            println!(
+                "virtual lab tests of {} ({:.1} s); results in {}",
+                scene.name,
+                t.elapsed().as_secs_f64(),
+                dir.display()
+            );
+            println!("| property | input | single hexagonal layer (analytical) | measured on the lattice |");
+            println!("|---|---|---|---|");
+            println!(
+                "| Young's modulus E (GPa) | {:.2} | {:.2} | {:.2} |",
+                r.input_young * 1e-9,
+                r.layer_young * 1e-9,
+                r.young * 1e-9
+            );
+            println!(
+                "| Poisson's ratio ν | {:.3} | {:.3} | {:.3} |",
+                r.input_nu, r.layer_nu, r.nu
+            );
+            println!(
+                "| tensile strength Tu (MPa) | {:.2} | — | {:.2} |",
+                r.input_tensile * 1e-6,
+                r.tensile * 1e-6
+            );
+            println!(
+                "| uniaxial compressive strength (MPa) | {:.1} | — | {:.1} |",
+                r.input_ucs * 1e-6,
+                r.ucs * 1e-6
+            );
+            println!(
+                "| yield stress, sides fixed (MPa) | — | — | {:.1} |",
+                r.yield_stress * 1e-6
+            );
+            Ok(())
+        }
+        Command::Readings {
+            dir,
+            doc,
+            sweep_seconds,
+        } => {
+            let mut readings: Vec<String> = std::fs::read_dir(&dir)
+                .with_context(|| format!("reading {}", dir.display()))?
+                .filter_map(|e| e.ok())
+                .filter_map(|e| {
+                    e.file_name()
+                        .to_str()
+                        .and_then(|n| n.strip_suffix("_k0.5"))
+                        .map(str::to_string)
+                })
+                .collect();
+            readings.sort_by_key(|r| (r != "default", r.clone()));
+            let path =
+                cbdem::analysis::readings_report::write(&dir, &readings, &doc, sweep_seconds)?;
+            println!("{}", path.display());
             Ok(())
         }
         Command::Info => {

@@ -120,6 +120,8 @@ pub struct WallsFile {
     pub step_x: Option<f64>,
     /// Which walls move: any of "left", "right", "bottom", "top".
     pub moving: Option<Vec<String>>,
+    /// Whether the left and right walls exist (false: sides free, as in unconfined lab tests).
+    pub sides: Option<bool>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -222,6 +224,7 @@ pub struct Walls {
     pub step_y: f64,
     pub step_x: f64,
     pub moving: Vec<String>,
+    pub sides: bool,
 }
 
 #[derive(Debug, Clone, Copy, Serialize)]
@@ -497,6 +500,7 @@ impl Scene {
             step_y: non_negative(w.step_y, 2.04e-9, "walls.step_y")?,
             step_x: non_negative(w.step_x, 6.13e-10, "walls.step_x")?,
             moving,
+            sides: w.sides.unwrap_or(true),
         };
 
         let l = &f.loading;
@@ -552,6 +556,11 @@ impl Scene {
 
     /// Whether wall `w` (in [`WALL_NAMES`] order) moves.
     pub fn wall_moves(&self, w: usize) -> bool {
-        self.walls.moving.iter().any(|m| m == WALL_NAMES[w])
+        self.wall_exists(w) && self.walls.moving.iter().any(|m| m == WALL_NAMES[w])
+    }
+
+    /// Whether wall `w` is there at all.
+    pub fn wall_exists(&self, w: usize) -> bool {
+        w >= 2 || self.walls.sides
     }
 }

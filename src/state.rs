@@ -209,7 +209,12 @@ impl<T: Real> Model<T> {
                 })
             })
             .collect();
-        let gaps = lattice.wall_gaps();
+        // A missing wall is one no element can reach.
+        let gaps: Vec<[f64; 4]> = lattice
+            .wall_gaps()
+            .into_iter()
+            .map(|g| std::array::from_fn(|w| if scene.wall_exists(w) { g[w] } else { 1.0 }))
+            .collect();
         let boundary = derived.kw == 0.0;
         let elem_fixed = gaps
             .iter()

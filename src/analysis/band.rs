@@ -1,7 +1,7 @@
 //! Band segments of a set of compacted element centres, and each segment's failure angle γ to σ1.
 //!
 //! Lines are found greedily, deterministically: every pair of points 2–12 d apart proposes a
-//! line; the one with most points within 0.3 d of it wins (ties: smallest squared
+//! line; the one with most points within 0.6 d of it wins (ties: smallest squared
 //! residual, then first pair). Its points are split into runs at gaps over 1.6 d; the longest
 //! run is refitted by principal axes, widened to the band's whole thickness (contiguous
 //! perpendicular offsets), refitted again, reported and removed. This repeats while a run of
@@ -80,7 +80,7 @@ fn runs(mut items: Vec<(f64, usize)>, gap: f64) -> Vec<Vec<usize>> {
 
 /// Finds the band segments of `points` (mm) for elements of diameter `d` (mm).
 pub fn segments(points: &[[f64; 2]], d: f64) -> Band {
-    let w = 0.3 * d;
+    let w = 0.6 * d;
     let mut alive: Vec<usize> = (0..points.len()).collect();
     let mut segs = Vec::new();
     loop {
@@ -129,77 +129,16 @@ pub fn segments(points: &[[f64; 2]], d: f64) -> Band {
         if run.len() < MIN_RUN {
             break;
         }
-        let run_pts: Vec<[f64; 2]> = run.iter().map(|&k| points[k]).collect();
-        let (c, u) = principal(&run_pts);
-        let nrm = [-u[1], u[0]];
-        let ts: Vec<f64> = run_pts.iter().map(|p| dot(sub(*p, c), u)).collect();
-        let (tmin, tmax) = ts
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
-                (a.min(t), b.max(t))
-            });
-        // Widen to the whole thickness: offsets contiguous (steps ≤ 1.2 d) from the axis.
-        let mut beside: Vec<(f64, usize)> = alive
-            .iter()
-            .filter(|&&k| {
-                let t = dot(sub(points[k], c), u);
-                t >= tmin - 0.5 * d && t <= tmax + 0.5 * d
-            })
-            .map(|&k| (dot(sub(points[k], c), nrm), k))
-            .collect();
-        beside.sort_by(|a, b| a.0.total_cmp(&b.0));
-        // Layers: groups of points at one offset (a lattice row parallel to the axis). Outward
-        // from the axis, a layer joins the band while it is adjacent (≤ 1.2 d) and runs along at
-        // least 60 % of the axis run; so parallel rows of a thick band join, a crossing band does not.
-        let mut layers: Vec<(f64, usize)> = Vec::new(); // (mean offset, count)
-        let mut layer_of = Vec::with_capacity(beside.len());
-        let mut last = f64::NEG_INFINITY;
-        for &(o, _) in &beside {
-            if o - last > 0.4 * d || layers.is_empty() {
-                layers.push((0.0, 0));
-            }
-            let l = layers.last_mut().unwrap();
-            l.0 += o;
-            l.1 += 1;
-            layer_of.push(layers.len() - 1);
-            last = o;
+        // Refine: grow the band's body about the axis, refit its principal axis, repeat. A chord
+        // that first cut across a thick band thus turns to the band's own direction.
+        let mut body: Vec<usize> = run.clone();
+        let (mut c2, mut u2) = principal(&run.iter().map(|&k| points[k]).collect::<Vec<_>>());
+        for _ in 0..4 {
+            body = grow(points, &alive, &body, c2, u2, run.len(), d);
+            let pts: Vec<[f64; 2]> = body.iter().map(|&k| points[k]).collect();
+            (c2, u2) = principal(&pts);
         }
-        for l in &mut layers {
-            l.0 /= l.1 as f64;
-        }
-        let core = layers
-            .iter()
-            .enumerate()
-            .min_by(|a, b| a.1 .0.abs().total_cmp(&b.1 .0.abs()))
-            .map(|(k, _)| k)
-            .unwrap_or(0);
-        let wide_enough = |k: usize| layers[k].1 as f64 >= 0.6 * run.len() as f64;
-        let (mut first, mut past) = (core, core + 1);
-        while past < layers.len()
-            && layers[past].0 - layers[past - 1].0 <= 1.2 * d
-            && wide_enough(past)
-        {
-            past += 1;
-        }
-        while first > 0
-            && layers[first].0 - layers[first - 1].0 <= 1.2 * d
-            && wide_enough(first - 1)
-        {
-            first -= 1;
-        }
-        let (lo, hi) = (layers[first].0 - 0.3 * d, layers[past - 1].0 + 0.3 * d);
-        let _ = &layer_of;
-        let body: Vec<usize> = beside
-            .iter()
-            .filter(|x| x.0 >= lo && x.0 <= hi)
-            .map(|x| x.1)
-            .collect();
         let body_pts: Vec<[f64; 2]> = body.iter().map(|&k| points[k]).collect();
-        let (c2, mut u2) = principal(&body_pts);
-        // A short, thick body can have its principal axis across: keep the run's axis then.
-        if body_pts.len() > run_pts.len() && dot(u2, u).abs() < 0.9 {
-            u2 = u;
-        }
         if u2[0] < 0.0 || (u2[0] == 0.0 && u2[1] < 0.0) {
             u2 = [-u2[0], -u2[1]];
         }
@@ -216,7 +155,8 @@ pub fn segments(points: &[[f64; 2]], d: f64) -> Band {
             gamma_deg: u2[1].abs().clamp(0.0, 1.0).acos().to_degrees(),
             slope_deg: if slope <= -90.0 { slope + 180.0 } else { slope },
             length_mm: b - a,
-            thickness: body.len() as f64 / run.len() as f64,
+            // Elements per diameter of length: a single row of touching elements has 1.
+            thickness: body.len() as f64 / ((b - a) / d + 1.0),
             elements: body.len(),
         });
         alive.retain(|k| !body.contains(k));
@@ -245,6 +185,55 @@ pub fn segments(points: &[[f64; 2]], d: f64) -> Band {
         mean_thickness,
         elements,
     }
+}
+
+/// The band about an axis through `c` along `u`: the points of `alive` within the extent of
+/// `core` along the axis whose perpendicular offset lies in a slab grown outward from ±w in
+/// steps of 0.9 d while each step adds at least a quarter of `run_len` points (so a crossing band,
+/// which adds a few points per step, stays out).
+fn grow(
+    points: &[[f64; 2]],
+    alive: &[usize],
+    core: &[usize],
+    c: [f64; 2],
+    u: [f64; 2],
+    run_len: usize,
+    d: f64,
+) -> Vec<usize> {
+    let nrm = [-u[1], u[0]];
+    let ts: Vec<f64> = core.iter().map(|&k| dot(sub(points[k], c), u)).collect();
+    let (tmin, tmax) = ts
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+            (a.min(t), b.max(t))
+        });
+    let beside: Vec<(f64, usize)> = alive
+        .iter()
+        .filter(|&&k| {
+            let t = dot(sub(points[k], c), u);
+            t >= tmin - 0.5 * d && t <= tmax + 0.5 * d
+        })
+        .map(|&k| (dot(sub(points[k], c), nrm), k))
+        .collect();
+    // One lattice row (0.87 d) fits in each step.
+    let step = 0.9 * d;
+    let need = (run_len as f64 * 0.25).max(2.0);
+    let count = |a: f64, b: f64| beside.iter().filter(|x| x.0 > a && x.0 <= b).count() as f64;
+    let (mut lo, mut hi) = (-0.6 * d, 0.6 * d);
+    while count(hi, hi + step) >= need {
+        hi += step;
+    }
+    while count(lo - step, lo) >= need {
+        lo -= step;
+    }
+    // Half a row beyond the last step, so a slightly tilted first axis still takes whole rows
+    // and the next fit straightens it.
+    let margin = 0.45 * d;
+    beside
+        .iter()
+        .filter(|x| x.0 >= lo - margin && x.0 <= hi + margin)
+        .map(|x| x.1)
+        .collect()
 }
 
 /// Intersection of two segments' lines if it lies within `reach` of an end of each.

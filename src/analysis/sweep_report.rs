@@ -264,17 +264,20 @@ fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
     Ok((info.width, info.height, rgb))
 }
 
+/// A decoded frame: scene name, width, height, RGB rows.
+type Tile = (String, u32, u32, Vec<u8>);
+
 /// Final frames at half size, two per row, each under its scene name.
 fn contact_sheet(path: &Path, tiles: &[(String, PathBuf)]) -> Result<()> {
     crate::render::fonts();
-    let images: Vec<(String, u32, u32, Vec<u8>)> = tiles
+    let images: Vec<Tile> = tiles
         .iter()
         .map(|(n, p)| decode(p).map(|(w, h, rgb)| (n.clone(), w, h, rgb)))
         .collect::<Result<_>>()?;
     let cols = 2usize;
     let tile_w = images.iter().map(|i| i.1 / 2).max().unwrap_or(800);
     let label = 34u32;
-    let rows: Vec<&[(String, u32, u32, Vec<u8>)]> = images.chunks(cols).collect();
+    let rows: Vec<&[Tile]> = images.chunks(cols).collect();
     let row_h: Vec<u32> = rows
         .iter()
         .map(|r| r.iter().map(|i| i.2 / 2).max().unwrap_or(0) + label)

@@ -1,0 +1,192 @@
+//! Virtual laboratory tests on a scene's lattice and parameters (MODEL §7): the model's own E, ν,
+//! tensile strength, uniaxial compressive strength and yield stress.
+
+use serde::Serialize;
+
+use crate::engine::{CpuEngine, Engine, EventKind};
+use crate::error::Result;
+use crate::material::hexagonal_layer_elastic;
+use crate::readings::WallStiffness;
+use crate::scene::Scene;
+use crate::setup::Setup;
+
+/// One loading curve: |εyy| from the walls, |σyy| (Pa), and the lattice's own strains from
+/// element displacements (so the wall contacts' compliance is not counted): εyy between the
+/// top and bottom rows (shortening positive), εxx between the outermost elements (extension positive).
+#[derive(Debug, Clone, Serialize, Default)]
+pub struct Curve {
+    pub eps_yy: Vec<f64>,
+    pub sigma_yy: Vec<f64>,
+    pub lattice_eps_yy: Vec<f64>,
+    pub eps_xx: Vec<f64>,
+    /// Index of the first point after the first bond break (the end of the elastic part).
+    pub first_break: Option<usize>,
+    /// σyy at the first compaction (yield test only).
+    pub first_compaction_sigma: Option<f64>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct LabResult {
+    pub scene: String,
+    /// Input rock properties.
+    pub input_young: f64,
+    pub input_nu: f64,
+    pub input_tensile: f64,
+    pub input_ucs: f64,
+    /// Plane-stress moduli of a single hexagonal layer of the scene's Kn, Ks (MODEL §9).
+    pub layer_young: f64,
+    pub layer_nu: f64,
+    /// Measured on the lattice.
+    pub young: f64,
+    pub nu: f64,
+    pub tensile: f64,
+    pub ucs: f64,
+    pub yield_stress: f64,
+    pub ucs_curve: Curve,
+    pub tension_curve: Curve,
+    pub yield_curve: Curve,
+}
+
+/// Compressive steps per loading step relative to the reference wall speed: the lab tests
+/// run 5× faster per compressive step than the paper's protocol (still quasi-static: the
+/// kinetic energy stays below 1e-6 of the elastic energy at the elastic fit).
+const SPEEDUP: f64 = 5.0;
+
+fn lab_scene(base: &Scene, tension: bool, cap: bool, sides: bool) -> Scene {
+    let mut s = base.clone();
+    s.seeds.elements.clear();
+    s.cap.enabled = cap;
+    s.walls.sides = sides;
+    s.walls.moving = vec!["bottom".into(), "top".into()];
+    let step = 2.04e-9 * SPEEDUP;
+    s.walls.step_y = if tension { -step } else { step };
+    s.walls.step_x = 0.0;
+    if tension {
+        // Walls grip the outermost rows: the boundary-layer reading drives them outward.
+        s.readings.wall_stiffness = WallStiffness::BoundaryLayer;
+    }
+    s
+}
+
+/// Loads until |σyy| has fallen below half its peak after the peak, or 200 compressive steps
+/// after the first compaction when `until_compaction`, or `max_steps`.
+fn load(scene: Scene, max_steps: u64, until_compaction: bool) -> Result<Curve> {
+    let setup = Setup::new(scene, false)?;
+    let mut engine = CpuEngine::<f64>::new(&setup, 0);
+    engine.set_horizon(max_steps);
+    let lat = &setup.lattice;
+    // Lateral strain from the outermost element of every row on each side; vertical strain
+    // from the bottom and top rows.
+    let (mut left, mut right) = (Vec::new(), Vec::new());
+    for row in 0..lat.rows {
+        left.push(lat.index(row, 0));
+        right.push(lat.index(row, lat.row_len(row) - 1));
+    }
+    let bottom: Vec<usize> = (0..lat.row_len(0)).map(|c| lat.index(0, c)).collect();
+    let top_row = lat.rows - 1;
+    let top: Vec<usize> = (0..lat.row_len(top_row))
+        .map(|c| lat.index(top_row, c))
+        .collect();
+    let span_y = lat.pos[top[0]][1] - lat.pos[bottom[0]][1];
+    let span_x = lat.width - lat.d;
+    let mut c = Curve::default();
+    let mut events = Vec::new();
+    let mut peak = 0.0f64;
+    let mut compacted_for = 0;
+    for cs in 1..=max_steps {
+        engine.compressive_step(&setup, cs, &mut events)?;
+        let row = engine.measure(&setup, cs);
+        let st = &engine.state;
+        let mean = |ids: &[usize], k: usize| {
+            ids.iter().map(|&i| st.kin[i].u[k]).sum::<f64>() / ids.len() as f64
+        };
+        let s = row.sigma_yy.abs();
+        c.eps_yy.push(row.eps_yy.abs());
+        c.sigma_yy.push(s);
+        c.lattice_eps_yy
+            .push(((mean(&bottom, 1) - mean(&top, 1)) / span_y).abs());
+        c.eps_xx.push((mean(&right, 0) - mean(&left, 0)) / span_x);
+        if c.first_break.is_none() && events.iter().any(|e| e.kind != EventKind::Compaction) {
+            c.first_break = Some(c.sigma_yy.len() - 1);
+        }
+        if c.first_compaction_sigma.is_none()
+            && events.iter().any(|e| e.kind == EventKind::Compaction)
+        {
+            c.first_compaction_sigma = Some(s);
+        }
+        peak = peak.max(s);
+        if peak > 0.0 && s < 0.5 * peak {
+            break;
+        }
+        if until_compaction && c.first_compaction_sigma.is_some() {
+            compacted_for += 1;
+            if compacted_for > 200 {
+                break;
+            }
+        }
+    }
+    Ok(c)
+}
+
+/// Least-squares slope of y on x over the points where y lies in [lo, hi] (absolute bounds).
+fn slope(x: &[f64], y: &[f64], lo: f64, hi: f64) -> f64 {
+    let pts: Vec<(f64, f64)> = x
+        .iter()
+        .zip(y)
+        .filter(|(_, &v)| v >= lo && v <= hi)
+        .map(|(&a, &b)| (a, b))
+        .collect();
+    let n = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+    let (mx, my) = (sx / n, sy / n);
+    let (num, den) = pts.iter().fold((0.0, 0.0), |(a, b), p| {
+        (a + (p.0 - mx) * (p.1 - my), b + (p.0 - mx).powi(2))
+    });
+    num / den
+}
+
+/// Runs the three tests on the scene's lattice (seeds removed).
+pub fn run(base: &Scene) -> Result<LabResult> {
+    let setup = Setup::new(base.clone(), false)?;
+    let ucs_curve = load(lab_scene(base, false, false, false), 20_000, false)?;
+    let tension_curve = load(lab_scene(base, true, false, false), 20_000, false)?;
+    let yield_curve = load(lab_scene(base, false, true, true), 20_000, true)?;
+    // Elastic part: up to the first bond break (or the peak), between 10 % and 90 % of that stress.
+    let end = ucs_curve.first_break.unwrap_or(ucs_curve.sigma_yy.len());
+    let top = ucs_curve.sigma_yy[..end]
+        .iter()
+        .cloned()
+        .fold(0.0, f64::max);
+    let window: Vec<usize> = (0..end)
+        .filter(|&k| ucs_curve.sigma_yy[k] >= 0.1 * top && ucs_curve.sigma_yy[k] <= 0.9 * top)
+        .collect();
+    let pick = |v: &[f64]| -> Vec<f64> { window.iter().map(|&k| v[k]).collect() };
+    let (ey, sy, ex) = (
+        pick(&ucs_curve.lattice_eps_yy),
+        pick(&ucs_curve.sigma_yy),
+        pick(&ucs_curve.eps_xx),
+    );
+    let young = slope(&ey, &sy, f64::NEG_INFINITY, f64::INFINITY);
+    // ν = dεxx/dεyy (εyy shortening and εxx extension both positive).
+    let nu = slope(&ey, &ex, f64::NEG_INFINITY, f64::INFINITY);
+    let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
+    let (layer_young, layer_nu) =
+        hexagonal_layer_elastic(setup.derived.kn, setup.derived.ks, base.material.d);
+    Ok(LabResult {
+        scene: base.name.clone(),
+        input_young: base.material.young,
+        input_nu: base.material.nu,
+        input_tensile: base.material.tensile,
+        input_ucs: base.material.compressive,
+        layer_young,
+        layer_nu,
+        young,
+        nu,
+        tensile: max(&tension_curve.sigma_yy),
+        ucs: max(&ucs_curve.sigma_yy),
+        yield_stress: yield_curve.first_compaction_sigma.unwrap_or(f64::NAN),
+        ucs_curve,
+        tension_curve,
+        yield_curve,
+    })
+}
