@@ -22,7 +22,7 @@ pub enum Error {
         allowed: String,
     },
     #[error(
-        "loading.dt = {dt:e} s is above the stability limit {dt_crit:e} s of the stiffest contact \
+        "loading.dt = {dt:.4e} s is above the stability limit {dt_crit:.4e} s of the stiffest contact \
          (velocity Verlet needs dt ≤ 2/ω_max; ω_max bounded from {stiffest}); \
          lower dt or pass --allow-unstable to run it anyway under watch"
     )]

@@ -87,6 +87,7 @@ pub fn run_observed(
     let mut stopped = None;
     let mut frame_seconds = 0.0;
     engine.set_horizon(compressive_steps);
+    let mut work = 0.0;
     for cs in 1..=compressive_steps {
         engine.compressive_step(setup, cs, &mut events)?;
         if let Err(e) = engine.guard(setup, cs) {
@@ -94,6 +95,11 @@ pub fn run_observed(
             break;
         }
         let row = engine.measure(setup, cs);
+        work += wall_work(setup, &row);
+        if let Some(why) = energy_runaway(setup, engine, &row, work, cs) {
+            stopped = Some(why);
+            break;
+        }
         rows.push(row);
         if frame_every > 0 && (cs % frame_every == 0 || cs == compressive_steps) {
             let t = Instant::now();
@@ -161,4 +167,59 @@ pub fn run_observed(
         summary,
         stopped,
     })
+}
+
+/// Work done by the walls in one compressive step (J): wall forces times wall moves.
+fn wall_work(setup: &Setup, row: &Row) -> f64 {
+    let w = &setup.scene.walls;
+    let d = setup.lattice.d;
+    let disp = setup.wall_disp(row.compressive_step);
+    let width = setup.lattice.width - disp[0] - disp[1];
+    let height = setup.lattice.height - disp[2] - disp[3];
+    let moves = |k: usize| if setup.scene.wall_moves(k) { 1.0 } else { 0.0 };
+    row.sigma_yy * width * d * (moves(2) + moves(3)) * w.step_y
+        + row.sigma_xx * height * d * (moves(0) + moves(1)) * w.step_x
+}
+
+/// The energy guard: no correct run holds more kinetic energy than ten times what was put in —
+/// the walls' work, the energy of every element moving at the wall speed, and for each
+/// compaction at most the energy of its six bonds stretched by the radius lost (a shrink can
+/// put intact bonds into tension). Names the fastest element.
+fn energy_runaway(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    row: &Row,
+    work: f64,
+    cs: u64,
+) -> Option<String> {
+    let l = &setup.scene.loading;
+    let v_wall =
+        setup.scene.walls.step_y.max(setup.scene.walls.step_x) / (l.substeps as f64 * l.dt);
+    let floor = 0.5 * setup.derived.mass * setup.lattice.len() as f64 * v_wall * v_wall;
+    let per_compaction = 3.0 * setup.derived.kn * setup.derived.shrink * setup.derived.shrink;
+    let limit = 10.0 * (work.abs() + floor + row.compactions as f64 * per_compaction);
+    if row.kinetic.is_finite() && row.kinetic <= limit {
+        return None;
+    }
+    let st = engine.state_f64();
+    let (element, speed) = st
+        .kin
+        .iter()
+        .enumerate()
+        .map(|(i, k)| (i, (k.v[0] * k.v[0] + k.v[1] * k.v[1]).sqrt()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((0, f64::NAN));
+    Some(
+        crate::error::Error::Diverged {
+            step: setup.time_steps(cs),
+            compressive_step: cs,
+            element,
+            quantity: "speed".into(),
+            value: format!(
+                "{speed:.3e} m/s, with a kinetic energy of {:.3e} J, more than 10× the {:.3e} J the walls have put in: run-away",
+                row.kinetic, work
+            ),
+        }
+        .to_string(),
+    )
 }

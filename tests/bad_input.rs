@@ -153,7 +153,7 @@ fn a_dt_above_the_stability_limit_is_refused_with_both_numbers() {
         other => panic!("expected Unstable, got {other}"),
     }
     assert_names(&e, "loading.dt", "stability limit");
-    assert!(e.to_string().contains(&format!("{crit:e}")), "{e}");
+    assert!(e.to_string().contains(&format!("{crit:.4e}")), "{e}");
     // Just below the limit is accepted; --allow-unstable accepts it too.
     assert!(Setup::new(
         Scene::parse(&with("loading", "dt", &format!("{:e}", crit * 0.99)), "x").unwrap(),
