@@ -79,6 +79,26 @@ impl Derived {
         };
         let d = m.d;
         let mass = m.rho * std::f64::consts::SQRT_2 * d * d * d / 2.0;
+        for (name, v) in [
+            ("Kn", kn),
+            ("Ks", ks),
+            ("Fb", fb),
+            ("Fs0", fs0),
+            ("mu_p", mu_p),
+            ("Ff", ff),
+            ("Kw", kw),
+            ("m", mass),
+        ] {
+            if !v.is_finite() || v < 0.0 || (v == 0.0 && !matches!(name, "Ks" | "Kw" | "mu_p")) {
+                return Err(Error::Invalid {
+                    field: "material".into(),
+                    value: format!("{name} = {v:e}"),
+                    allowed:
+                        "the rock properties must give finite, positive interelement parameters"
+                            .into(),
+                });
+            }
+        }
         let (omega_max, stiffest) = omega_bound(lattice, kn.max(ks), kw, mass);
         let dt_crit = 2.0 / omega_max;
         let dt = scene.loading.dt;

@@ -93,6 +93,9 @@ fn zero_and_negative_sizes_are_refused() {
         ("loading", "eta", "-0.1", "loading.eta", "≥ 0"),
         ("walls", "step_y", "-1e-9", "walls.step_y", "≥ 0"),
         ("seeds", "factor", "0.0", "seeds.factor", "> 0"),
+        // Found by tests/fuzz_scene.rs: d = 4e194 m made the mass infinite and the critical step infinite.
+        ("material", "d", "4e194", "material.d", "≤ 1e0"),
+        ("material", "E", "1e300", "material.E", "≤ 1e13"),
     ] {
         let e = error_of(&with(section, key, value));
         assert!(matches!(e, Error::Invalid { .. }), "{field}: {e}");
