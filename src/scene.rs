@@ -258,24 +258,43 @@ fn check(ok: bool, field: &str, value: impl std::fmt::Display, allowed: &str) ->
     }
 }
 
+/// Upper bound of each physical field: far beyond any rock or any sensible model, but small
+/// enough that the derived quantities (d³, Kn·d², …) stay finite in float64.
+fn limit_of(field: &str) -> f64 {
+    match field {
+        "material.E" | "material.Tu" | "material.Cu" => 1e13,
+        "material.rho" => 1e6,
+        "material.d" => 1.0,
+        "material.mu_i" | "interelement.mu_p" => 100.0,
+        "interelement.Kn" | "interelement.Ks" | "walls.Kw" => 1e15,
+        "interelement.Fb" | "interelement.Fs0" | "interelement.Ff" => 1e12,
+        "walls.step_y" | "walls.step_x" => 1e-3,
+        "loading.dt" => 1.0,
+        "loading.gravity" => 1e4,
+        _ => 1e6,
+    }
+}
+
 fn positive(v: Option<f64>, default: f64, field: &str) -> Result<f64> {
     let x = v.unwrap_or(default);
+    let max = limit_of(field);
     check(
-        x.is_finite() && x > 0.0,
+        x.is_finite() && x > 0.0 && x <= max,
         field,
         x,
-        "must be a finite number > 0",
+        &format!("must be a finite number > 0 and ≤ {max:e}"),
     )?;
     Ok(x)
 }
 
 fn non_negative(v: Option<f64>, default: f64, field: &str) -> Result<f64> {
     let x = v.unwrap_or(default);
+    let max = limit_of(field);
     check(
-        x.is_finite() && x >= 0.0,
+        x.is_finite() && x >= 0.0 && x <= max,
         field,
         x,
-        "must be a finite number ≥ 0",
+        &format!("must be a finite number ≥ 0 and ≤ {max:e}"),
     )?;
     Ok(x)
 }
