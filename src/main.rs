@@ -125,6 +125,18 @@ enum Command {
     },
     /// List the GPU adapters with the limits that matter here.
     Info,
+    /// Error against run time across dt, substeps, backends and precisions, against the finest CPU f64 run.
+    Convergence {
+        scene: PathBuf,
+        /// Compressive steps of each run (default: the scene's).
+        #[arg(long)]
+        steps: Option<u64>,
+        #[arg(long)]
+        out: PathBuf,
+        /// Leave the GPU runs out.
+        #[arg(long)]
+        no_gpu: bool,
+    },
     /// Write the readings report from a sweep of scenarios/readings (folders <reading>_k0.5 and <reading>_k2).
     Readings {
         /// The sweep's output folder.
@@ -504,6 +516,60 @@ fn real_main() -> Result<()> {
             let path =
                 cbdem::analysis::readings_report::write(&dir, &readings, &doc, sweep_seconds)?;
             println!("{}", path.display());
+            Ok(())
+        }
+        Command::Convergence {
+            scene,
+            steps,
+            out,
+            no_gpu,
+        } => {
+            use cbdem::analysis::convergence as conv;
+            let scene = Scene::load(&scene)?;
+            let steps = steps.unwrap_or(scene.loading.compressive_steps);
+            std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+            let runs = conv::study(&scene, steps, !no_gpu, &mut |r| {
+                println!(
+                    "{:<34} dt {:.2e} s ×{:>3}: {:7.1} s, σyy L2 elastic {:.2e}, whole {:.2e}, RMS u {:.2e}, first regular compaction {}, overlap {:.3}, asymmetry {:.1e}",
+                    r.label,
+                    r.dt,
+                    r.substeps,
+                    r.wall_s,
+                    r.sigma_l2_elastic,
+                    r.sigma_l2,
+                    r.rms_u,
+                    r.first_regular.map_or("—".into(), |c| c.to_string()),
+                    r.overlap,
+                    r.asymmetry
+                );
+            })?;
+            std::fs::write(out.join("convergence.csv"), conv::csv(&runs))?;
+            let mut md = format!(
+                "# Error against run time: {} ({} compressive steps)
+
+Reference: CPU f64 with dt/4 and 4× the substeps (the same time per compressive step).
+
+",
+                scene.name, steps
+            );
+            md += &conv::table(&runs);
+            for s in ["CPU f64, dt series", "CPU f32, dt series"] {
+                if let Some(p) = conv::order(&runs, s) {
+                    md += &format!(
+                        "
+Observed order in dt ({s}, elastic σyy error against the reference): {p:.2}
+"
+                    );
+                    println!("observed order in dt ({s}): {p:.2}");
+                }
+            }
+            std::fs::write(out.join("convergence.md"), &md)?;
+            conv::plot(
+                &out.join("error_vs_time.png"),
+                &format!("{}: error against run time", scene.name),
+                &runs,
+            )?;
+            println!("{}", out.join("convergence.md").display());
             Ok(())
         }
         Command::Info => {

@@ -13,6 +13,9 @@ pub struct BandReport {
     pub band: Band,
     /// Compacted elements considered (connected to the seeds, none at a wall).
     pub band_elements: usize,
+    /// Share of those compacted twice or more: high in compact bands that thicken in place,
+    /// low in bands that spread as networks of single compactions.
+    pub twice_share: f64,
     /// σyy (Pa) and εyy at the first compaction of a regular interior element.
     pub onset_sigma_yy: Option<f64>,
     pub onset_eps_yy: Option<f64>,
@@ -90,9 +93,14 @@ pub fn analyze(setup: &Setup, snap: &Snapshot, rows: &[Row], events: &[Event]) -
         }
         None => (None, None),
     };
+    let twice = members
+        .iter()
+        .filter(|&&i| snap.compactions[i] >= 2)
+        .count();
     BandReport {
         band,
         band_elements: members.len(),
+        twice_share: twice as f64 / members.len().max(1) as f64,
         onset_sigma_yy: onset.map(|e| e.sigma_yy),
         onset_eps_yy,
         propagation_sigma_xx,

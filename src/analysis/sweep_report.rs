@@ -189,9 +189,10 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
         let _ = writeln!(md, "Sweep wall time: {s:.0} s ({} scenes).\n", names.len());
     }
     md += "γ: angle of each band segment to σ1 (90° = perpendicular to σ1), longest first, with its length. \
-           Onset: σyy at the first compaction of a regular interior element; σxx: confinement just before it.\n\n";
-    md += "| scene | k | Ff/Fs0 | Fb factor | γ of each segment | thickness | onset σyy (MPa) | σxx at propagation (MPa) | compactions | breaks | wall time (s) | element-steps/s |\n";
-    md += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+           Band elements: compacted elements connected to the seeds, none at a wall; in brackets the share \
+           compacted twice. Onset: σyy at the first compaction of a regular interior element; σxx: confinement just before it.\n\n";
+    md += "| scene | k | Ff/Fs0 | Fb factor | γ of each segment | thickness | band elements (share compacted twice) | onset σyy (MPa) | σxx at propagation (MPa) | compactions | breaks | wall time (s) | element-steps/s |\n";
+    md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     let mut tiles = Vec::new();
     for name in names {
         let dir = out.join(name);
@@ -201,7 +202,7 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                 let num = |k: &str| s.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {} | {} | {} | {:.1} | {} | {} | {} | {} | {:.0} | {:.2e} |",
+                    "| {} | {} | {} | {} | {} | {:.1} | {} ({:.2}) | {} | {} | {} | {} | {:.0} | {:.2e} |",
                     f.name,
                     k_label(&f.setup),
                     f.setup.scene.interelement.ff.map_or(
@@ -211,6 +212,8 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                     f.setup.scene.interelement.fb_factor,
                     gamma_label(&f.band),
                     f.band.band.mean_thickness,
+                    f.band.band_elements,
+                    f.band.twice_share,
                     mpa(f.band.onset_sigma_yy),
                     mpa(f.band.propagation_sigma_xx),
                     num("compactions"),
