@@ -410,7 +410,15 @@ fn real_main() -> Result<()> {
                     }
                 }
             }
-            let seconds = start.elapsed().as_secs_f64();
+            // The sweep's own wall time, kept beside its folders for a later --report-only.
+            let time_file = out.join("sweep_seconds.txt");
+            let seconds = if report_only {
+                std::fs::read_to_string(&time_file).ok().and_then(|t| t.trim().parse::<f64>().ok())
+            } else {
+                let s = start.elapsed().as_secs_f64();
+                std::fs::write(&time_file, format!("{s:.1}\n"))?;
+                Some(s)
+            };
             let names: Vec<String> = files
                 .iter()
                 .map(|f| Scene::load(f).map(|s| s.name))
@@ -418,7 +426,7 @@ fn real_main() -> Result<()> {
             let report = cbdem::analysis::sweep_report::write(
                 &out,
                 &names,
-                (!report_only).then_some(seconds),
+                seconds,
             )?;
             println!("{}", report.display());
             Ok(())

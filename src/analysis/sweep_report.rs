@@ -322,5 +322,5 @@ fn contact_sheet(path: &Path, tiles: &[(String, PathBuf)]) -> Result<()> {
             source: std::io::Error::other(e.to_string()),
         })?;
     }
-    crate::render::frame::write_png(path, w, h, &sheet, png::Compression::Fast)
+    crate::render::frame::write_png(path, w, h, &sheet, png::Compression::Best)
 }

@@ -44,9 +44,12 @@ pub const ONCE: [u8; 3] = [245, 150, 40];
 pub const TWICE: [u8; 3] = [180, 20, 30];
 pub const SEED: [u8; 3] = [40, 90, 215];
 
-const TOP: u32 = 70;
-const BOTTOM: u32 = 100;
-const MARGIN: u32 = 40;
+/// Title band, legend band and side margin at the reference width of 1600 px; every size in
+/// the overlay scales with the frame's width over this.
+const TOP: f64 = 70.0;
+const BOTTOM: f64 = 100.0;
+const MARGIN: f64 = 40.0;
+const REFERENCE_WIDTH: f64 = 1600.0;
 
 /// Pixel mapping of the model: x to the right, y up, 0 at the initial bottom-left corner.
 #[derive(Debug, Clone, Copy)]
@@ -54,24 +57,36 @@ pub struct Layout {
     pub width: u32,
     pub height: u32,
     pub px_per_mm: f64,
+    /// Overlay scale: width / 1600.
+    pub scale: f64,
 }
 
 impl Layout {
     pub fn new(width: u32, extent_mm: [f64; 2]) -> Layout {
-        let px_per_mm = (width - 2 * MARGIN) as f64 / extent_mm[0];
-        let model = (extent_mm[1] * px_per_mm).ceil() as u32;
+        let scale = width as f64 / REFERENCE_WIDTH;
+        let px_per_mm = (width as f64 - 2.0 * MARGIN * scale) / extent_mm[0];
+        let model = extent_mm[1] * px_per_mm;
         Layout {
             width,
-            height: TOP + model + BOTTOM,
+            height: ((TOP + BOTTOM) * scale + model).ceil() as u32,
             px_per_mm,
+            scale,
         }
+    }
+
+    fn margin(&self) -> f64 {
+        MARGIN * self.scale
+    }
+
+    fn bottom(&self) -> f64 {
+        BOTTOM * self.scale
     }
 
     /// Pixel position of a point given in mm.
     pub fn px(&self, x_mm: f64, y_mm: f64) -> (f64, f64) {
         (
-            MARGIN as f64 + x_mm * self.px_per_mm,
-            (self.height - BOTTOM) as f64 - y_mm * self.px_per_mm,
+            self.margin() + x_mm * self.px_per_mm,
+            self.height as f64 - self.bottom() - y_mm * self.px_per_mm,
         )
     }
 }
@@ -219,31 +234,22 @@ impl Frames {
         Ok(rgb)
     }
 
-    fn overlay(
-        &self,
-        rgb: &mut [u8],
-        s: &Snapshot,
-        range: (f32, f32),
-    ) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    fn overlay(&self, rgb: &mut [u8], s: &Snapshot, range: (f32, f32)) -> std::result::Result<(), Box<dyn std::error::Error>> {
         let l = self.layout;
         let root = BitMapBackend::with_buffer(rgb, (l.width, l.height)).into_drawing_area();
         let px = |x: f64, y: f64| {
             let (a, b) = l.px(x, y);
             (a.round() as i32, b.round() as i32)
         };
-        // Walls.
+        // Every size below is for a 1600-px frame, scaled to this one.
+        let sz = |v: f64| (v * l.scale).round().max(1.0) as i32;
         let [wl, wr, wb, wt] = s.walls_mm;
-        let wall = ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(3);
-        for pts in [
-            [(wl, wb), (wl, wt)],
-            [(wr, wb), (wr, wt)],
-            [(wl, wb), (wr, wb)],
-            [(wl, wt), (wr, wt)],
-        ] {
+        let wall = ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(sz(3.0) as u32);
+        for pts in [[(wl, wb), (wl, wt)], [(wr, wb), (wr, wt)], [(wl, wb), (wr, wb)], [(wl, wt), (wr, wt)]] {
             root.draw(&PathElement::new(pts.map(|(x, y)| px(x, y)).to_vec(), wall))?;
         }
         if self.style.bonds {
-            let bond = ShapeStyle::from(&BLACK).stroke_width(2);
+            let bond = ShapeStyle::from(&BLACK).stroke_width(sz(2.0) as u32);
             for &[i, j] in &s.broken {
                 let (i, j) = (i as usize, j as usize);
                 // A short segment across the gap: the middle third of the centre line.
@@ -253,7 +259,7 @@ impl Frames {
                 root.draw(&PathElement::new(vec![px(a.0, a.1), px(b.0, b.1)], bond))?;
             }
         }
-        let title = TextStyle::from(("sans-serif", 30).into_font()).color(&BLACK);
+        let title = TextStyle::from(("sans-serif", sz(30.0) as u32).into_font()).color(&BLACK);
         root.draw_text(
             &format!(
                 "{}   k = {}   σyy = {:.2} MPa   εyy = {:.3} %   compressive step {}",
@@ -264,61 +270,39 @@ impl Frames {
                 s.compressive_step
             ),
             &title,
-            (MARGIN as i32, 20),
+            (sz(MARGIN), sz(20.0)),
         )?;
-        let text = TextStyle::from(("sans-serif", 24).into_font()).color(&BLACK);
-        let y0 = (l.height - BOTTOM + 45) as i32;
+        let text = TextStyle::from(("sans-serif", sz(24.0) as u32).into_font()).color(&BLACK);
+        let y0 = (l.height as f64 - l.bottom()) as i32 + sz(45.0);
         match self.style.color_by {
             ColorBy::State => {
-                let mut x = MARGIN as i32;
-                for (c, label) in [
-                    (INTACT, "intact"),
-                    (ONCE, "compacted once"),
-                    (TWICE, "compacted twice"),
-                    (SEED, "seed"),
-                ] {
-                    root.draw(&Circle::new(
-                        (x + 12, y0 + 12),
-                        12,
-                        ShapeStyle::from(&RGBColor(c[0], c[1], c[2])).filled(),
-                    ))?;
-                    root.draw(&Circle::new(
-                        (x + 12, y0 + 12),
-                        12,
-                        ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1),
-                    ))?;
-                    root.draw_text(label, &text, (x + 32, y0))?;
-                    x += 60 + 14 * label.len() as i32;
+                let mut x = sz(MARGIN);
+                let r = sz(12.0);
+                for (c, label) in [(INTACT, "intact"), (ONCE, "compacted once"), (TWICE, "compacted twice"), (SEED, "seed")] {
+                    let fill = ShapeStyle::from(&RGBColor(c[0], c[1], c[2])).filled();
+                    root.draw(&Circle::new((x + r, y0 + r), r as u32, fill))?;
+                    root.draw(&Circle::new((x + r, y0 + r), r as u32, ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1)))?;
+                    root.draw_text(label, &text, (x + sz(32.0), y0))?;
+                    x += sz(60.0) + sz(14.0) * label.len() as i32;
                 }
             }
             ColorBy::Stress => {
-                let (x0, w) = (MARGIN as i32, 400);
-                for k in 0..w {
-                    let v = range.0 + (range.1 - range.0) * k as f32 / w as f32;
+                let (x0, w) = (sz(MARGIN), sz(400.0));
+                for i in 0..w {
+                    let v = range.0 + (range.1 - range.0) * i as f32 / w as f32;
                     let c = ViridisRGB.get_color_normalized(v, range.0, range.1);
-                    root.draw(&Rectangle::new(
-                        [(x0 + k, y0), (x0 + k + 1, y0 + 24)],
-                        c.filled(),
-                    ))?;
+                    root.draw(&Rectangle::new([(x0 + i, y0), (x0 + i + 1, y0 + sz(24.0))], c.filled()))?;
                 }
-                root.draw_text(&format!("{:.0}", range.0), &text, (x0, y0 + 28))?;
-                root.draw_text(
-                    &format!("{:.0} MPa", range.1),
-                    &text,
-                    (x0 + w - 40, y0 + 28),
-                )?;
-                root.draw_text("element σyy (Love–Weber)", &text, (x0 + w + 20, y0))?;
+                root.draw_text(&format!("{:.0}", range.0), &text, (x0, y0 + sz(28.0)))?;
+                root.draw_text(&format!("{:.0} MPa", range.1), &text, (x0 + w - sz(40.0), y0 + sz(28.0)))?;
+                root.draw_text("element σyy (Love–Weber)", &text, (x0 + w + sz(20.0), y0))?;
             }
         }
         // Scale bar: 5 mm.
-        let bar_mm = 5.0;
-        let bar = (bar_mm * l.px_per_mm).round() as i32;
-        let xe = (l.width - MARGIN) as i32;
-        root.draw(&Rectangle::new(
-            [(xe - bar, y0 + 8), (xe, y0 + 16)],
-            BLACK.filled(),
-        ))?;
-        root.draw_text("5 mm", &text, (xe - bar / 2 - 25, y0 + 22))?;
+        let bar = (5.0 * l.px_per_mm).round() as i32;
+        let xe = l.width as i32 - sz(MARGIN);
+        root.draw(&Rectangle::new([(xe - bar, y0 + sz(8.0)), (xe, y0 + sz(16.0))], BLACK.filled()))?;
+        root.draw_text("5 mm", &text, (xe - bar / 2 - sz(25.0), y0 + sz(22.0)))?;
         root.present()?;
         Ok(())
     }
