@@ -136,6 +136,9 @@ enum Command {
         /// Leave the GPU runs out.
         #[arg(long)]
         no_gpu: bool,
+        /// Only rebuild convergence.md and error_vs_time.png from DIR/convergence.csv.
+        #[arg(long)]
+        report_only: bool,
     },
     /// Write the readings report from a sweep of scenarios/readings (folders <reading>_k0.5 and <reading>_k2).
     Readings {
@@ -413,7 +416,9 @@ fn real_main() -> Result<()> {
             // The sweep's own wall time, kept beside its folders for a later --report-only.
             let time_file = out.join("sweep_seconds.txt");
             let seconds = if report_only {
-                std::fs::read_to_string(&time_file).ok().and_then(|t| t.trim().parse::<f64>().ok())
+                std::fs::read_to_string(&time_file)
+                    .ok()
+                    .and_then(|t| t.trim().parse::<f64>().ok())
             } else {
                 let s = start.elapsed().as_secs_f64();
                 std::fs::write(&time_file, format!("{s:.1}\n"))?;
@@ -423,11 +428,7 @@ fn real_main() -> Result<()> {
                 .iter()
                 .map(|f| Scene::load(f).map(|s| s.name))
                 .collect::<cbdem::Result<_>>()?;
-            let report = cbdem::analysis::sweep_report::write(
-                &out,
-                &names,
-                seconds,
-            )?;
+            let report = cbdem::analysis::sweep_report::write(&out, &names, seconds)?;
             println!("{}", report.display());
             Ok(())
         }
@@ -531,13 +532,17 @@ fn real_main() -> Result<()> {
             steps,
             out,
             no_gpu,
+            report_only,
         } => {
             use cbdem::analysis::convergence as conv;
             let scene = Scene::load(&scene)?;
             let steps = steps.unwrap_or(scene.loading.compressive_steps);
             std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-            let runs = conv::study(&scene, steps, !no_gpu, &mut |r| {
-                println!(
+            let runs = if report_only {
+                conv::read_csv(&out.join("convergence.csv"))?
+            } else {
+                conv::study(&scene, steps, !no_gpu, &mut |r| {
+                    println!(
                     "{:<34} dt {:.2e} s ×{:>3}: {:7.1} s, σyy L2 elastic {:.2e}, whole {:.2e}, RMS u {:.2e}, first regular compaction {}, overlap {:.3}, asymmetry {:.1e}",
                     r.label,
                     r.dt,
@@ -550,7 +555,8 @@ fn real_main() -> Result<()> {
                     r.overlap,
                     r.asymmetry
                 );
-            })?;
+                })?
+            };
             std::fs::write(out.join("convergence.csv"), conv::csv(&runs))?;
             let mut md = format!(
                 "# Error against run time: {} ({} compressive steps)
@@ -561,7 +567,7 @@ Reference: CPU f64 with dt/4 and 4× the substeps (the same time per compressive
                 scene.name, steps
             );
             md += &conv::table(&runs);
-            for s in ["CPU f64, dt series", "CPU f32, dt series"] {
+            for s in ["CPU f64 dt series", "CPU f32 dt series"] {
                 if let Some(p) = conv::order(&runs, s) {
                     md += &format!(
                         "

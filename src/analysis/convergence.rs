@@ -138,7 +138,7 @@ pub fn study(
     for &(f, n) in &dt_series {
         plan.push((
             format!("cpu f64 dt×{f}"),
-            "CPU f64, dt series".into(),
+            "CPU f64 dt series".into(),
             f,
             n,
             cpu(Precision::F64),
@@ -147,7 +147,7 @@ pub fn study(
     for &(f, n) in std::iter::once(&(0.25, n0 * 4)).chain(&dt_series) {
         plan.push((
             format!("cpu f32 dt×{f}"),
-            "CPU f32, dt series".into(),
+            "CPU f32 dt series".into(),
             f,
             n,
             cpu(Precision::F32),
@@ -157,7 +157,7 @@ pub fn study(
         if n != n0 {
             plan.push((
                 format!("cpu f64 substeps {n}"),
-                "CPU f64, substeps series (dt fixed)".into(),
+                "CPU f64 substeps series (dt fixed)".into(),
                 1.0,
                 n,
                 cpu(Precision::F64),
@@ -168,7 +168,7 @@ pub fn study(
         for &(f, n) in dt_series.iter().filter(|d| d.0 == 1.0 || d.0 == 2.0) {
             plan.push((
                 format!("gpu f32 dt×{f}"),
-                "GPU f32, dt series".into(),
+                "GPU f32 dt series".into(),
                 f,
                 n,
                 Backend::Gpu {
@@ -231,7 +231,7 @@ pub fn study(
     };
     let mut out = vec![measure(
         "cpu f64 dt×0.25 (reference)".into(),
-        "CPU f64, dt series".into(),
+        "CPU f64 dt series".into(),
         &ref_setup,
         &reference,
     )];
@@ -251,12 +251,12 @@ pub fn study(
 }
 
 /// Slope of log(σyy elastic error) against log(dt) over a series (the observed order in dt).
+/// Runs at the reference's own dt are left out: their distance is round-off, not dt error.
 pub fn order(runs: &[ConvRun], series: &str) -> Option<f64> {
+    let dt_ref = runs.iter().map(|r| r.dt).fold(f64::INFINITY, f64::min);
     let pts: Vec<(f64, f64)> = runs
         .iter()
-        .filter(|r| {
-            r.series == series && r.sigma_l2_elastic > 0.0 && !r.label.contains("reference")
-        })
+        .filter(|r| r.series == series && r.sigma_l2_elastic > 0.0 && r.dt > dt_ref * 1.000001)
         .map(|r| (r.dt.ln(), r.sigma_l2_elastic.ln()))
         .collect();
     if pts.len() < 2 {
@@ -354,6 +354,10 @@ pub fn plot(path: &Path, title: &str, runs: &[ConvRun]) -> Result<()> {
             .configure_mesh()
             .x_desc("wall time (s)")
             .y_desc("relative L2 error of σyy, elastic part")
+            .x_labels(8)
+            .y_labels(8)
+            .x_label_formatter(&|v| format!("{v:.3}"))
+            .y_label_formatter(&|v| format!("{v:.0e}"))
             .label_style(("sans-serif", 18))
             .axis_desc_style(("sans-serif", 20))
             .draw()?;
@@ -395,4 +399,33 @@ pub fn plot(path: &Path, title: &str, runs: &[ConvRun]) -> Result<()> {
     })()
     .map_err(err)?;
     crate::render::frame::write_png(path, w, h, &rgb, png::Compression::Best)
+}
+
+/// Reads back convergence.csv (for rebuilding the table and plot without re-running).
+pub fn read_csv(path: &Path) -> Result<Vec<ConvRun>> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(text
+        .lines()
+        .skip(1)
+        .filter_map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f.len() >= 12).then(|| ConvRun {
+                label: f[0].into(),
+                series: f[1].into(),
+                dt: f[2].parse().unwrap_or(f64::NAN),
+                substeps: f[3].parse().unwrap_or(0),
+                wall_s: f[4].parse().unwrap_or(f64::NAN),
+                sigma_l2_elastic: f[5].parse().unwrap_or(f64::NAN),
+                sigma_l2: f[6].parse().unwrap_or(f64::NAN),
+                rms_u: f[7].parse().unwrap_or(f64::NAN),
+                first_regular: f[8].parse().ok(),
+                first_regular_error: f[9].parse().ok(),
+                overlap: f[10].parse().unwrap_or(f64::NAN),
+                asymmetry: f[11].parse().unwrap_or(f64::NAN),
+            })
+        })
+        .collect())
 }

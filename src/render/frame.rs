@@ -234,7 +234,12 @@ impl Frames {
         Ok(rgb)
     }
 
-    fn overlay(&self, rgb: &mut [u8], s: &Snapshot, range: (f32, f32)) -> std::result::Result<(), Box<dyn std::error::Error>> {
+    fn overlay(
+        &self,
+        rgb: &mut [u8],
+        s: &Snapshot,
+        range: (f32, f32),
+    ) -> std::result::Result<(), Box<dyn std::error::Error>> {
         let l = self.layout;
         let root = BitMapBackend::with_buffer(rgb, (l.width, l.height)).into_drawing_area();
         let px = |x: f64, y: f64| {
@@ -245,7 +250,12 @@ impl Frames {
         let sz = |v: f64| (v * l.scale).round().max(1.0) as i32;
         let [wl, wr, wb, wt] = s.walls_mm;
         let wall = ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(sz(3.0) as u32);
-        for pts in [[(wl, wb), (wl, wt)], [(wr, wb), (wr, wt)], [(wl, wb), (wr, wb)], [(wl, wt), (wr, wt)]] {
+        for pts in [
+            [(wl, wb), (wl, wt)],
+            [(wr, wb), (wr, wt)],
+            [(wl, wb), (wr, wb)],
+            [(wl, wt), (wr, wt)],
+        ] {
             root.draw(&PathElement::new(pts.map(|(x, y)| px(x, y)).to_vec(), wall))?;
         }
         if self.style.bonds {
@@ -278,10 +288,19 @@ impl Frames {
             ColorBy::State => {
                 let mut x = sz(MARGIN);
                 let r = sz(12.0);
-                for (c, label) in [(INTACT, "intact"), (ONCE, "compacted once"), (TWICE, "compacted twice"), (SEED, "seed")] {
+                for (c, label) in [
+                    (INTACT, "intact"),
+                    (ONCE, "compacted once"),
+                    (TWICE, "compacted twice"),
+                    (SEED, "seed"),
+                ] {
                     let fill = ShapeStyle::from(&RGBColor(c[0], c[1], c[2])).filled();
                     root.draw(&Circle::new((x + r, y0 + r), r as u32, fill))?;
-                    root.draw(&Circle::new((x + r, y0 + r), r as u32, ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1)))?;
+                    root.draw(&Circle::new(
+                        (x + r, y0 + r),
+                        r as u32,
+                        ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1),
+                    ))?;
                     root.draw_text(label, &text, (x + sz(32.0), y0))?;
                     x += sz(60.0) + sz(14.0) * label.len() as i32;
                 }
@@ -291,17 +310,27 @@ impl Frames {
                 for i in 0..w {
                     let v = range.0 + (range.1 - range.0) * i as f32 / w as f32;
                     let c = ViridisRGB.get_color_normalized(v, range.0, range.1);
-                    root.draw(&Rectangle::new([(x0 + i, y0), (x0 + i + 1, y0 + sz(24.0))], c.filled()))?;
+                    root.draw(&Rectangle::new(
+                        [(x0 + i, y0), (x0 + i + 1, y0 + sz(24.0))],
+                        c.filled(),
+                    ))?;
                 }
                 root.draw_text(&format!("{:.0}", range.0), &text, (x0, y0 + sz(28.0)))?;
-                root.draw_text(&format!("{:.0} MPa", range.1), &text, (x0 + w - sz(40.0), y0 + sz(28.0)))?;
+                root.draw_text(
+                    &format!("{:.0} MPa", range.1),
+                    &text,
+                    (x0 + w - sz(40.0), y0 + sz(28.0)),
+                )?;
                 root.draw_text("element σyy (Love–Weber)", &text, (x0 + w + sz(20.0), y0))?;
             }
         }
         // Scale bar: 5 mm.
         let bar = (5.0 * l.px_per_mm).round() as i32;
         let xe = l.width as i32 - sz(MARGIN);
-        root.draw(&Rectangle::new([(xe - bar, y0 + sz(8.0)), (xe, y0 + sz(16.0))], BLACK.filled()))?;
+        root.draw(&Rectangle::new(
+            [(xe - bar, y0 + sz(8.0)), (xe, y0 + sz(16.0))],
+            BLACK.filled(),
+        ))?;
         root.draw_text("5 mm", &text, (xe - bar / 2 - sz(25.0), y0 + sz(22.0)))?;
         root.present()?;
         Ok(())
