@@ -542,19 +542,7 @@ fn real_main() -> Result<()> {
                 conv::read_csv(&out.join("convergence.csv"))?
             } else {
                 conv::study(&scene, steps, !no_gpu, &mut |r| {
-                    println!(
-                    "{:<34} dt {:.2e} s ×{:>3}: {:7.1} s, σyy L2 elastic {:.2e}, whole {:.2e}, RMS u {:.2e}, first regular compaction {}, overlap {:.3}, asymmetry {:.1e}",
-                    r.label,
-                    r.dt,
-                    r.substeps,
-                    r.wall_s,
-                    r.sigma_l2_elastic,
-                    r.sigma_l2,
-                    r.rms_u,
-                    r.first_regular.map_or("—".into(), |c| c.to_string()),
-                    r.overlap,
-                    r.asymmetry
-                );
+                    println!("{}", conv::line(r))
                 })?
             };
             std::fs::write(out.join("convergence.csv"), conv::csv(&runs))?;

@@ -272,6 +272,23 @@ pub fn order(runs: &[ConvRun], series: &str) -> Option<f64> {
     Some(num / den)
 }
 
+/// One run as a line of terminal output.
+pub fn line(r: &ConvRun) -> String {
+    format!(
+        "{:<34} dt {:.2e} s ×{:>3}: {:7.1} s, σyy L2 elastic {:.2e}, whole {:.2e}, RMS u {:.2e}, first regular compaction {}, overlap {:.3}, asymmetry {:.1e}",
+        r.label,
+        r.dt,
+        r.substeps,
+        r.wall_s,
+        r.sigma_l2_elastic,
+        r.sigma_l2,
+        r.rms_u,
+        r.first_regular.map_or("—".into(), |c| c.to_string()),
+        r.overlap,
+        r.asymmetry
+    )
+}
+
 pub fn table(runs: &[ConvRun]) -> String {
     let mut s = String::from(
         "| run | dt (s) | substeps | wall time (s) | σyy L2, elastic | σyy L2, whole run | RMS u error | first regular compaction (Δ compressive steps) | compacted-set overlap | mirror asymmetry before compaction |\n|---|---|---|---|---|---|---|---|---|---|\n",
