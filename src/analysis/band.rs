@@ -1,11 +1,13 @@
 //! Band segments of a set of compacted element centres, and each segment's failure angle γ to σ1.
 //!
 //! Lines are found greedily, deterministically: every pair of points 2–12 d apart proposes a
-//! line; the one with most points within 0.6 d of it wins (ties: smallest squared
-//! residual, then first pair). Its points are split into runs at gaps over 1.6 d; the longest
-//! run is refitted by principal axes, widened to the band's whole thickness (contiguous
-//! perpendicular offsets), refitted again, reported and removed. This repeats while a run of
-//! at least 5 elements remains. σ1 is vertical (y): γ = 90° is a band perpendicular to σ1.
+//! line; the one with most points within 0.6 d of it wins (ties: smallest squared residual,
+//! then first pair). Its points are split into runs at gaps over 1.6 d; about the longest run
+//! the band's body is grown outward row by row while each row adds a quarter of the run (so a
+//! crossing band stays out), and its principal axis is refitted, four times over — a first
+//! chord across a thick band so turns to the band's own direction. The body is reported as a
+//! segment and removed; this repeats while a run of at least 5 elements remains. σ1 is
+//! vertical (y): γ = 90° is a band perpendicular to σ1.
 
 use serde::Serialize;
 
@@ -137,6 +139,12 @@ pub fn segments(points: &[[f64; 2]], d: f64) -> Band {
             body = grow(points, &alive, &body, c2, u2, run.len(), d);
             let pts: Vec<[f64; 2]> = body.iter().map(|&k| points[k]).collect();
             (c2, u2) = principal(&pts);
+        }
+        // The run always belongs to its own body, so every pass removes points and the loop ends.
+        for &k in &run {
+            if !body.contains(&k) {
+                body.push(k);
+            }
         }
         let body_pts: Vec<[f64; 2]> = body.iter().map(|&k| points[k]).collect();
         if u2[0] < 0.0 || (u2[0] == 0.0 && u2[1] < 0.0) {
