@@ -741,6 +741,12 @@ fn print_summary(out: &RunOutput, dir: &Path) {
             );
         }
     }
+    if let Some(c) = &s.error_check {
+        println!(
+            "  error check, first {} compressive steps (start-up, where dt matters most): σyy {:.1e} from CPU f64 at this dt, {:.1e} at dt/2 ({:.2} s)",
+            c.compressive_steps, c.precision_rel_l2, c.sigma_yy_rel_l2, c.seconds
+        );
+    }
     println!(
         "  wall time {:.2} s, {:.3e} element-steps/s (simulation alone)",
         s.wall_time_s, s.element_steps_per_s

@@ -130,6 +130,8 @@ pub fn run_to_folder(
             &output.events,
         ));
     }
+    // What the run cost is in the summary; how far it is from float64 at a finer dt is this.
+    output.summary.error_check = crate::analysis::error_check::check(setup, &output.rows, 0.05)?;
     let mut rep = FrameReport {
         frames: frames.as_ref().map_or(0, |f| f.count),
         frames_every,

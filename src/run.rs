@@ -52,6 +52,8 @@ pub struct Summary {
     pub stopped: Option<String>,
     /// Band geometry and onset of the final state (filled in by the pipeline).
     pub band: Option<crate::analysis::run_band::BandReport>,
+    /// The run's first compressive steps against CPU f64 at dt/2 (filled in by the pipeline).
+    pub error_check: Option<crate::analysis::error_check::ErrorCheck>,
 }
 
 /// Runs `compressive_steps` compressive steps, calling `progress(done)` after each.
@@ -160,6 +162,7 @@ pub fn run_observed(
         element_steps_per_s: (setup.lattice.len() as f64 * time_steps as f64) / sim.max(1e-9),
         stopped: stopped.clone(),
         band: None,
+        error_check: None,
     };
     Ok(RunOutput {
         rows,

@@ -89,3 +89,32 @@ fn the_small_model_stays_mirror_symmetric_before_the_first_compaction() {
     assert!(r64 < 1e-9, "f64 asymmetry {r64}");
     assert!(r32 < 1e-3, "f32 asymmetry {r32}");
 }
+
+#[test]
+fn the_error_check_separates_precision_from_time_step() {
+    use cbdem::analysis::error_check::check;
+    let setup = small();
+    let rows = |precision_f32: bool| {
+        let mut e: Box<dyn Engine> = if precision_f32 {
+            Box::new(CpuEngine::<f32>::new(&setup, 2))
+        } else {
+            Box::new(CpuEngine::<f64>::new(&setup, 2))
+        };
+        cbdem::run::run(&setup, e.as_mut(), 300, |_| {})
+            .unwrap()
+            .rows
+    };
+    let c64 = check(&setup, &rows(false), 0.5).unwrap().unwrap();
+    let c32 = check(&setup, &rows(true), 0.5).unwrap().unwrap();
+    println!("f64: {c64:?}\nf32: {c32:?}");
+    assert_eq!(c64.compressive_steps, 50);
+    assert_eq!(
+        c64.precision_rel_l2, 0.0,
+        "an f64 run is its own same-dt reference, bit for bit"
+    );
+    assert!(c32.precision_rel_l2 > 0.0 && c32.precision_rel_l2 < 1e-5);
+    assert!(
+        c64.sigma_yy_rel_l2 > 10.0 * c32.precision_rel_l2,
+        "dt, not precision, dominates"
+    );
+}

@@ -2,6 +2,7 @@
 
 pub mod band;
 pub mod convergence;
+pub mod error_check;
 pub mod lab;
 pub mod readings_report;
 pub mod run_band;

@@ -1,0 +1,73 @@
+//! Every run's own error estimate, at a few per cent of its cost: its first compressive steps
+//! (the start-up transient, where dt matters most) against CPU float64 at the run's dt — the
+//! precision's share — and at half the dt with twice the substeps — the time step's share.
+
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::engine::{CpuEngine, Engine};
+use crate::error::Result;
+use crate::measure::Row;
+use crate::setup::Setup;
+
+#[derive(Debug, Clone, Serialize)]
+pub struct ErrorCheck {
+    /// Compressive steps compared (from the first).
+    pub compressive_steps: u64,
+    /// Relative L2 distance of the run's σyy curve from CPU f64 at the same dt (precision).
+    pub precision_rel_l2: f64,
+    /// The same from CPU f64 at dt/2 (time step and precision together).
+    pub sigma_yy_rel_l2: f64,
+    /// The two references' cost (s).
+    pub seconds: f64,
+}
+
+/// σyy of the first `steps` compressive steps of `setup` with dt scaled by `factor`, on CPU f64.
+fn reference(setup: &Setup, factor: u32, steps: u64) -> Result<Vec<f64>> {
+    let mut scene = setup.scene.clone();
+    scene.loading.dt /= factor as f64;
+    scene.loading.substeps *= factor;
+    scene.loading.compressive_steps = steps;
+    let reference = Setup::new(scene, true)?;
+    let mut engine = CpuEngine::<f64>::new(&reference, 0);
+    let mut events = Vec::new();
+    let mut out = Vec::new();
+    for cs in 1..=steps {
+        engine.compressive_step(&reference, cs, &mut events)?;
+        out.push(engine.measure(&reference, cs).sigma_yy);
+    }
+    Ok(out)
+}
+
+fn rel_l2(rows: &[Row], reference: &[f64]) -> f64 {
+    let num: f64 = rows
+        .iter()
+        .zip(reference)
+        .map(|(r, s)| (r.sigma_yy - s).powi(2))
+        .sum();
+    let den: f64 = reference.iter().map(|s| s * s).sum();
+    (num / den.max(1e-300)).sqrt()
+}
+
+/// Compares `rows` (the run's, from compressive step 1) with the two references over as many
+/// compressive steps as cost at most `budget` of the run (and at most 100).
+pub fn check(setup: &Setup, rows: &[Row], budget: f64) -> Result<Option<ErrorCheck>> {
+    let total = rows.len() as u64;
+    // The two references cost 1 + 2 = 3 run-steps per compressive step.
+    let steps = ((total as f64 * budget / 3.0) as u64)
+        .clamp(1, 100)
+        .min(total);
+    if total == 0 {
+        return Ok(None);
+    }
+    let start = Instant::now();
+    let same = reference(setup, 1, steps)?;
+    let half = reference(setup, 2, steps)?;
+    Ok(Some(ErrorCheck {
+        compressive_steps: steps,
+        precision_rel_l2: rel_l2(rows, &same),
+        sigma_yy_rel_l2: rel_l2(rows, &half),
+        seconds: start.elapsed().as_secs_f64(),
+    }))
+}
