@@ -478,32 +478,9 @@ fn real_main() -> Result<()> {
                 t.elapsed().as_secs_f64(),
                 dir.display()
             );
-            println!("| property | input | single hexagonal layer (analytical) | measured on the lattice |");
-            println!("|---|---|---|---|");
-            println!(
-                "| Young's modulus E (GPa) | {:.2} | {:.2} | {:.2} |",
-                r.input_young * 1e-9,
-                r.layer_young * 1e-9,
-                r.young * 1e-9
-            );
-            println!(
-                "| Poisson's ratio ν | {:.3} | {:.3} | {:.3} |",
-                r.input_nu, r.layer_nu, r.nu
-            );
-            println!(
-                "| tensile strength Tu (MPa) | {:.2} | — | {:.2} |",
-                r.input_tensile * 1e-6,
-                r.tensile * 1e-6
-            );
-            println!(
-                "| uniaxial compressive strength (MPa) | {:.1} | — | {:.1} |",
-                r.input_ucs * 1e-6,
-                r.ucs * 1e-6
-            );
-            println!(
-                "| yield stress, sides fixed (MPa) | — | — | {:.1} |",
-                r.yield_stress * 1e-6
-            );
+            let table = cbdem::analysis::lab::table(&r);
+            std::fs::write(dir.join("lab.md"), &table)?;
+            print!("{table}");
             Ok(())
         }
         Command::Readings {

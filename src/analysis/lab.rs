@@ -190,3 +190,33 @@ pub fn run(base: &Scene) -> Result<LabResult> {
         yield_curve,
     })
 }
+
+/// The results beside the input properties and the single-layer formulas, as a markdown table.
+pub fn table(r: &LabResult) -> String {
+    let mut s = String::from("| property | input | single hexagonal layer (analytical) | measured on the lattice |\n|---|---|---|---|\n");
+    s += &format!(
+        "| Young's modulus E (GPa) | {:.2} | {:.2} | {:.2} |\n",
+        r.input_young * 1e-9,
+        r.layer_young * 1e-9,
+        r.young * 1e-9
+    );
+    s += &format!(
+        "| Poisson's ratio ν | {:.3} | {:.3} | {:.3} |\n",
+        r.input_nu, r.layer_nu, r.nu
+    );
+    s += &format!(
+        "| tensile strength Tu (MPa) | {:.2} | — | {:.2} |\n",
+        r.input_tensile * 1e-6,
+        r.tensile * 1e-6
+    );
+    s += &format!(
+        "| uniaxial compressive strength (MPa) | {:.1} | — | {:.1} |\n",
+        r.input_ucs * 1e-6,
+        r.ucs * 1e-6
+    );
+    s += &format!(
+        "| yield stress, sides fixed (MPa) | — | — | {:.1} |\n",
+        r.yield_stress * 1e-6
+    );
+    s
+}
