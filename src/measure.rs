@@ -47,10 +47,19 @@ pub fn stress_from_wall_forces(setup: &Setup, f: [f64; 4], disp: [f64; 4]) -> (f
     )
 }
 
+/// Vertical and horizontal strain (εyy, εxx; shortening positive) for the walls' inward displacements.
+pub fn strains(setup: &Setup, disp: [f64; 4]) -> (f64, f64) {
+    (
+        (disp[2] + disp[3]) / setup.lattice.height,
+        (disp[0] + disp[1]) / setup.lattice.width,
+    )
+}
+
 /// Measures the state after `compressive_step` compressive steps.
 pub fn measure<T: Real>(setup: &Setup, state: &State<T>, compressive_step: u64) -> Row {
     let disp = setup.wall_disp(compressive_step);
     let (sigma_yy, sigma_xx) = wall_stress(setup, state, disp);
+    let (eps_yy, eps_xx) = strains(setup, disp);
     let m = setup.derived.mass;
     let kinetic = state
         .kin
@@ -59,8 +68,8 @@ pub fn measure<T: Real>(setup: &Setup, state: &State<T>, compressive_step: u64) 
         .sum();
     Row {
         compressive_step,
-        eps_yy: (disp[2] + disp[3]) / setup.lattice.height,
-        eps_xx: (disp[0] + disp[1]) / setup.lattice.width,
+        eps_yy,
+        eps_xx,
         sigma_yy,
         sigma_xx,
         compacted: state.flags.iter().filter(|f| f.compactions > 0).count(),

@@ -342,9 +342,6 @@ pub fn csv(runs: &[ConvRun]) -> String {
 
 /// error_vs_time.png: elastic σyy error against wall time, log–log, one series per backend/precision.
 pub fn plot(path: &Path, title: &str, runs: &[ConvRun]) -> Result<()> {
-    crate::render::fonts();
-    let (w, h) = (1100, 750);
-    let mut rgb = vec![255u8; (w * h * 3) as usize];
     let pts: Vec<&ConvRun> = runs.iter().filter(|r| r.sigma_l2_elastic > 0.0).collect();
     let (tmin, tmax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
         (a.min(r.wall_s), b.max(r.wall_s))
@@ -352,13 +349,8 @@ pub fn plot(path: &Path, title: &str, runs: &[ConvRun]) -> Result<()> {
     let (emin, emax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
         (a.min(r.sigma_l2_elastic), b.max(r.sigma_l2_elastic))
     });
-    let err = |e: Box<dyn std::error::Error>| Error::Output {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(e.to_string()),
-    };
-    (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
-        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
-        let mut chart = ChartBuilder::on(&root)
+    crate::render::plot::png_plot(path, (1100, 750), |root| {
+        let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 26))
             .margin(20)
             .x_label_area_size(55)
@@ -411,11 +403,8 @@ pub fn plot(path: &Path, title: &str, runs: &[ConvRun]) -> Result<()> {
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()?;
-        root.present()?;
         Ok(())
-    })()
-    .map_err(err)?;
-    crate::render::frame::write_png(path, w, h, &rgb, png::Compression::Best)
+    })
 }
 
 /// Reads back convergence.csv (for rebuilding the table and plot without re-running).

@@ -89,7 +89,7 @@ pub fn analyze(setup: &Setup, snap: &Snapshot, rows: &[Row], events: &[Event]) -
                 .rev()
                 .find(|r| r.compressive_step < cs)
                 .map(|r| r.sigma_xx);
-            (Some((disp[2] + disp[3]) / setup.lattice.height), before)
+            (Some(crate::measure::strains(setup, disp).0), before)
         }
         None => (None, None),
     };

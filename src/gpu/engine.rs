@@ -491,6 +491,7 @@ impl GpuEngine {
             let last_step = self.steps_done + (k as u64 + 1) * substeps as u64;
             let disp = setup.wall_disp(cs);
             let (sigma_yy, sigma_xx) = sigma(setup, &m, disp);
+            let (eps_yy, eps_xx) = crate::measure::strains(setup, disp);
             let mut events = Vec::new();
             while let Some(e) = raw.next_if(|e| e.step as u64 <= last_step) {
                 let kind = match e.kind {
@@ -522,8 +523,8 @@ impl GpuEngine {
             }
             let row = Row {
                 compressive_step: cs,
-                eps_yy: (disp[2] + disp[3]) / setup.lattice.height,
-                eps_xx: (disp[0] + disp[1]) / setup.lattice.width,
+                eps_yy,
+                eps_xx,
                 sigma_yy,
                 sigma_xx,
                 compacted: self.compactions.iter().filter(|&&c| c > 0).count(),

@@ -7,6 +7,34 @@ use plotters::prelude::*;
 use crate::error::{Error, Result};
 use crate::measure::Row;
 
+/// The drawing area of a plot, over a white RGB image.
+pub type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;
+
+/// What drawing on an [`Area`] can fail with.
+pub type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+
+/// Draws a `size` plot with `draw` and writes it to `path` as a PNG: the one place that owns
+/// the fonts, the image buffer, the error mapping and the encoding of every plot.
+pub fn png_plot(
+    path: &Path,
+    size: (u32, u32),
+    draw: impl FnOnce(&Area) -> DrawResult,
+) -> Result<()> {
+    super::fonts();
+    let (w, h) = size;
+    let mut rgb = vec![255u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
+        draw(&root)
+            .and_then(|()| Ok(root.present()?))
+            .map_err(|e| Error::Output {
+                path: path.to_path_buf(),
+                source: std::io::Error::other(e.to_string()),
+            })?;
+    }
+    super::frame::write_png(path, w, h, &rgb, png::Compression::Best)
+}
+
 /// Draws the curve; `onset` is (εyy, σyy) of the first non-seed compaction.
 pub fn stress_strain_png(
     path: &Path,
@@ -14,25 +42,10 @@ pub fn stress_strain_png(
     rows: &[Row],
     onset: Option<(f64, f64)>,
 ) -> Result<()> {
-    super::fonts();
-    let (w, h) = (1200, 800);
-    let mut rgb = vec![255u8; (w * h * 3) as usize];
-    draw(&mut rgb, (w, h), title, rows, onset).map_err(|e| Error::Output {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(e.to_string()),
-    })?;
-    super::frame::write_png(path, w, h, &rgb, png::Compression::Best)
+    png_plot(path, (1200, 800), |root| draw(root, title, rows, onset))
 }
 
-fn draw(
-    rgb: &mut [u8],
-    size: (u32, u32),
-    title: &str,
-    rows: &[Row],
-    onset: Option<(f64, f64)>,
-) -> std::result::Result<(), Box<dyn std::error::Error>> {
-    let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
-    root.fill(&WHITE)?;
+fn draw(root: &Area, title: &str, rows: &[Row], onset: Option<(f64, f64)>) -> DrawResult {
     let eps_max = rows.iter().map(|r| r.eps_yy * 100.0).fold(1e-9, f64::max);
     let s_max = rows
         .iter()
@@ -44,7 +57,7 @@ fn draw(
         .map(|r| r.compactions as f64)
         .fold(1.0, f64::max)
         * 1.08;
-    let mut chart = ChartBuilder::on(&root)
+    let mut chart = ChartBuilder::on(root)
         .caption(title, ("sans-serif", 30))
         .margin(20)
         .x_label_area_size(55)
@@ -115,7 +128,6 @@ fn draw(
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .draw()?;
-    root.present()?;
     Ok(())
 }
 
@@ -127,15 +139,7 @@ pub fn curves_png(
     y_desc: &str,
     series: &[(&str, Vec<(f64, f64)>)],
 ) -> Result<()> {
-    super::fonts();
-    let (w, h) = (1000, 700);
-    let mut rgb = vec![255u8; (w * h * 3) as usize];
-    let err = |e: Box<dyn std::error::Error>| Error::Output {
-        path: path.to_path_buf(),
-        source: std::io::Error::other(e.to_string()),
-    };
-    (|| -> std::result::Result<(), Box<dyn std::error::Error>> {
-        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+    png_plot(path, (1000, 700), |root| {
         let xmax = series
             .iter()
             .flat_map(|s| s.1.iter().map(|p| p.0))
@@ -145,7 +149,7 @@ pub fn curves_png(
             .flat_map(|s| s.1.iter().map(|p| p.1))
             .fold(1e-12, f64::max)
             * 1.08;
-        let mut chart = ChartBuilder::on(&root)
+        let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 28))
             .margin(20)
             .x_label_area_size(55)
@@ -179,9 +183,6 @@ pub fn curves_png(
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
             .draw()?;
-        root.present()?;
         Ok(())
-    })()
-    .map_err(err)?;
-    super::frame::write_png(path, w, h, &rgb, png::Compression::Best)
+    })
 }
