@@ -16,6 +16,8 @@ override CAP_ON_WALLS: bool = false;
 override TENSION_LIMIT_FS0: bool = false;
 override CAP_ONCE_PER_COMPRESSIVE_STEP: bool = false;
 override REPEAT_AFTER_RELIEF: bool = false;
+override SHRINK_FRONT_END: bool = false;
+override INTACT_TRIGGER: bool = false;
 override WORKGROUP: u32 = 64u;
 override FUSED_WORKGROUP: u32 = 256u;
 
@@ -24,6 +26,8 @@ const BROKEN_TENSION: u32 = 1u;
 const BROKEN_SHEAR: u32 = 2u;
 const STATE_MASK: u32 = 3u;
 const BROKE_NOW: u32 = 4u;
+const FRONT_I: u32 = 8u;
+const FRONT_J: u32 = 16u;
 const WALL_EVENT: u32 = 0x80000000u;
 const EVENT_COMPACTION: u32 = 0u;
 const EVENT_BREAK_TENSION: u32 = 1u;
@@ -40,14 +44,15 @@ struct Aux {
     wall: vec4<f32>,
     ev_fn: f32,
     ev_fs: f32,
-    pad: vec2<f32>,
+    runner_r: f32,
+    pad: f32,
 }
 
 struct ElemFlags {
     compactions: u32,
     armed: u32,
     event: u32,
-    pad: u32,
+    runner: u32,
 }
 
 struct BondForce {
@@ -122,6 +127,8 @@ struct Event {
     fn_: f32,
     fs: f32,
     wall: u32,
+    runner: u32,
+    runner_r: f32,
     pad: u32,
 }
 

@@ -4,10 +4,12 @@
 
 fn bond_item(b: u32, c: StepCtx) {
     bond_forces(b);
-    if break_check(b) {
+    let broke = break_check(b);
+    front_end(b);
+    if broke {
         let s = bond_status[b] & STATE_MASK;
         let f = bond[b];
-        push_event(Event(c.step, select(EVENT_BREAK_SHEAR, EVENT_BREAK_TENSION, s == BROKEN_TENSION), b, 0u, f.fn_, abs(f.fs), 0u, 0u));
+        push_event(Event(c.step, select(EVENT_BREAK_SHEAR, EVENT_BREAK_TENSION, s == BROKEN_TENSION), b, 0u, f.fn_, abs(f.fs), 0u, 0u, 0.0, 0u));
     }
 }
 
@@ -18,7 +20,7 @@ fn element_item(i: u32, c: StepCtx) {
     shrink(i);
     if compacts {
         let a = aux[i];
-        push_event(Event(c.step, EVENT_COMPACTION, i, flags[i].compactions, a.ev_fn, a.ev_fs, flags[i].event, 0u));
+        push_event(Event(c.step, EVENT_COMPACTION, i, flags[i].compactions, a.ev_fn, a.ev_fs, flags[i].event, flags[i].runner, a.runner_r, 0u));
     }
 }
 

@@ -29,10 +29,51 @@ fn more_loaded(i: u32, entry: u32, q_i: f32, ff2_i: f32) -> bool {
     let q_j = f.fn_ * f.fn_ + sh * sh;
     let lhs = q_i * (ff_j * ff_j);
     let rhs = q_j * ff2_i;
-    if lhs != rhs {
+    if abs(lhs - rhs) > TIE * max(lhs, rhs) {
         return lhs > rhs;
     }
-    return compressive_load(i) >= compressive_load(j);
+    let load_i = compressive_load(i);
+    let load_j = compressive_load(j);
+    if abs(load_i - load_j) > TIE * max(load_i, load_j) {
+        return load_i > load_j;
+    }
+    return true;
+}
+
+// Relative difference below which two ends count as tied (see TIE in src/cpu/yield_check.rs).
+const TIE: f32 = 1e-5;
+
+fn may_shrink(i: u32, entry: u32, q_i: f32, ff2_i: f32) -> bool {
+    if SHRINK_FRONT_END {
+        let st = bond_status[entry >> 1u];
+        let mine = FRONT_I << (entry & 1u);
+        let both = FRONT_I | FRONT_J;
+        if (st & mine) == 0u {
+            return false;
+        }
+        if (st & both) != both {
+            return true;
+        }
+        return more_loaded(i, entry, q_i, ff2_i);
+    }
+    return !SHRINK_ONE_END || more_loaded(i, entry, q_i, ff2_i);
+}
+
+struct Top2 {
+    q: vec2<f32>,
+    code: vec2<u32>,
+}
+
+fn rank(t: Top2, q: f32, code: u32) -> Top2 {
+    var r = t;
+    if q > t.q.x {
+        r.q = vec2<f32>(q, t.q.x);
+        r.code = vec2<u32>(code, t.code.x);
+    } else if q > t.q.y {
+        r.q.y = q;
+        r.code.y = code;
+    }
+    return r;
 }
 
 fn yield_check(i: u32, c: StepCtx) -> bool {
@@ -48,20 +89,23 @@ fn yield_check(i: u32, c: StepCtx) -> bool {
     var best = 0u;
     var best_fn = 0.0;
     var best_fs = 0.0;
+    var top = Top2(vec2<f32>(0.0, 0.0), vec2<u32>(0u, 0u));
     var at_cap = false;
     for (var k = e.adj_start; k < e.adj_end; k++) {
         let entry = adj[k];
         let b = entry >> 1u;
         let f = bond[b];
-        if f.fn_ > 0.0 {
+        let intact = (bond_status[b] & STATE_MASK) == INTACT;
+        if f.fn_ > 0.0 && (!INTACT_TRIGGER || intact) {
             var sh = 0.0;
             if CAP_SHEAR {
                 sh = f.fs * inv_k;
             }
             let q = f.fn_ * f.fn_ + sh * sh;
+            top = rank(top, q, 1u + b);
             if q >= ff2 {
                 at_cap = true;
-                if q > best_q && (!SHRINK_ONE_END || more_loaded(i, entry, q, ff2)) {
+                if q > best_q && may_shrink(i, entry, q, ff2) {
                     best_q = q;
                     best = 1u + b;
                     best_fn = f.fn_;
@@ -75,6 +119,9 @@ fn yield_check(i: u32, c: StepCtx) -> bool {
         for (var w = 0u; w < 4u; w++) {
             let fw = wall[w];
             let q = fw * fw;
+            if fw > 0.0 {
+                top = rank(top, q, WALL_EVENT | w);
+            }
             if q >= ff2 {
                 at_cap = true;
                 if q > best_q {
@@ -96,6 +143,9 @@ fn yield_check(i: u32, c: StepCtx) -> bool {
         fl.event = best;
         aux[i].ev_fn = best_fn;
         aux[i].ev_fs = best_fs;
+        let r = select(0u, 1u, top.code.x == best);
+        fl.runner = top.code[r];
+        aux[i].runner_r = top.q[r] / ff2;
         if REPEAT_AFTER_RELIEF {
             fl.armed = 0u;
         }

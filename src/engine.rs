@@ -26,6 +26,23 @@ pub struct Event {
     pub wall: Option<u8>,
     /// σyy from the walls at that time step (Pa).
     pub sigma_yy: f64,
+    /// For a compaction, the contact that triggered it, coded as [`crate::state::ElemFlags::event`]
+    /// (`1 + bond` or `WALL_EVENT | wall`); 0 for breaks.
+    pub trigger: u32,
+    /// The runner-up contact at the same element, coded the same way (0: none).
+    pub runner: u32,
+    /// Its cap ratio r = (Fn² + (|Fs|/k)²)/Ff² (0 for breaks).
+    pub runner_r: f64,
+    /// Fn of the trigger bond at the end of the compressive step, once the compaction has
+    /// settled (N); NaN where the backend cannot tell (the GPU works batches ahead) or for walls.
+    pub settled_fn: f64,
+}
+
+impl Event {
+    /// The bond of a contact code, if it is one (not a wall, not none).
+    pub fn bond_of(code: u32) -> Option<usize> {
+        (code != 0 && code & WALL_EVENT == 0).then(|| (code - 1) as usize)
+    }
 }
 
 #[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
@@ -58,6 +75,11 @@ pub trait Engine {
     fn measure(&mut self, setup: &Setup, cs: u64) -> Row;
     /// The state in float64, for checks and pictures.
     fn state_f64(&mut self) -> State<f64>;
+    /// Fn of these bonds at the end of the compressive step just run, where the backend holds
+    /// that state (the CPU does; the GPU works batches ahead and returns None).
+    fn bond_normal_forces(&mut self, _bonds: &[usize]) -> Option<Vec<f64>> {
+        None
+    }
     /// Stops the run if the state has left physics (non-finite or runaway values).
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
         check_state(setup, &self.state_f64(), cs)
@@ -76,7 +98,7 @@ pub struct CpuEngine<T: Real> {
 impl<T: Real> CpuEngine<T> {
     pub fn new(setup: &Setup, threads: usize) -> CpuEngine<T> {
         let model = setup.model::<T>();
-        let state = State::new(&model);
+        let state = setup.initial_state(&model);
         CpuEngine {
             model,
             state,
@@ -132,6 +154,10 @@ pub fn log_events<T: Real>(
                     fs: f.fs.abs().to_f64(),
                     wall: None,
                     sigma_yy: f64::NAN,
+                    trigger: 0,
+                    runner: 0,
+                    runner_r: 0.0,
+                    settled_fn: f64::NAN,
                 });
             }
         }
@@ -150,6 +176,10 @@ pub fn log_events<T: Real>(
                     fs: a.ev_fs.to_f64(),
                     wall: (f.event & WALL_EVENT != 0).then_some((f.event & 3) as u8),
                     sigma_yy,
+                    trigger: f.event,
+                    runner: f.runner,
+                    runner_r: a.runner_r.to_f64(),
+                    settled_fn: f64::NAN,
                 });
             }
         }
@@ -196,6 +226,15 @@ impl<T: Real> Engine for CpuEngine<T> {
         to_f64(&self.state)
     }
 
+    fn bond_normal_forces(&mut self, bonds: &[usize]) -> Option<Vec<f64>> {
+        Some(
+            bonds
+                .iter()
+                .map(|&b| self.state.bond[b].fn_.to_f64())
+                .collect(),
+        )
+    }
+
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
         check_state(setup, &self.state, cs)
     }
@@ -222,7 +261,8 @@ pub fn to_f64<T: Real>(s: &State<T>) -> State<f64> {
                 wall: a.wall.map(|x| x.to_f64()),
                 ev_fn: a.ev_fn.to_f64(),
                 ev_fs: a.ev_fs.to_f64(),
-                _pad: [0.0; 2],
+                runner_r: a.runner_r.to_f64(),
+                _pad: 0.0,
             })
             .collect(),
         flags: s.flags.clone(),

@@ -71,9 +71,9 @@ enum Command {
         /// GPU path (default: fused for small scenes on a real GPU, dispatches otherwise).
         #[arg(long, value_enum)]
         gpu_path: Option<PathArg>,
-        /// Precision of the CPU backend (f64 is the reference).
-        #[arg(long, value_enum, default_value = "f64")]
-        precision: Precision,
+        /// Precision of the CPU backend (default f64, the reference); the GPU runs f32 only.
+        #[arg(long, value_enum)]
+        precision: Option<Precision>,
         /// CPU threads (0: one per core).
         #[arg(long, default_value_t = 0)]
         threads: usize,
@@ -96,6 +96,12 @@ enum Command {
         #[arg(long)]
         no_bonds: bool,
     },
+    /// The band tip of a finished run: which bonds trigger, how close the runner-up is,
+    /// which ends shrink, the settled force and the avalanche sizes.
+    Tip {
+        /// A run's output folder.
+        dir: PathBuf,
+    },
     /// Remake frames (and band.gif) from a finished run's snapshots.
     Render {
         /// The run's output folder.
@@ -107,8 +113,8 @@ enum Command {
         color_by: ColorBy,
         #[arg(long)]
         no_bonds: bool,
-        /// Frame width in pixels.
-        #[arg(long, default_value_t = 1600)]
+        /// Frame width in pixels (200 to 8192).
+        #[arg(long, default_value_t = 1600, value_parser = clap::value_parser!(u32).range(200..=8192))]
         width: u32,
     },
     /// Validate a scene and print its derived parameters.
@@ -140,10 +146,11 @@ enum Command {
         #[arg(long)]
         report_only: bool,
     },
-    /// Write the readings report from a sweep of scenarios/readings (folders <reading>_k0.5 and <reading>_k2).
+    /// Rank combinations of readings by the observations of the paper they reproduce (docs/paper/readings.md).
     Readings {
-        /// The sweep's output folder.
-        dir: PathBuf,
+        /// Sweep output folders holding `<combination>_k<k>[_r<seed>]` runs.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
         /// Markdown file to write (final frames go to a `readings/` folder beside it).
         #[arg(long)]
         doc: PathBuf,
@@ -175,6 +182,10 @@ enum Command {
         /// Only rebuild report.md and contact_sheet.png from the folders of an earlier sweep.
         #[arg(long)]
         report_only: bool,
+        /// Run each scene this many times, each with its own tiny reproducible perturbation
+        /// of the initial positions (folders `<name>_r1` …); 0: once, unperturbed.
+        #[arg(long, default_value_t = 0)]
+        replicas: u32,
     },
 }
 
@@ -213,6 +224,24 @@ fn real_main() -> Result<()> {
             if total == 0 {
                 bail!("--steps 0: a run needs at least one compressive step");
             }
+            if total > setup.scene.loading.compressive_steps {
+                bail!(
+                    "--steps {total} is longer than the scene ({} compressive steps in loading.compressive_steps); lengthen the scene instead",
+                    setup.scene.loading.compressive_steps
+                );
+            }
+            if matches!(backend, Backend::Gpu) && precision == Some(Precision::F64) {
+                bail!("--precision f64 with --backend gpu: the GPU backend runs float32 only (f64 transcendentals are wrong on lavapipe and many GPUs lack f64); use --backend cpu for f64");
+            }
+            let precision = precision.unwrap_or(Precision::F64);
+            // More threads than a few thousand elements' worth only wait at the barriers.
+            let cap = (setup.lattice.len() / 256).max(1);
+            let threads = if threads > cap {
+                eprintln!("--threads {threads}: capped at {cap} for {} elements (at least 256 elements a thread)", setup.lattice.len());
+                cap
+            } else {
+                threads
+            };
             let out_dir = out.unwrap_or_else(|| Path::new("out").join(&setup.scene.name));
             let path = gpu_path.map(Into::into);
             let backend = match backend {
@@ -295,6 +324,15 @@ fn real_main() -> Result<()> {
             println!("  kernel features on: {}", on.join(", "));
             Ok(())
         }
+        Command::Tip { dir } => {
+            let setup = cbdem::analysis::sweep_report::setup_of(&dir)?;
+            let events = cbdem::analysis::sweep_report::read_events(&dir)?;
+            let records = cbdem::analysis::tip::records(&setup, &events);
+            let summary = cbdem::analysis::tip::summarize(&setup, &records);
+            println!("{} (k = {})", setup.scene.name, setup.scene.cap.k);
+            print!("{}", cbdem::analysis::tip::describe(&summary, &records));
+            Ok(())
+        }
         Command::Render {
             dir,
             step,
@@ -362,6 +400,7 @@ fn real_main() -> Result<()> {
             precision,
             jobs,
             report_only,
+            replicas,
         } => {
             let files = sweep::scene_files(&scenes)?;
             if files.is_empty() {
@@ -399,13 +438,14 @@ fn real_main() -> Result<()> {
                     indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} scenes, ETA {eta} {msg}")
                         .expect("valid template"),
                 );
-                let outcomes = sweep::run_all(&files, &out, &backend, jobs, &|name, k, n| {
-                    bar.set_position(k as u64);
-                    bar.set_message(name.to_string());
-                    if bar.is_hidden() {
-                        eprintln!("[{k}/{n}] {name} done");
-                    }
-                })?;
+                let outcomes =
+                    sweep::run_all(&files, &out, &backend, jobs, replicas, &|name, k, n| {
+                        bar.set_position(k as u64);
+                        bar.set_message(name.to_string());
+                        if bar.is_hidden() {
+                            eprintln!("[{k}/{n}] {name} done");
+                        }
+                    })?;
                 bar.finish_and_clear();
                 for o in &outcomes {
                     if let Err(e) = &o.result {
@@ -424,10 +464,14 @@ fn real_main() -> Result<()> {
                 std::fs::write(&time_file, format!("{s:.1}\n"))?;
                 Some(s)
             };
-            let names: Vec<String> = files
-                .iter()
-                .map(|f| Scene::load(f).map(|s| s.name))
-                .collect::<cbdem::Result<_>>()?;
+            let mut names: Vec<String> = Vec::new();
+            for f in &files {
+                names.extend(
+                    sweep::replicate(Scene::load(f)?, replicas)
+                        .into_iter()
+                        .map(|s| s.name),
+                );
+            }
             let report = cbdem::analysis::sweep_report::write(&out, &names, seconds)?;
             println!("{}", report.display());
             Ok(())
@@ -484,23 +528,11 @@ fn real_main() -> Result<()> {
             Ok(())
         }
         Command::Readings {
-            dir,
+            dirs,
             doc,
             sweep_seconds,
         } => {
-            let mut readings: Vec<String> = std::fs::read_dir(&dir)
-                .with_context(|| format!("reading {}", dir.display()))?
-                .filter_map(|e| e.ok())
-                .filter_map(|e| {
-                    e.file_name()
-                        .to_str()
-                        .and_then(|n| n.strip_suffix("_k0.5"))
-                        .map(str::to_string)
-                })
-                .collect();
-            readings.sort_by_key(|r| (r != "default", r.clone()));
-            let path =
-                cbdem::analysis::readings_report::write(&dir, &readings, &doc, sweep_seconds)?;
+            let path = cbdem::analysis::readings_report::write(&dirs, &doc, sweep_seconds)?;
             println!("{}", path.display());
             Ok(())
         }

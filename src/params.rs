@@ -5,7 +5,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::lattice::Lattice;
 use crate::material::{convert, Rock};
-use crate::readings::WallStiffness;
+use crate::readings::{ShearStiffness, WallStiffness};
 use crate::scene::Scene;
 
 /// Derived parameters in force for a run (written to resolved.toml).
@@ -62,10 +62,14 @@ impl Derived {
         let conv = convert(&rock, m.conversion);
         let o = &scene.interelement;
         let kn = o.kn.unwrap_or(conv.kn);
-        let ks = if o.shear {
-            o.ks.unwrap_or(conv.ks)
-        } else {
+        let ks = if !o.shear {
             0.0
+        } else if scene.readings.ks == ShearStiffness::TestedNu {
+            // Single hexagonal layer: ν = (Kn − Ks)/(3Kn + Ks) (docs/model.md, readings).
+            let nu = m.tested_nu;
+            kn * (1.0 - 3.0 * nu) / (1.0 + nu)
+        } else {
+            o.ks.unwrap_or(conv.ks)
         };
         let fb = o.fb.unwrap_or(conv.fb) * o.fb_factor;
         let fs0 = o.fs0.unwrap_or(conv.fs0);
@@ -74,6 +78,9 @@ impl Derived {
         let kw = match (scene.walls.kw, scene.readings.wall_stiffness) {
             (_, WallStiffness::BoundaryLayer) => 0.0,
             (Some(kw), _) => kw,
+            (None, _) if scene.walls.kw_factor.is_some() => {
+                scene.walls.kw_factor.unwrap_or(1.0) * kn
+            }
             (None, WallStiffness::Kn) => kn,
             (None, WallStiffness::TwoKn) => 2.0 * kn,
         };

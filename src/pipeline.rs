@@ -86,6 +86,7 @@ pub fn run_to_folder(
     out_dir: &Path,
     progress: impl FnMut(u64),
 ) -> Result<(RunOutput, FrameReport)> {
+    report::write_start(out_dir, setup, &engine.describe(), compressive_steps)?;
     let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
     let mut frames = if frames_every > 0 {
         match Frames::new(out_dir, extent, style, true) {
@@ -143,6 +144,8 @@ pub fn run_to_folder(
     }
     rep.gif_seconds = gif_start.elapsed().as_secs_f64();
     report::write_outputs(out_dir, setup, &output)?;
+    let tips = crate::analysis::tip::records(setup, &output.events);
+    report::write(&out_dir.join("tip.csv"), &crate::analysis::tip::csv(&tips))?;
     let onset = output
         .summary
         .onset_eps_yy

@@ -17,6 +17,37 @@ pub enum Shrink {
     /// end with the larger sum of compressive normal forces; on a tie of both
     /// (a mirror-symmetric bond) both ends, since nothing tells them apart.
     MoreLoadedEnd,
+    /// Only the end of a critical bond that is ahead of the band: the end with
+    /// fewer compacted neighbours (its partner on the bond not counted; an end
+    /// with no compaction left is never the front). A tie goes to the more
+    /// loaded end as in `MoreLoadedEnd`, an exact tie of both to both ends.
+    /// So a compaction drops the bond's Fn by ε·R0·Kn (19.5 N), not twice that.
+    FrontEnd,
+}
+
+/// Which contacts of an element can trigger its compaction.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Trigger {
+    /// Any compressive contact, intact bond or broken one.
+    #[default]
+    AnyContact,
+    /// Intact bonds only ("the force state of a bond"); wall contacts still
+    /// follow `cap_on_walls`.
+    IntactBonds,
+}
+
+/// Where the shear stiffness Ks comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum ShearStiffness {
+    /// The conversion formulas (`material.conversion`), or `interelement.Ks` if given.
+    #[default]
+    Conversion,
+    /// Kn from the conversion, and Ks such that a single hexagonal layer has the
+    /// Poisson's ratio the paper tested on its lattice (`material.tested_nu`,
+    /// 0.19): ν = (Kn − Ks)/(3Kn + Ks), so Ks = Kn·(1 − 3ν)/(1 + ν).
+    TestedNu,
 }
 
 /// Shear limit of an intact bond while it carries tension.
@@ -78,4 +109,6 @@ pub struct Readings {
     pub cap_check: CapCheck,
     pub repeat_compaction: RepeatCompaction,
     pub wall_stiffness: WallStiffness,
+    pub trigger: Trigger,
+    pub ks: ShearStiffness,
 }

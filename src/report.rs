@@ -27,11 +27,38 @@ struct RunInfo<'a> {
     time_steps: u64,
 }
 
-fn write(path: &Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|source| Error::Output {
+/// Writes `text` to `path` through a temporary file and a rename, so a reader (or an
+/// interrupted run) never sees half a file.
+pub fn write(path: &Path, text: &str) -> Result<()> {
+    let name = path
+        .file_name()
+        .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let err = |source| Error::Output {
         path: path.to_path_buf(),
         source,
-    })
+    };
+    std::fs::write(&tmp, text).map_err(err)?;
+    std::fs::rename(&tmp, path).map_err(err)
+}
+
+/// Before the first time step: the folder exists and is writable, and it says what is running
+/// (resolved.toml, and summary.json with `"status": "running"`).
+pub fn write_start(dir: &Path, setup: &Setup, backend: &str, compressive_steps: u64) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|source| Error::Output {
+        path: dir.to_path_buf(),
+        source,
+    })?;
+    write(
+        &dir.join("resolved.toml"),
+        &resolved_toml(setup, backend, compressive_steps),
+    )?;
+    let running =
+        serde_json::json!({ "scene": setup.scene.name, "backend": backend, "status": "running" });
+    write(
+        &dir.join("summary.json"),
+        &serde_json::to_string_pretty(&running).expect("plain data"),
+    )
 }
 
 /// The whole parameter set in force, derived values included.
@@ -75,11 +102,20 @@ pub fn stress_strain_csv(out: &RunOutput, every: u64) -> String {
 }
 
 pub fn events_csv(out: &RunOutput) -> String {
-    let mut s = String::from("time_step,kind,index,compaction_number,fn_n,fs_n,wall,sigma_yy_pa\n");
+    let mut s = String::from(
+        "time_step,kind,index,compaction_number,fn_n,fs_n,wall,sigma_yy_pa,trigger,runner,runner_r,settled_fn_n\n",
+    );
+    let num = |x: f64| {
+        if x.is_nan() {
+            String::new()
+        } else {
+            format!("{x:.9e}")
+        }
+    };
     for e in &out.events {
         let _ = writeln!(
             s,
-            "{},{},{},{},{:.9e},{:.9e},{},{}",
+            "{},{},{},{},{:.9e},{:.9e},{},{},{},{},{},{}",
             e.step,
             e.kind.name(),
             e.index,
@@ -89,14 +125,43 @@ pub fn events_csv(out: &RunOutput) -> String {
             e.wall
                 .map_or(String::new(), |w| crate::scene::WALL_NAMES[w as usize]
                     .to_string()),
-            if e.sigma_yy.is_nan() {
-                String::new()
+            num(e.sigma_yy),
+            contact_name(e.trigger),
+            contact_name(e.runner),
+            if e.kind == crate::engine::EventKind::Compaction {
+                num(e.runner_r)
             } else {
-                format!("{:.9e}", e.sigma_yy)
-            }
+                String::new()
+            },
+            num(e.settled_fn),
         );
     }
     s
+}
+
+/// A contact code as events.csv writes it: `b<bond>`, `wall_<name>`, or empty for none.
+pub fn contact_name(code: u32) -> String {
+    if code == 0 {
+        String::new()
+    } else if code & crate::state::WALL_EVENT != 0 {
+        format!("wall_{}", crate::scene::WALL_NAMES[(code & 3) as usize])
+    } else {
+        format!("b{}", code - 1)
+    }
+}
+
+/// The inverse of [`contact_name`].
+pub fn contact_code(name: &str) -> u32 {
+    if let Some(w) = name.strip_prefix("wall_") {
+        crate::scene::WALL_NAMES
+            .iter()
+            .position(|n| *n == w)
+            .map_or(0, |w| crate::state::WALL_EVENT | w as u32)
+    } else if let Some(b) = name.strip_prefix('b') {
+        b.parse::<u32>().map_or(0, |b| b + 1)
+    } else {
+        0
+    }
 }
 
 /// Writes the four files into `dir` (created if needed).

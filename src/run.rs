@@ -50,6 +50,8 @@ pub struct Summary {
     /// Element-steps per second of the simulation alone (frames excluded).
     pub element_steps_per_s: f64,
     pub stopped: Option<String>,
+    /// `complete`, or `stopped` when the guard ended the run early.
+    pub status: String,
     /// Band geometry and onset of the final state (filled in by the pipeline).
     pub band: Option<crate::analysis::run_band::BandReport>,
     /// The run's first compressive steps against CPU f64 at dt/2 (filled in by the pipeline).
@@ -84,14 +86,19 @@ pub fn run_observed(
     on_frame: &mut dyn FnMut(&Row, &crate::state::State<f64>) -> Result<()>,
 ) -> Result<RunOutput> {
     let start = Instant::now();
-    let mut rows = Vec::with_capacity(compressive_steps as usize);
+    // Grown as the run goes: a long run must not reserve its whole history up front.
+    let mut rows = Vec::with_capacity(compressive_steps.min(1 << 16) as usize);
     let mut events = Vec::new();
     let mut stopped = None;
     let mut frame_seconds = 0.0;
     engine.set_horizon(compressive_steps);
     let mut work = 0.0;
+    let mut pending = 0..0;
     for cs in 1..=compressive_steps {
+        let before = events.len();
         engine.compressive_step(setup, cs, &mut events)?;
+        record_settled_fn(engine, &mut events[pending]);
+        pending = before..events.len();
         if let Err(e) = engine.guard(setup, cs) {
             stopped = Some(e.to_string());
             break;
@@ -161,6 +168,12 @@ pub fn run_observed(
         frame_time_s: frame_seconds,
         element_steps_per_s: (setup.lattice.len() as f64 * time_steps as f64) / sim.max(1e-9),
         stopped: stopped.clone(),
+        status: if stopped.is_some() {
+            "stopped"
+        } else {
+            "complete"
+        }
+        .into(),
         band: None,
         error_check: None,
     };
@@ -170,6 +183,30 @@ pub fn run_observed(
         summary,
         stopped,
     })
+}
+
+/// The tip record's "Fn of the trigger bond once the compaction has settled": read at the end
+/// of the compressive step after the compaction's (a full settling period later, also for a
+/// compaction in a step's last time step), where the backend can tell.
+fn record_settled_fn(engine: &mut dyn Engine, new: &mut [Event]) {
+    let bonds: Vec<usize> = new
+        .iter()
+        .filter(|e| e.kind == EventKind::Compaction)
+        .filter_map(|e| Event::bond_of(e.trigger))
+        .collect();
+    if bonds.is_empty() {
+        return;
+    }
+    let Some(fns) = engine.bond_normal_forces(&bonds) else {
+        return;
+    };
+    let mut fns = fns.into_iter();
+    for e in new
+        .iter_mut()
+        .filter(|e| e.kind == EventKind::Compaction && Event::bond_of(e.trigger).is_some())
+    {
+        e.settled_fn = fns.next().unwrap_or(f64::NAN);
+    }
 }
 
 /// Work done by the walls in one compressive step (J): wall forces times wall moves.

@@ -37,6 +37,16 @@ pub struct SceneFile {
     pub readings: Readings,
     #[serde(default)]
     pub output: OutputFile,
+    pub perturbation: Option<PerturbationFile>,
+}
+
+/// A tiny reproducible jitter of the initial positions (replicas of a chaotic run).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PerturbationFile {
+    pub seed: Option<i64>,
+    /// Largest displacement of an element from its lattice site, as a fraction of d.
+    pub amplitude: Option<f64>,
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -53,6 +63,8 @@ pub struct MaterialFile {
     pub rho: Option<f64>,
     pub d: Option<f64>,
     pub conversion: Option<Conversion>,
+    /// Poisson's ratio the paper measured on its lattice (reading `ks = "tested_nu"`).
+    pub tested_nu: Option<f64>,
 }
 
 /// Direct interelement values; each one given overrides the conversion.
@@ -105,7 +117,64 @@ pub struct SeedsFile {
     /// Factor on Ff of the seed elements.
     pub factor: Option<f64>,
     /// `[row, column]` of each seed, counted from 0 at the bottom left.
-    pub elements: Option<Vec<[i64; 2]>>,
+    pub elements: Option<Vec<Vec<i64>>>,
+    /// A named shape at the model centre instead of `elements`.
+    pub shape: Option<SeedShape>,
+}
+
+/// Seed shapes at the model centre, mirror-symmetric about its vertical axis. On a lattice
+/// with an even `columns`, even rows have two central elements and odd rows one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SeedShape {
+    /// Four: the two central elements of the middle row (an even row) and the central
+    /// elements of the rows above and below (the paper's small model).
+    Diamond,
+    /// Three in a row: the central three of the odd row nearest the middle (the middle row
+    /// itself when it is odd, else the one below it).
+    Row3,
+    /// Three in a triangle: the two central elements of the even row nearest the middle and
+    /// the central element of the row above it.
+    Triangle3,
+}
+
+impl SeedShape {
+    /// The `[row, column]` of the shape's elements on a `rows` × `columns` lattice.
+    pub fn elements(
+        self,
+        rows: usize,
+        columns: usize,
+    ) -> std::result::Result<Vec<[usize; 2]>, String> {
+        if !columns.is_multiple_of(2) || columns < 4 || rows < 3 {
+            return Err("seed shapes need an even lattice.columns ≥ 4 and lattice.rows ≥ 3 (a mirror-symmetric centre)".into());
+        }
+        let mid = rows / 2;
+        let (even_mid, odd_mid) = if mid.is_multiple_of(2) {
+            (mid, mid - 1)
+        } else {
+            (mid - 1, mid)
+        };
+        let c2 = columns / 2; // even rows: centre between c2 − 1 and c2; odd rows: c2 − 1
+        Ok(match self {
+            SeedShape::Diamond => {
+                if !mid.is_multiple_of(2) {
+                    return Err(format!(
+                        "the diamond needs an even middle row; row {mid} of {rows} rows is odd"
+                    ));
+                }
+                vec![
+                    [mid, c2 - 1],
+                    [mid, c2],
+                    [mid - 1, c2 - 1],
+                    [mid + 1, c2 - 1],
+                ]
+            }
+            SeedShape::Row3 => vec![[odd_mid, c2 - 2], [odd_mid, c2 - 1], [odd_mid, c2]],
+            SeedShape::Triangle3 => {
+                vec![[even_mid, c2 - 1], [even_mid, c2], [even_mid + 1, c2 - 1]]
+            }
+        })
+    }
 }
 
 #[derive(Debug, Default, Deserialize)]
@@ -114,6 +183,8 @@ pub struct WallsFile {
     /// Wall stiffness Kw (N/m); overrides `readings.wall_stiffness`.
     #[serde(rename = "Kw")]
     pub kw: Option<f64>,
+    /// Wall stiffness as a multiple of Kn; overrides `readings.wall_stiffness`.
+    pub kw_factor: Option<f64>,
     /// Inward displacement of the top and of the bottom wall per compressive step (m).
     pub step_y: Option<f64>,
     /// Inward displacement of the left and of the right wall per compressive step (m).
@@ -158,6 +229,15 @@ pub struct Scene {
     pub loading: Loading,
     pub readings: Readings,
     pub output: Output,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub perturbation: Option<Perturbation>,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Perturbation {
+    pub seed: u64,
+    /// Largest jitter of an initial position, as a fraction of d (≤ 1e-6).
+    pub amplitude: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -173,6 +253,7 @@ pub struct Material {
     pub rho: f64,
     pub d: f64,
     pub conversion: Conversion,
+    pub tested_nu: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -215,12 +296,16 @@ pub struct Lattice {
 pub struct Seeds {
     pub factor: f64,
     pub elements: Vec<[usize; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape: Option<SeedShape>,
 }
 
 #[derive(Debug, Clone, Serialize)]
 pub struct Walls {
     #[serde(rename = "Kw", skip_serializing_if = "Option::is_none")]
     pub kw: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kw_factor: Option<f64>,
     pub step_y: f64,
     pub step_x: f64,
     pub moving: Vec<String>,
@@ -376,7 +461,24 @@ impl Scene {
             rho: positive(m.rho, 2250.0, "material.rho")?,
             d: positive(m.d, 1e-3, "material.d")?,
             conversion,
+            tested_nu: {
+                let t = m.tested_nu.unwrap_or(0.19);
+                check(
+                    t.is_finite() && (0.0..1.0 / 3.0).contains(&t),
+                    "material.tested_nu",
+                    t,
+                    "must be ≥ 0 and < 1/3 (a single hexagonal layer needs Ks > 0)",
+                )?;
+                t
+            },
         };
+        check(
+            !(f.readings.ks == crate::readings::ShearStiffness::TestedNu
+                && f.interelement.ks.is_some()),
+            "interelement.Ks",
+            f.interelement.ks.unwrap_or(0.0),
+            "cannot be given with readings.ks = \"tested_nu\" (that reading sets Ks)",
+        )?;
 
         let i = &f.interelement;
         let interelement = InterelementOverrides {
@@ -405,7 +507,7 @@ impl Scene {
             k,
             "must be > 0 (inf for a cap on Fn alone)",
         )?;
-        let k_strips = c.k_strips.clone().unwrap_or_default();
+        let mut k_strips = c.k_strips.clone().unwrap_or_default();
         for (n, ks) in k_strips.iter().enumerate() {
             check(
                 !ks.is_nan() && *ks > 0.0,
@@ -414,6 +516,15 @@ impl Scene {
                 "must be > 0 (inf for a cap on Fn alone)",
             )?;
         }
+        // Strips of one k are that k everywhere: the kernels then use it as the uniform k,
+        // and resolved.toml says so instead of claiming strips the kernels would not see.
+        let k = if !k_strips.is_empty() && k_strips.iter().all(|x| *x == k_strips[0]) {
+            let uniform = k_strips[0];
+            k_strips.clear();
+            uniform
+        } else {
+            k
+        };
         let epsilon = c.epsilon.unwrap_or(0.005);
         check(
             epsilon.is_finite() && epsilon > 0.0 && epsilon < 0.5,
@@ -458,7 +569,7 @@ impl Scene {
             "an integer ≥ 2 (elements in an even row; odd rows hold one fewer)",
         )?;
         check(
-            rows * columns <= 50_000_000,
+            rows.checked_mul(columns).is_some_and(|n| n <= 50_000_000),
             "lattice.rows",
             rows,
             "rows × columns must be at most 5e7 elements",
@@ -475,8 +586,8 @@ impl Scene {
             factor,
             "must be a finite number > 0 (factor on Ff of the seed elements)",
         )?;
-        let mut elements = Vec::new();
-        for (n, [r, col]) in f
+        let mut elements: Vec<[usize; 2]> = Vec::new();
+        for (n, pair) in f
             .seeds
             .elements
             .clone()
@@ -484,22 +595,57 @@ impl Scene {
             .into_iter()
             .enumerate()
         {
+            let field = format!("seeds.elements[{n}]");
+            check(
+                pair.len() == 2,
+                &field,
+                format!("{pair:?}"),
+                "must be a pair [row, column]",
+            )?;
+            let (r, col) = (pair[0], pair[1]);
             check(
                 r >= 0 && (r as usize) < lattice.rows,
-                &format!("seeds.elements[{n}]"),
+                &field,
                 format!("[{r}, {col}]"),
                 &format!("row must be in 0..{}", lattice.rows),
             )?;
             let in_row = lattice.columns - (r as usize % 2);
             check(
                 col >= 0 && (col as usize) < in_row,
-                &format!("seeds.elements[{n}]"),
+                &field,
                 format!("[{r}, {col}]"),
                 &format!("column must be in 0..{in_row} in row {r}"),
             )?;
+            check(
+                !elements.contains(&[r as usize, col as usize]),
+                &field,
+                format!("[{r}, {col}]"),
+                "each seed once (this one is listed twice)",
+            )?;
             elements.push([r as usize, col as usize]);
         }
-        let seeds = Seeds { factor, elements };
+        if let Some(shape) = f.seeds.shape {
+            let placed = shape
+                .elements(lattice.rows, lattice.columns)
+                .map_err(|why| Error::Invalid {
+                    field: "seeds.shape".into(),
+                    value: format!("{shape:?}"),
+                    allowed: why,
+                })?;
+            // resolved.toml states both; a scene file gives one or the other.
+            check(
+                elements.is_empty() || elements == placed,
+                "seeds.shape",
+                format!("{shape:?}"),
+                "cannot be given with different seeds.elements (one or the other)",
+            )?;
+            elements = placed;
+        }
+        let seeds = Seeds {
+            factor,
+            elements,
+            shape: f.seeds.shape,
+        };
 
         let w = &f.walls;
         let moving = w
@@ -514,8 +660,15 @@ impl Scene {
                 "must be one of \"left\", \"right\", \"bottom\", \"top\"",
             )?;
         }
+        check(
+            !(w.kw.is_some() && w.kw_factor.is_some()),
+            "walls.kw_factor",
+            w.kw_factor.unwrap_or(0.0),
+            "cannot be given with walls.Kw (one or the other)",
+        )?;
         let walls = Walls {
             kw: optional_positive(w.kw, "walls.Kw")?,
+            kw_factor: optional_positive(w.kw_factor, "walls.kw_factor")?,
             step_y: non_negative(w.step_y, 2.04e-9, "walls.step_y")?,
             step_x: non_negative(w.step_x, 6.13e-10, "walls.step_x")?,
             moving,
@@ -558,8 +711,19 @@ impl Scene {
                 "an integer ≥ 0 (compressive steps per frame; 0 for none)",
             )? as u64,
         };
+        let name = f.name.unwrap_or_else(|| default_name.to_string());
+        check(
+            !name.is_empty()
+                && name != "."
+                && name != ".."
+                && !name.contains(['/', '\\', '\0'])
+                && !name.starts_with('.'),
+            "name",
+            format!("{name:?}"),
+            "must be a plain file name (no path separators, not starting with '.'): it names the output folder",
+        )?;
         Ok(Scene {
-            name: f.name.unwrap_or_else(|| default_name.to_string()),
+            name,
             description: f.description.unwrap_or_default(),
             material,
             interelement,
@@ -570,6 +734,24 @@ impl Scene {
             loading,
             readings: f.readings,
             output,
+            perturbation: match &f.perturbation {
+                None => None,
+                Some(p) => {
+                    let seed = p.seed.unwrap_or(0);
+                    check(seed >= 0, "perturbation.seed", seed, "an integer ≥ 0")?;
+                    let amplitude = p.amplitude.unwrap_or(1e-6);
+                    check(
+                        amplitude.is_finite() && amplitude > 0.0 && amplitude <= 1e-6,
+                        "perturbation.amplitude",
+                        amplitude,
+                        "must be > 0 and ≤ 1e-6 (a fraction of d: a perturbation, not a new packing)",
+                    )?;
+                    Some(Perturbation {
+                        seed: seed as u64,
+                        amplitude,
+                    })
+                }
+            },
         })
     }
 

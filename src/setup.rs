@@ -5,7 +5,7 @@ use crate::lattice::Lattice;
 use crate::params::Derived;
 use crate::real::Real;
 use crate::scene::Scene;
-use crate::state::Model;
+use crate::state::{Model, State};
 use crate::switches::Switches;
 
 #[derive(Debug, Clone)]
@@ -39,6 +39,25 @@ impl Setup {
 
     pub fn model<T: Real>(&self) -> Model<T> {
         Model::new(&self.scene, &self.lattice, &self.derived, &self.seeds)
+    }
+
+    /// The state a run starts from: the lattice at rest, with the scene's perturbation if it
+    /// has one — every element displaced from its site by a uniform random vector of the
+    /// square ±amplitude·d, drawn in element order from ChaCha8 seeded with `seed`, so a
+    /// replica is the same on every machine and backend.
+    pub fn initial_state<T: Real>(&self, model: &Model<T>) -> State<T> {
+        let mut st = State::new(model);
+        if let Some(p) = self.scene.perturbation {
+            use rand::{Rng, SeedableRng};
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(p.seed);
+            let a = p.amplitude * self.lattice.d;
+            for k in &mut st.kin {
+                let dx: f64 = rng.random_range(-a..=a);
+                let dy: f64 = rng.random_range(-a..=a);
+                k.u = [T::of(dx), T::of(dy)];
+            }
+        }
+        st
     }
 
     /// Inward displacement of each wall after `compressive_step` compressive steps

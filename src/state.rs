@@ -36,8 +36,12 @@ pub struct Aux<T> {
     pub ev_fn: T,
     /// |Fs| of that contact (N).
     pub ev_fs: T,
+    /// Cap ratio r = (Fn² + (|Fs|/k)²)/Ff² of the runner-up contact of this step's compaction:
+    /// the element's compressive contact with the largest r after the trigger (0: none). The
+    /// tip record (`cbdem tip`) reads it; no kernel does.
+    pub runner_r: T,
     /// Padding to 8 scalars.
-    pub _pad: [T; 2],
+    pub _pad: T,
 }
 
 /// Per-element integer state.
@@ -50,8 +54,8 @@ pub struct ElemFlags {
     pub armed: u32,
     /// This step's compaction: 0 none, `1 + bond` through a bond, `WALL_EVENT | wall` through a wall.
     pub event: u32,
-    /// Padding to 16 bytes.
-    pub _pad: u32,
+    /// The runner-up contact of this step's compaction, coded as `event` (0: none).
+    pub runner: u32,
 }
 
 /// Marks a compaction caused by a wall contact in [`ElemFlags::event`].
@@ -93,6 +97,10 @@ pub mod status {
     pub const BROKEN_SHEAR: u32 = 2;
     pub const STATE_MASK: u32 = 3;
     pub const BROKE_NOW: u32 = 4;
+    /// Reading `shrink = front_end`: the first end of the bond (i) is its front end this step.
+    pub const FRONT_I: u32 = 8;
+    /// The same for the second end (j); both bits: a tie.
+    pub const FRONT_J: u32 = 16;
 }
 
 /// Uniform parameters of a run, in the kernels' precision.

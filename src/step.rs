@@ -1,7 +1,7 @@
 //! One time step as its list of kernel calls, in the same order on both backends.
 //!
 //! A time step is two phases with a barrier between them:
-//! 1. per bond: `bond_forces`, then `break_check`;
+//! 1. per bond: `bond_forces`, `break_check`, then `front_end`;
 //! 2. per element: `wall_contacts`, `yield_check`, `integrate`, `shrink`.
 //!
 //! Phase 1 writes only bond arrays and reads element arrays; phase 2 the
@@ -39,6 +39,7 @@ pub fn bond_phase<T: Real>(
     for (k, (force, st)) in bond.iter_mut().zip(status.iter_mut()).enumerate() {
         cpu::bond_forces(first + k, model, sw, kin, flags, *st, force);
         broke += cpu::break_check(model, sw, force, st) as usize;
+        cpu::front_end(first + k, model, sw, flags, st);
     }
     broke
 }
@@ -53,6 +54,7 @@ pub fn element_phase<T: Real>(
     sw: &Switches,
     ctx: &StepCtx<T>,
     bond: &[BondForce<T>],
+    bond_status: &[u32],
     first: usize,
     kin: &mut [Kin<T>],
     aux: &mut [Aux<T>],
@@ -67,7 +69,7 @@ pub fn element_phase<T: Real>(
     {
         let i = first + k;
         cpu::wall_contacts(i, model, sw, ctx, kin, flags, aux);
-        compacted += cpu::yield_check(i, model, sw, ctx, bond, flags, aux) as usize;
+        compacted += cpu::yield_check(i, model, sw, ctx, bond, bond_status, flags, aux) as usize;
         cpu::integrate(i, model, sw, ctx, bond, kin, aux);
         cpu::shrink(flags);
     }
@@ -128,7 +130,8 @@ impl Exec {
                     bond_status,
                 } = &mut *st;
                 let breaks = bond_phase(model, sw, kin, flags, 0, bond, bond_status);
-                let compactions = element_phase(model, sw, &c, bond, 0, kin, aux, flags);
+                let compactions =
+                    element_phase(model, sw, &c, bond, bond_status, 0, kin, aux, flags);
                 if breaks + compactions > 0 {
                     on_events(
                         s,
@@ -231,10 +234,11 @@ impl<T: Real> Team<T> {
             // SAFETY: see above; phase 2.
             let compacted = unsafe {
                 let bond = std::slice::from_raw_parts(self.bond, self.bonds);
+                let status = std::slice::from_raw_parts(self.status, self.bonds);
                 let kin = std::slice::from_raw_parts_mut(self.kin.add(e0), en);
                 let aux = std::slice::from_raw_parts_mut(self.aux.add(e0), en);
                 let flags = std::slice::from_raw_parts_mut(self.flags.add(e0), en);
-                element_phase(model, sw, &c, bond, e0, kin, aux, flags)
+                element_phase(model, sw, &c, bond, status, e0, kin, aux, flags)
             };
             slot[1].fetch_add(compacted, Ordering::Relaxed);
             self.barrier.wait();

@@ -40,18 +40,53 @@ pub struct Outcome {
     pub result: std::result::Result<crate::run::Summary, String>,
 }
 
-/// Runs every scene into `out/<name>/` with `jobs` scenes at a time (the longest first), each
-/// on one thread; `done(name, k, n)` is called as each finishes.
+/// Amplitude of a replica's perturbation (fraction of d): the largest the scene format allows,
+/// still a thousandth of a wall step's effect on a bond.
+pub const REPLICA_AMPLITUDE: f64 = 1e-6;
+
+/// The scene itself, or with `replicas` > 0 that many copies named `<name>_r<seed>`, each with
+/// its own reproducible perturbation (seeds 1..=replicas).
+pub fn replicate(scene: Scene, replicas: u32) -> Vec<Scene> {
+    if replicas == 0 {
+        return vec![scene];
+    }
+    (1..=replicas as u64)
+        .map(|seed| {
+            let mut s = scene.clone();
+            s.name = format!("{}_r{seed}", scene.name);
+            s.perturbation = Some(crate::scene::Perturbation {
+                seed,
+                amplitude: REPLICA_AMPLITUDE,
+            });
+            s
+        })
+        .collect()
+}
+
+/// The base scene name of a replica folder (`small_k2_r3` → `small_k2`), or the name itself.
+pub fn replica_base(name: &str) -> &str {
+    match name.rsplit_once("_r") {
+        Some((base, seed)) if !seed.is_empty() && seed.bytes().all(|b| b.is_ascii_digit()) => base,
+        _ => name,
+    }
+}
+
+/// Runs every scene (each as `replicas` perturbed copies when > 0) into `out/<name>/` with
+/// `jobs` scenes at a time (the longest first), each on one thread; `done(name, k, n)` is
+/// called as each finishes.
 pub fn run_all(
     files: &[PathBuf],
     out: &Path,
     backend: &Backend,
     jobs: usize,
+    replicas: u32,
     done: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<Vec<Outcome>> {
     let mut setups = Vec::new();
     for f in files {
-        setups.push(Setup::new(Scene::load(f)?, false)?);
+        for scene in replicate(Scene::load(f)?, replicas) {
+            setups.push(Setup::new(scene, false)?);
+        }
     }
     let mut order: Vec<usize> = (0..setups.len()).collect();
     let cost = |s: &Setup| s.lattice.len() as u64 * s.time_steps(s.scene.loading.compressive_steps);

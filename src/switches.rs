@@ -7,7 +7,9 @@
 use serde::Serialize;
 
 use crate::params::Derived;
-use crate::readings::{CapCheck, RepeatCompaction, Shrink, TensionShearLimit, WallStiffness};
+use crate::readings::{
+    CapCheck, RepeatCompaction, Shrink, TensionShearLimit, Trigger, WallStiffness,
+};
 use crate::scene::Scene;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -36,6 +38,10 @@ pub struct Switches {
     pub cap_once_per_compressive_step: bool,
     /// Reading: an element compacts again only after its forces were relieved.
     pub repeat_after_relief: bool,
+    /// Reading: only the end of a critical bond ahead of the band shrinks.
+    pub shrink_front_end: bool,
+    /// Reading: only intact bonds trigger a compaction.
+    pub intact_trigger: bool,
 }
 
 impl Switches {
@@ -60,11 +66,13 @@ impl Switches {
             tension_limit_fs0: r.tension_shear_limit == TensionShearLimit::Matdem,
             cap_once_per_compressive_step: r.cap_check == CapCheck::PerCompressiveStep,
             repeat_after_relief: r.repeat_compaction == RepeatCompaction::AfterRelief,
+            shrink_front_end: cap && r.shrink == Shrink::FrontEnd,
+            intact_trigger: cap && r.trigger == Trigger::IntactBonds,
         }
     }
 
     /// Every switch with its name, in one fixed order (for reports and shader constants).
-    pub fn list(&self) -> [(&'static str, bool); 12] {
+    pub fn list(&self) -> [(&'static str, bool); 14] {
         [
             ("SHEAR", self.shear),
             ("BREAKAGE", self.breakage),
@@ -81,6 +89,8 @@ impl Switches {
                 self.cap_once_per_compressive_step,
             ),
             ("REPEAT_AFTER_RELIEF", self.repeat_after_relief),
+            ("SHRINK_FRONT_END", self.shrink_front_end),
+            ("INTACT_TRIGGER", self.intact_trigger),
         ]
     }
 }

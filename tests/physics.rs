@@ -214,7 +214,16 @@ fn cap_reached(k: f64, fn_: f64, fs: f64) -> bool {
     st.bond[0].fn_ = fn_;
     st.bond[0].fs = fs;
     let (flags, aux) = (&mut st.flags[0], &mut st.aux[0]);
-    cpu::yield_check(0, &model, &setup.switches, &ctx(), &st.bond, flags, aux)
+    cpu::yield_check(
+        0,
+        &model,
+        &setup.switches,
+        &ctx(),
+        &st.bond,
+        &st.bond_status,
+        flags,
+        aux,
+    )
 }
 
 #[test]

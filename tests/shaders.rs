@@ -82,6 +82,8 @@ fn all(on: bool) -> cbdem::switches::Switches {
         tension_limit_fs0: on,
         cap_once_per_compressive_step: on,
         repeat_after_relief: on,
+        shrink_front_end: on,
+        intact_trigger: on,
     }
 }
 
@@ -136,15 +138,15 @@ macro_rules! check_layout {
 fn rust_structs_match_the_wgsl_layout() {
     let (m, _) = module();
     check_layout!(m, "Kin", Kin<f32>, [u => "u", u_comp => "u_comp", v => "v", a => "a"]);
-    check_layout!(m, "Aux", Aux<f32>, [wall => "wall", ev_fn => "ev_fn", ev_fs => "ev_fs", _pad => "pad"]);
-    check_layout!(m, "ElemFlags", ElemFlags, [compactions => "compactions", armed => "armed", event => "event", _pad => "pad"]);
+    check_layout!(m, "Aux", Aux<f32>, [wall => "wall", ev_fn => "ev_fn", ev_fs => "ev_fs", runner_r => "runner_r", _pad => "pad"]);
+    check_layout!(m, "ElemFlags", ElemFlags, [compactions => "compactions", armed => "armed", event => "event", runner => "runner"]);
     check_layout!(m, "BondForce", BondForce<f32>, [fn_ => "fn_", fs => "fs", n => "n", xn => "xn", ut => "ut", slip => "slip", _pad => "pad"]);
     check_layout!(m, "BondStatic", layout::BondStatic, [i => "i", j => "j", r0 => "r0", l0 => "l0", overlap0 => "overlap0"]);
     check_layout!(m, "ElemStatic", layout::ElemStatic, [gap => "gap", ff => "ff", inv_k => "inv_k", adj_start => "adj_start", adj_end => "adj_end", fixed => "fixed", pad0 => "pad0", pad1 => "pad1", pad2 => "pad2"]);
     check_layout!(m, "Params", layout::Params, [kn => "kn", ks => "ks", fb => "fb", fs0 => "fs0", mu_p => "mu_p", kw => "kw", eta => "eta", mass => "mass", dt => "dt", shrink => "shrink", gravity => "gravity", inv_k => "inv_k", max_compactions => "max_compactions", n_elements => "n_elements", n_bonds => "n_bonds", event_capacity => "event_capacity"]);
     check_layout!(m, "StepCtx", layout::StepCtx, [wall_disp => "wall_disp", wall_disp_next => "wall_disp_next", check_cap => "check_cap", step => "step", row => "row", slot => "slot"]);
     assert_eq!(wgsl_layout(&m, "StepSlot").0 as u64, layout::CTX_STRIDE);
-    check_layout!(m, "Event", layout::Event, [step => "step", kind => "kind", index => "index", number => "number", fn_ => "fn_", fs => "fs", wall => "wall", pad => "pad"]);
+    check_layout!(m, "Event", layout::Event, [step => "step", kind => "kind", index => "index", number => "number", fn_ => "fn_", fs => "fs", wall => "wall", runner => "runner", runner_r => "runner_r", pad => "pad"]);
     check_layout!(m, "Measure", layout::Measure, [wall => "wall", kinetic => "kinetic", max_u => "max_u", max_v => "max_v", bad => "bad"]);
     assert!(size_of::<layout::StepCtx>() as u64 <= layout::CTX_STRIDE);
 }

@@ -30,7 +30,9 @@ fn reference(setup: &Setup, factor: u32, steps: u64) -> Result<Vec<f64>> {
     scene.loading.substeps *= factor;
     scene.loading.compressive_steps = steps;
     let reference = Setup::new(scene, true)?;
-    let mut engine = CpuEngine::<f64>::new(&reference, 0);
+    // One thread: a run in a sweep already has a core to itself, and a spinning team of two on
+    // top of another job's team slows both down by two orders of magnitude.
+    let mut engine = CpuEngine::<f64>::new(&reference, 1);
     let mut events = Vec::new();
     let mut out = Vec::new();
     for cs in 1..=steps {

@@ -1,187 +1,336 @@
-//! docs/paper/readings.md: the small model at k = 0.5 and k = 2 under each reading of MODEL §9,
-//! whether k changes the band's direction, and the force states at the band tip that say why.
+//! docs/paper/readings.md: combinations of readings (docs/model.md §9) ranked by how many
+//! observations of the paper's reference set each reproduces on the small model, with the arm
+//! and limb angles, the tip evidence, the replicas' spread and the final frames.
+//!
+//! Run folders are named `<combination>_k<k>` (k = 0.5, 1, 2), replicas `<…>_k<k>_r<seed>`; a
+//! combination counts when all three k ran.
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::sweep_report::{facts, gamma_label, last_snapshot, read_events, RunFacts};
-use crate::engine::EventKind;
+use super::sweep_report::{facts, last_snapshot, read_events, RunFacts};
+use super::tip::{records, summarize, TipSummary};
 use crate::error::{Error, Result};
 use crate::render::{FrameStyle, Frames};
 
-/// Force state of the contacts that triggered the compactions of regular elements.
-#[derive(Debug, Clone, Default)]
-pub struct TipForces {
-    pub events: usize,
-    pub median_fn: f64,
-    pub median_fs: f64,
-    /// Median and largest |Fs|/Fn.
-    pub median_ratio: f64,
-    pub max_ratio: f64,
-    /// Mean share of the shear term in the cap, (|Fs|/k)² / (Fn² + (|Fs|/k)²).
-    pub shear_share: f64,
+pub const KS: [&str; 3] = ["0.5", "1", "2"];
+
+/// What one run measured, as the ranking reads it.
+#[derive(Debug, Clone)]
+pub struct RunMeasure {
+    pub dir: PathBuf,
+    /// γ of the first 48 non-seed compactions' arms (count-weighted over quadrants).
+    pub arm_gamma: Option<f64>,
+    /// Length-weighted mean γ of the band's limbs.
+    pub limb_gamma: Option<f64>,
+    pub limbs: usize,
+    pub wall_turns: usize,
+    /// Share of the front's single steps taken along a horizontal bond.
+    pub front_horizontal: Option<f64>,
+    pub onset_mpa: Option<f64>,
+    pub boundary_first: bool,
+    pub tip: TipSummary,
+    pub compactions: u64,
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
-}
-
-pub fn tip_forces(f: &RunFacts, dir: &Path) -> Result<TipForces> {
+fn measure(f: &RunFacts, dir: &Path) -> Result<RunMeasure> {
     let events = read_events(dir)?;
-    let k = f.setup.scene.cap.k;
-    let inv_k = if k.is_finite() { 1.0 / k } else { 0.0 };
-    let ev: Vec<(f64, f64)> = events
-        .iter()
-        .filter(|e| e.kind == EventKind::Compaction && !f.setup.seeds[e.index] && e.wall.is_none())
-        .map(|e| (e.fn_, e.fs))
-        .collect();
-    let share: Vec<f64> = ev
-        .iter()
-        .map(|(n, s)| {
-            let t = (s * inv_k).powi(2);
-            t / (n * n + t)
-        })
-        .collect();
-    Ok(TipForces {
-        events: ev.len(),
-        median_fn: median(ev.iter().map(|e| e.0).collect()),
-        median_fs: median(ev.iter().map(|e| e.1).collect()),
-        median_ratio: median(ev.iter().map(|e| e.1 / e.0).collect()),
-        max_ratio: ev.iter().map(|e| e.1 / e.0).fold(0.0, f64::max),
-        shear_share: share.iter().sum::<f64>() / share.len().max(1) as f64,
+    let tips = records(&f.setup, &events);
+    let b = &f.band;
+    Ok(RunMeasure {
+        dir: dir.to_path_buf(),
+        arm_gamma: b.arms.first_48.arm_gamma_deg,
+        limb_gamma: b.limbs.mean_gamma_deg,
+        limbs: b.limbs.limbs.len(),
+        wall_turns: b.limbs.turns.iter().filter(|t| t.at_wall).count(),
+        front_horizontal: b.front_steps.share_horizontal,
+        onset_mpa: b.central_onset.sigma_yy.map(|s| s * 1e-6),
+        boundary_first: b.central_onset.boundary_first,
+        tip: summarize(&f.setup, &tips),
+        compactions: f
+            .summary
+            .get("compactions")
+            .and_then(|v| v.as_u64())
+            .unwrap_or(0),
     })
 }
 
-/// The longest segment's γ, and whether the band has an inclined segment (γ < 75°, ≥ 5 mm).
-fn direction(f: &RunFacts) -> (f64, bool) {
-    let segs = &f.band.band.segments;
-    let main = segs
+/// Mean and spread (half the range) of the values present.
+pub fn mean_spread(v: &[Option<f64>]) -> Option<(f64, f64)> {
+    let x: Vec<f64> = v.iter().flatten().copied().collect();
+    if x.is_empty() {
+        return None;
+    }
+    let mean = x.iter().sum::<f64>() / x.len() as f64;
+    let (lo, hi) = x
         .iter()
-        .max_by(|a, b| a.length_mm.total_cmp(&b.length_mm))
-        .map_or(f64::NAN, |s| s.gamma_deg);
-    (
-        main,
-        segs.iter()
-            .any(|s| s.gamma_deg < 75.0 && s.length_mm >= 5.0),
-    )
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &y| {
+            (a.min(y), b.max(y))
+        });
+    Some((mean, 0.5 * (hi - lo)))
 }
 
-/// Does k change the direction between the two runs? A verdict with its reason.
-pub fn verdict(a: &RunFacts, b: &RunFacts) -> (bool, String) {
-    let (ga, ia) = direction(a);
-    let (gb, ib) = direction(b);
-    if (ga - gb).abs() > 5.0 {
-        (
-            true,
-            format!("main segment γ {ga:.0}° at k = 0.5 against {gb:.0}° at k = 2"),
-        )
-    } else if ia != ib {
-        (
-            true,
-            format!(
-                "main segments both at γ ≈ {ga:.0}°, but only k = {} has an inclined segment (γ < 75°, ≥ 5 mm)",
-                if ia { "0.5" } else { "2" }
-            ),
-        )
-    } else {
-        (
-            false,
-            format!(
-                "main segments at γ {ga:.0}° and {gb:.0}°, {}",
-                if ia {
-                    "both with inclined segments"
-                } else {
-                    "neither with an inclined segment"
-                }
-            ),
-        )
+fn fmt_ms(m: Option<(f64, f64)>, replicas: usize) -> String {
+    match m {
+        None => "—".into(),
+        Some((a, s)) if replicas > 1 => format!("{a:.0}° ± {s:.0}"),
+        Some((a, _)) => format!("{a:.0}°"),
     }
 }
 
-/// Writes the report to `doc` (and 800-px final frames beside it in `readings/`) from run
-/// folders `out/<reading>_k0.5` and `out/<reading>_k2`.
-pub fn write(
-    out: &Path,
-    readings: &[String],
-    doc: &Path,
-    sweep_seconds: Option<f64>,
-) -> Result<PathBuf> {
+/// One observation of the reference set and whether a combination reproduces it.
+#[derive(Debug, Clone)]
+pub struct Verdict {
+    pub name: &'static str,
+    pub ok: bool,
+    pub value: String,
+}
+
+/// The band angle a combination shows at one k: limbs where the band has them, else arms.
+fn gamma(runs: &[RunMeasure]) -> Option<(f64, f64)> {
+    mean_spread(
+        &runs
+            .iter()
+            .map(|r| r.limb_gamma.or(r.arm_gamma))
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// The six observations of shared reference set (README table), judged on the runs of one
+/// combination at k = 0.5, 1, 2 (replicas pooled).
+pub fn judge(by_k: &[Vec<RunMeasure>; 3], bound: f64) -> Vec<Verdict> {
+    let g: Vec<Option<(f64, f64)>> = by_k.iter().map(|r| gamma(r)).collect();
+    let arm: Vec<Option<(f64, f64)>> = by_k
+        .iter()
+        .map(|r| mean_spread(&r.iter().map(|m| m.arm_gamma).collect::<Vec<_>>()))
+        .collect();
+    let mut v = Vec::new();
+    // 1. Straight and perpendicular to σ1 at k = 0.5.
+    let straight = g[0].is_some_and(|(m, _)| m >= 80.0) && arm[0].is_none_or(|(m, _)| m >= 70.0);
+    v.push(Verdict {
+        name: "straight at k = 0.5",
+        ok: straight,
+        value: format!(
+            "limbs {}, arms {}",
+            fmt_ms(g[0], by_k[0].len()),
+            fmt_ms(arm[0], by_k[0].len())
+        ),
+    });
+    // 2. 45° limbs that reflect at the walls at k = 2.
+    let turns: usize = by_k[2].iter().map(|r| r.wall_turns).sum();
+    let chevron = g[2].is_some_and(|(m, _)| (35.0..=60.0).contains(&m)) && turns > 0;
+    v.push(Verdict {
+        name: "45° limbs reflecting at the walls at k = 2",
+        ok: chevron,
+        value: format!(
+            "limbs {}, arms {}, turns at a wall {:.1} per run",
+            fmt_ms(g[2], by_k[2].len()),
+            fmt_ms(arm[2], by_k[2].len()),
+            turns as f64 / by_k[2].len().max(1) as f64
+        ),
+    });
+    // 3. k = 1 between them, with k = 0.5 and k = 2 apart by more than their spread.
+    let between = match (g[0], g[1], g[2]) {
+        (Some((a, sa)), Some((b, _)), Some((c, sc))) => {
+            a - c > (sa + sc).max(5.0) && b < a && b > c
+        }
+        _ => false,
+    };
+    v.push(Verdict {
+        name: "k = 1 between them",
+        ok: between,
+        value: format!("γ at k = 1: {}", fmt_ms(g[1], by_k[1].len())),
+    });
+    // 4. Boundary compactions before the central onset, at every k.
+    let all: Vec<&RunMeasure> = by_k.iter().flatten().collect();
+    let first = all.iter().filter(|r| r.boundary_first).count();
+    v.push(Verdict {
+        name: "boundary drops before the central onset",
+        ok: first == all.len() && !all.is_empty(),
+        value: format!("{first} of {} runs", all.len()),
+    });
+    // 5. Central onset near 28 MPa, nearly independent of k.
+    let onset: Vec<Option<(f64, f64)>> = by_k
+        .iter()
+        .map(|r| mean_spread(&r.iter().map(|m| m.onset_mpa).collect::<Vec<_>>()))
+        .collect();
+    let means: Vec<f64> = onset.iter().flatten().map(|o| o.0).collect();
+    let near = means.len() == 3 && means.iter().all(|m| (24.0..=32.0).contains(m)) && {
+        let (lo, hi) = means
+            .iter()
+            .fold((f64::INFINITY, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+        hi - lo <= 0.1 * hi
+    };
+    v.push(Verdict {
+        name: "central onset ≈ 28 MPa, nearly independent of k",
+        ok: near,
+        value: means
+            .iter()
+            .map(|m| format!("{m:.1}"))
+            .collect::<Vec<_>>()
+            .join(" / ")
+            + " MPa",
+    });
+    // 6. The trigger bond settles at or below Ff − ε·R0·Kn.
+    let med: Vec<f64> = all.iter().filter_map(|r| r.tip.median_settled_fn).collect();
+    let below = !med.is_empty() && med.iter().all(|&m| m <= bound);
+    v.push(Verdict {
+        name: "trigger bond after compaction ≤ 6.86 N",
+        ok: below,
+        value: if med.is_empty() {
+            "not recorded".into()
+        } else {
+            format!(
+                "median {:.2} N (bound {bound:.2} N)",
+                med.iter().sum::<f64>() / med.len() as f64
+            )
+        },
+    });
+    v
+}
+
+/// Splits `<combination>_k<k>[_r<seed>]` into its parts.
+pub fn parse_name(name: &str) -> Option<(String, usize, Option<u32>)> {
+    let (rest, seed) = match name.rsplit_once("_r") {
+        Some((r, s)) if !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()) => {
+            (r, s.parse().ok())
+        }
+        _ => (name, None),
+    };
+    let (combo, k) = rest.rsplit_once("_k")?;
+    let k = KS.iter().position(|x| *x == k)?;
+    Some((combo.to_string(), k, seed))
+}
+
+/// Writes the report to `doc` (and final frames beside it in `readings/`) from the run folders
+/// found in `dirs`.
+pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result<PathBuf> {
+    let mut runs: BTreeMap<String, [Vec<RunMeasure>; 3]> = BTreeMap::new();
+    let mut unperturbed: BTreeMap<(String, usize), PathBuf> = BTreeMap::new();
+    let mut bound = f64::NAN;
+    for d in dirs {
+        let mut entries: Vec<PathBuf> = std::fs::read_dir(d)
+            .map_err(|source| Error::Io {
+                path: d.clone(),
+                source,
+            })?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.join("summary.json").exists())
+            .collect();
+        entries.sort();
+        for dir in entries {
+            let name = dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
+            let Some((combo, k, seed)) = parse_name(name) else {
+                continue;
+            };
+            let f = facts(&dir)?;
+            bound = f.setup.derived.ff - f.setup.derived.shrink * f.setup.derived.kn;
+            if seed.is_none() || !unperturbed.contains_key(&(combo.clone(), k)) {
+                unperturbed.insert((combo.clone(), k), dir.clone());
+            }
+            runs.entry(combo).or_default()[k].push(measure(&f, &dir)?);
+        }
+    }
+    runs.retain(|_, by_k| by_k.iter().all(|r| !r.is_empty()));
+    let mut ranked: Vec<(String, Vec<Verdict>)> = runs
+        .iter()
+        .map(|(c, by_k)| (c.clone(), judge(by_k, bound)))
+        .collect();
+    let score = |v: &[Verdict]| v.iter().filter(|x| x.ok).count();
+    // Most observations first; ties by the size of the k effect (γ at 0.5 minus γ at 2).
+    let effect = |c: &str| {
+        let by_k = &runs[c];
+        match (gamma(&by_k[0]), gamma(&by_k[2])) {
+            (Some(a), Some(b)) => a.0 - b.0,
+            _ => f64::NEG_INFINITY,
+        }
+    };
+    ranked.sort_by(|a, b| {
+        score(&b.1)
+            .cmp(&score(&a.1))
+            .then(effect(&b.0).total_cmp(&effect(&a.0)))
+    });
+
     let img_dir = doc.parent().unwrap_or(Path::new(".")).join("readings");
     std::fs::create_dir_all(&img_dir).map_err(|source| Error::Output {
         path: img_dir.clone(),
         source,
     })?;
-    let mut md = String::from("# Readings of MODEL §9: does k change the band's direction?\n\n");
-    md += "The small model (618 elements, four central seeds, 18,000 compressive steps of 50 time steps) at k = 0.5 and k = 2, \
-           under each reading of MODEL §9 changed one at a time from the defaults (and one combination), run with \
-           `cbdem sweep scenarios/readings --out out/readings` on the CPU (f64, one scene per core) and written by \
-           `cbdem readings out/readings --doc docs/paper/readings.md`.";
+    let mut md =
+        String::from("# Which reading reproduces the paper? A search over combinations\n\n");
+    let _ = write!(
+        md,
+        "{} combinations of readings (docs/model.md §9) × k = 0.5, 1, 2 on the small model (618 elements, four seeds in a \
+         diamond, 18,000 compressive steps of 50 time steps, CPU f64), written by `cbdem readings`. A combination's score \
+         is the number of the six observations of the paper's reference set it reproduces (criteria in \
+         `src/analysis/readings_report.rs`: straight = limb γ ≥ 80° and arm γ ≥ 70° at k = 0.5; chevron = limb γ within \
+         35°–60° with a turn at a wall at k = 2; between = γ(0.5) − γ(2) beyond the replicas' spread and 5°, γ(1) in \
+         between; boundary first at every k; central onset within 24–32 MPa at every k and within 10 % across k; the \
+         trigger bond's settled Fn at or below Ff − ε·R0·Kn). Where a combination ran replicas (perturbations of \
+         1e-6·d, `cbdem sweep --replicas`), angles are mean ± half the range.",
+        ranked.len()
+    );
     if let Some(s) = sweep_seconds {
         let _ = write!(
             md,
-            " Sweep wall time {s:.0} s on the 2-core development machine."
+            " Wall time of the sweeps: {s:.0} s on the 2-core development machine."
         );
     }
-    md += "\n\nγ is each band segment's angle to σ1 (90° = perpendicular to σ1), longest first. Onset: σyy at the first compaction of a regular interior element.\n\n";
-    md += "| reading | k | γ of each segment | thickness | onset σyy (MPa) | compactions | k changes direction? |\n|---|---|---|---|---|---|---|\n";
-    let mut tips = String::from(
-        "\n## Force states at the band tip\n\nFn and |Fs| of the contact that triggered each compaction of a regular element (events.csv), \
-         and the share of the shear term (|Fs|/k)² in the cap Fn² + (|Fs|/k)² = Ff². Where |Fs| is small against Fn, \
-         the cap is reached near its apex on the Fn axis, where its shape — k — barely matters.\n\n\
-         | reading | k | compactions | median Fn (N) | median \\|Fs\\| (N) | median \\|Fs\\|/Fn | max \\|Fs\\|/Fn | mean shear share |\n|---|---|---|---|---|---|---|---|\n",
-    );
-    let mut frames_md = String::from("\n## Final frames\n\n");
-    let mut changes = Vec::new();
-    let mut same = Vec::new();
-    let mut renderer: Option<Frames> = None;
-    for r in readings {
-        let dirs = [out.join(format!("{r}_k0.5")), out.join(format!("{r}_k2"))];
-        let (a, b) = match (facts(&dirs[0]), facts(&dirs[1])) {
-            (Ok(a), Ok(b)) => (a, b),
-            (Err(e), _) | (_, Err(e)) => {
-                let _ = writeln!(md, "| {r} | — | run missing: {e} ||||");
-                continue;
-            }
-        };
-        let (changed, why) = verdict(&a, &b);
-        if changed { &mut changes } else { &mut same }.push(format!("`{r}` ({why})"));
-        for (f, dir, k) in [(&a, &dirs[0], "0.5"), (&b, &dirs[1], "2")] {
+    md += "\n\nγ is the angle to σ1: 90° is a band perpendicular to σ1. *Limbs*: length-weighted mean γ of the band skeleton's straight limbs. \
+           *Arms*: γ of the first 48 non-seed compactions about the seeds. *Front*: share of the front's single steps along a horizontal bond.\n\n";
+    md += "## Ranking\n\n| rank | combination | score | ";
+    for v in &ranked.first().map(|r| r.1.clone()).unwrap_or_default() {
+        let _ = write!(md, "{} | ", v.name);
+    }
+    md += "\n|---|---|---|---|---|---|---|---|---|\n";
+    for (n, (c, v)) in ranked.iter().enumerate() {
+        let _ = write!(md, "| {} | `{c}` | {} | ", n + 1, score(v));
+        for x in v {
+            let _ = write!(md, "{} {} | ", if x.ok { "✔" } else { "✘" }, x.value);
+        }
+        md += "\n";
+    }
+    md += "\n## Angles, onset and tip per run\n\n| combination | k | runs | limbs γ | arms γ | limbs | turns at wall | front horizontal | central onset (MPa) | boundary first | trigger horizontal | runner-up within 5 % | both ends shrank | settled Fn (N) | compactions |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (c, _) in &ranked {
+        for (k, rs) in runs[c].iter().enumerate() {
+            let n = rs.len();
+            let avg =
+                |f: &dyn Fn(&RunMeasure) -> f64| rs.iter().map(f).sum::<f64>() / n.max(1) as f64;
+            let onset = mean_spread(&rs.iter().map(|r| r.onset_mpa).collect::<Vec<_>>());
             let _ = writeln!(
                 md,
-                "| {r} | {k} | {} | {:.1} | {} | {} | {} |",
-                gamma_label(&f.band),
-                f.band.band.mean_thickness,
-                f.band
-                    .onset_sigma_yy
-                    .map_or("—".into(), |s| format!("{:.1}", s * 1e-6)),
-                f.summary
-                    .get("compactions")
-                    .and_then(|v| v.as_u64())
-                    .unwrap_or(0),
-                if k == "0.5" {
-                    if changed {
-                        "yes"
-                    } else {
-                        "no"
-                    }
-                } else {
-                    ""
-                },
+                "| `{c}` | {} | {n} | {} | {} | {:.1} | {:.1} | {} | {} | {}/{n} | {:.0} % | {:.0} % | {:.0} % | {} | {:.0} |",
+                KS[k],
+                fmt_ms(mean_spread(&rs.iter().map(|r| r.limb_gamma).collect::<Vec<_>>()), n),
+                fmt_ms(mean_spread(&rs.iter().map(|r| r.arm_gamma).collect::<Vec<_>>()), n),
+                avg(&|r| r.limbs as f64),
+                avg(&|r| r.wall_turns as f64),
+                mean_spread(&rs.iter().map(|r| r.front_horizontal).collect::<Vec<_>>())
+                    .map_or("—".into(), |(m, _)| format!("{:.0} %", 100.0 * m)),
+                onset.map_or("—".into(), |(m, s)| if n > 1 { format!("{m:.1} ± {s:.1}") } else { format!("{m:.1}") }),
+                rs.iter().filter(|r| r.boundary_first).count(),
+                100.0 * avg(&|r| r.tip.horizontal_share),
+                100.0 * avg(&|r| r.tip.close_share),
+                100.0 * avg(&|r| r.tip.both_ends_share),
+                mean_spread(&rs.iter().map(|r| r.tip.median_settled_fn).collect::<Vec<_>>())
+                    .map_or("—".into(), |(m, _)| format!("{m:.2}")),
+                avg(&|r| r.compactions as f64),
             );
-            let t = tip_forces(f, dir)?;
-            let _ = writeln!(
-                tips,
-                "| {r} | {k} | {} | {:.2} | {:.2} | {:.3} | {:.3} | {:.4} |",
-                t.events, t.median_fn, t.median_fs, t.median_ratio, t.max_ratio, t.shear_share
-            );
+        }
+    }
+    md += "\n## Final frames (unperturbed run of each combination, k = 0.5 · 1 · 2)\n\n";
+    let mut renderer: Option<Frames> = None;
+    for (c, _) in &ranked {
+        let _ = writeln!(md, "`{c}`\n");
+        for (k, k_name) in KS.iter().enumerate() {
+            let Some(dir) = unperturbed.get(&(c.clone(), k)) else {
+                continue;
+            };
             let (_, snap) = last_snapshot(dir)?;
             if renderer.is_none() {
                 let style = FrameStyle {
-                    width: 800,
+                    width: 600,
                     ..Default::default()
                 };
                 renderer = Frames::new(
@@ -194,8 +343,8 @@ pub fn write(
             }
             if let Some(fr) = &renderer {
                 let rgb = fr.image(&snap)?;
-                let l = crate::render::frame::Layout::new(800, snap.extent_mm);
-                let name = format!("{}.png", f.name);
+                let l = crate::render::frame::Layout::new(600, snap.extent_mm);
+                let name = format!("{c}_k{k_name}.png");
                 crate::render::frame::write_png(
                     &img_dir.join(&name),
                     l.width,
@@ -203,29 +352,11 @@ pub fn write(
                     &rgb,
                     png::Compression::Best,
                 )?;
-                let _ = writeln!(
-                    frames_md,
-                    "`{}`\n\n![{}](readings/{name})\n",
-                    f.name, f.name
-                );
+                let _ = write!(md, "![{c} k = {k_name}](readings/{name}) ");
             }
         }
+        md += "\n\n";
     }
-    md += "\n**k changes the band's direction** under: ";
-    md += &if changes.is_empty() {
-        "none of these readings".to_string()
-    } else {
-        changes.join("; ")
-    };
-    md += ".\n\n**k does not change the direction** under: ";
-    md += &if same.is_empty() {
-        "none of these readings".to_string()
-    } else {
-        same.join("; ")
-    };
-    md += ".\n";
-    md += &tips;
-    md += &frames_md;
     std::fs::write(doc, md).map_err(|source| Error::Output {
         path: doc.to_path_buf(),
         source,

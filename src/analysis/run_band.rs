@@ -2,7 +2,11 @@
 
 use serde::Serialize;
 
+use super::arms::{arms, Arms};
 use super::band::{segments, Band};
+use super::front_steps::{front_steps, FrontSteps};
+use super::limbs::{limbs, Limbs};
+use super::onset::{central_onset, CentralOnset};
 use crate::engine::{Event, EventKind};
 use crate::measure::Row;
 use crate::setup::Setup;
@@ -21,6 +25,14 @@ pub struct BandReport {
     pub onset_eps_yy: Option<f64>,
     /// σxx (Pa) at the compressive step before that compaction: the confinement under which the band set off.
     pub propagation_sigma_xx: Option<f64>,
+    /// Directions of the first compactions about the seeds, by quadrant (see `arms`).
+    pub arms: Arms,
+    /// The band's skeleton as straight limbs and the turns between them (see `limbs`).
+    pub limbs: Limbs,
+    /// Directions in which the band's front advanced (see `front_steps`).
+    pub front_steps: FrontSteps,
+    /// σyy when the seed-connected band first grew, apart from wall compactions (see `onset`).
+    pub central_onset: CentralOnset,
 }
 
 /// Elements of the band: compacted, not touching a wall at the start, not compacted through a
@@ -97,7 +109,17 @@ pub fn analyze(setup: &Setup, snap: &Snapshot, rows: &[Row], events: &[Event]) -
         .iter()
         .filter(|&&i| snap.compactions[i] >= 2)
         .count();
+    let pos: Vec<[f64; 2]> = snap
+        .x
+        .iter()
+        .zip(&snap.y)
+        .map(|(&x, &y)| [x as f64, y as f64])
+        .collect();
     BandReport {
+        limbs: limbs(setup, &members, &pos, snap.walls_mm),
+        arms: arms(setup, events),
+        front_steps: front_steps(setup, &members, events),
+        central_onset: central_onset(setup, rows, events),
         band,
         band_elements: members.len(),
         twice_share: twice as f64 / members.len().max(1) as f64,

@@ -69,6 +69,10 @@ pub fn read_events(dir: &Path) -> Result<Vec<Event>> {
                 .position(|w| *w == f[6])
                 .map(|w| w as u8),
             sigma_yy: f[7].parse().unwrap_or(f64::NAN),
+            trigger: f.get(8).map_or(0, |x| crate::report::contact_code(x)),
+            runner: f.get(9).map_or(0, |x| crate::report::contact_code(x)),
+            runner_r: f.get(10).and_then(|x| x.parse().ok()).unwrap_or(0.0),
+            settled_fn: f.get(11).and_then(|x| x.parse().ok()).unwrap_or(f64::NAN),
         });
     }
     Ok(out)

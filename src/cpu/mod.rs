@@ -10,6 +10,7 @@
 
 pub mod bond_forces;
 pub mod break_check;
+pub mod front_end;
 pub mod integrate;
 pub mod shrink;
 pub mod wall_contacts;
@@ -17,6 +18,7 @@ pub mod yield_check;
 
 pub use bond_forces::bond_forces;
 pub use break_check::break_check;
+pub use front_end::front_end;
 pub use integrate::integrate;
 pub use shrink::shrink;
 pub use wall_contacts::wall_contacts;

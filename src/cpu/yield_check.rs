@@ -3,14 +3,20 @@
 //! One invocation per element, after every bond's [`super::break_check`] (MODEL §4).
 
 use crate::real::Real;
-use crate::state::{Aux, BondForce, ElemFlags, Model, StepCtx, WALL_EVENT};
+use crate::state::{status, Aux, BondForce, ElemFlags, Model, StepCtx, WALL_EVENT};
 use crate::switches::Switches;
 
 /// The cap of element i is Fn² + (|Fs|·(1/k_i))² ≥ Ff_i² on a contact with
 /// Fn > 0; with k = ∞ (1/k = 0) it is Fn ≥ Ff_i. Of the contacts at the cap
-/// the one with the largest left side triggers (the first in bond order on a
-/// tie). The compaction is recorded in `flags.event` and applied by
-/// [`super::shrink`]. Returns whether the element compacts in this step.
+/// that may shrink this end (see [`may_shrink`]) the one with the largest left
+/// side triggers (the first in bond order on a tie). The compaction is
+/// recorded in `flags.event` and applied by [`super::shrink`]; the
+/// contact with the next largest left side (at the cap or not) is recorded as
+/// the runner-up for the tip record. Returns whether the element compacts.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "one argument per array the kernel binds"
+)]
 #[inline(always)]
 pub fn yield_check<T: Real>(
     i: usize,
@@ -18,6 +24,7 @@ pub fn yield_check<T: Real>(
     sw: &Switches,
     ctx: &StepCtx<T>,
     bonds: &[BondForce<T>],
+    bond_status: &[u32],
     flags: &mut ElemFlags,
     aux: &mut Aux<T>,
 ) -> bool {
@@ -36,18 +43,22 @@ pub fn yield_check<T: Real>(
     let mut best = 0u32;
     let mut best_fn = T::ZERO;
     let mut best_fs = T::ZERO;
+    // The two largest left sides over all compressive contacts, for the runner-up.
+    let mut top_q = [T::ZERO; 2];
+    let mut top = [0u32; 2];
     let mut at_cap = false;
     let (start, end) = (model.adj_start[i] as usize, model.adj_start[i + 1] as usize);
     for &e in &model.adj[start..end] {
         let b = (e >> 1) as usize;
         let f = bonds[b];
-        if f.fn_ > T::ZERO {
+        let intact = bond_status[b] & status::STATE_MASK == status::INTACT;
+        if f.fn_ > T::ZERO && (!sw.intact_trigger || intact) {
             let s = if sw.cap_shear { f.fs * inv_k } else { T::ZERO };
             let q = f.fn_ * f.fn_ + s * s;
+            rank(q, 1 + b as u32, &mut top_q, &mut top);
             if q >= ff2 {
                 at_cap = true;
-                if q > best_q && (!sw.shrink_one_end || more_loaded(i, e, q, ff2, model, sw, bonds))
-                {
+                if q > best_q && may_shrink(i, e, q, ff2, model, sw, bonds, bond_status) {
                     best_q = q;
                     best = 1 + b as u32;
                     best_fn = f.fn_;
@@ -60,6 +71,9 @@ pub fn yield_check<T: Real>(
         for w in 0..4 {
             let fw = aux.wall[w];
             let q = fw * fw;
+            if fw > T::ZERO {
+                rank(q, WALL_EVENT | w as u32, &mut top_q, &mut top);
+            }
             if q >= ff2 {
                 at_cap = true;
                 if q > best_q {
@@ -81,6 +95,9 @@ pub fn yield_check<T: Real>(
         flags.event = best;
         aux.ev_fn = best_fn;
         aux.ev_fs = best_fs;
+        let r = if top[0] == best { 1 } else { 0 };
+        flags.runner = top[r];
+        aux.runner_r = top_q[r] / ff2;
         if sw.repeat_after_relief {
             flags.armed = 0;
         }
@@ -89,10 +106,55 @@ pub fn yield_check<T: Real>(
     false
 }
 
+/// Keeps the two largest left sides `q` (first in order on a tie) and their contact codes.
+#[inline(always)]
+fn rank<T: Real>(q: T, code: u32, top_q: &mut [T; 2], top: &mut [u32; 2]) {
+    if q > top_q[0] {
+        top_q[1] = top_q[0];
+        top[1] = top[0];
+        top_q[0] = q;
+        top[0] = code;
+    } else if q > top_q[1] {
+        top_q[1] = q;
+        top[1] = code;
+    }
+}
+
+/// Whether element i may shrink through bond entry `e` (with cap value `q_i`)
+/// under the shrink reading: every element always; `more_loaded_end` if i is
+/// the more loaded end; `front_end` if `front_end` marked i as the bond's
+/// front end, and on a tie of marks if i is the more loaded end.
+#[expect(clippy::too_many_arguments, reason = "the arrays the kernel binds")]
+#[inline(always)]
+fn may_shrink<T: Real>(
+    i: usize,
+    e: u32,
+    q_i: T,
+    ff2_i: T,
+    model: &Model<T>,
+    sw: &Switches,
+    bonds: &[BondForce<T>],
+    bond_status: &[u32],
+) -> bool {
+    if sw.shrink_front_end {
+        let st = bond_status[(e >> 1) as usize];
+        let mine = status::FRONT_I << (e & 1);
+        let both = status::FRONT_I | status::FRONT_J;
+        if st & mine == 0 {
+            return false;
+        }
+        if st & both != both {
+            return true;
+        }
+        return more_loaded(i, e, q_i, ff2_i, model, sw, bonds);
+    }
+    !sw.shrink_one_end || more_loaded(i, e, q_i, ff2_i, model, sw, bonds)
+}
+
 /// Reading `shrink = more_loaded_end`: is element i (with cap value `q_i`) the
 /// more loaded end of bond entry `e`? Ratios q/Ff² are compared as
-/// cross-products; a tie goes to the larger sum of compressive Fn, and a tie of
-/// both counts for both ends.
+/// cross-products; a tie (within [`TIE`]) goes to the larger sum of compressive Fn,
+/// and a tie of both counts for both ends.
 fn more_loaded<T: Real>(
     i: usize,
     e: u32,
@@ -119,11 +181,24 @@ fn more_loaded<T: Real>(
     let q_j = f.fn_ * f.fn_ + s * s;
     let lhs = q_i * (ff_j * ff_j);
     let rhs = q_j * ff2_i;
-    if lhs != rhs {
+    if (lhs - rhs).abs() > T::of(TIE) * lhs.max(rhs) {
         return lhs > rhs;
     }
-    compressive_load(i, model, bonds) >= compressive_load(j, model, bonds)
+    let (load_i, load_j) = (
+        compressive_load(i, model, bonds),
+        compressive_load(j, model, bonds),
+    );
+    if (load_i - load_j).abs() > T::of(TIE) * load_i.max(load_j) {
+        return load_i > load_j;
+    }
+    true
 }
+
+/// Relative difference below which two ends count as tied. A mirror-symmetric bond is tied
+/// exactly in exact arithmetic, but float32 keeps the mirror only to about 1e-7 of a force
+/// (measured 8.2e-8 before the first compaction), and the GPU's and the CPU's last bits
+/// differ after thousands of steps: a tolerance far above both keeps the tie a tie on both.
+const TIE: f64 = 1e-5;
 
 /// Sum of max(Fn, 0) over an element's bonds, in bond order.
 fn compressive_load<T: Real>(i: usize, model: &Model<T>, bonds: &[BondForce<T>]) -> T {

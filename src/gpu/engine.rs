@@ -115,7 +115,7 @@ impl GpuEngine {
         let gpu = GpuContext::new(adapter)?;
         let path = path.unwrap_or_else(|| Self::choose_path(&gpu.info, setup.lattice.len()));
         let model = setup.model::<f32>();
-        let state = State::new(&model);
+        let state = setup.initial_state(&model);
         let n_elements = model.elements() as u32;
         let n_bonds = model.bonds() as u32;
         let substeps = setup.scene.loading.substeps as u64;
@@ -519,6 +519,14 @@ impl GpuEngine {
                     } else {
                         f64::NAN
                     },
+                    trigger: if kind == EventKind::Compaction {
+                        e.wall
+                    } else {
+                        0
+                    },
+                    runner: e.runner,
+                    runner_r: e.runner_r as f64,
+                    settled_fn: f64::NAN,
                 });
             }
             let row = Row {

@@ -118,6 +118,10 @@ pub struct Event {
     pub fs: f32,
     /// The element's `event` code (bond + 1, or WALL_EVENT | wall).
     pub wall: u32,
+    /// The runner-up contact, coded the same way (0: none).
+    pub runner: u32,
+    /// Its cap ratio r.
+    pub runner_r: f32,
     /// Padding.
     pub pad: u32,
 }

@@ -3,7 +3,7 @@
 use crate::switches::Switches;
 
 /// Every shader file in the order they are composed; `common` first (structs, bindings, switches).
-pub const FILES: [(&str, &str); 9] = [
+pub const FILES: [(&str, &str); 10] = [
     ("common", include_str!("../../shaders/common.wgsl")),
     (
         "bond_forces",
@@ -13,6 +13,7 @@ pub const FILES: [(&str, &str); 9] = [
         "break_check",
         include_str!("../../shaders/break_check.wgsl"),
     ),
+    ("front_end", include_str!("../../shaders/front_end.wgsl")),
     (
         "wall_contacts",
         include_str!("../../shaders/wall_contacts.wgsl"),
