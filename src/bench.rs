@@ -18,7 +18,7 @@ pub struct BenchRow {
     pub element_steps_per_s: f64,
 }
 
-/// The reference model (MODEL §2–§5) on a `rows` × `columns` lattice with the paper's four central seeds.
+/// The reference model (docs/model.md §2–§5) on a `rows` × `columns` lattice with the paper's four central seeds.
 pub fn reference_scene(rows: usize, columns: usize, compressive_steps: u64) -> Scene {
     let text = format!(
         "[lattice]\nrows = {rows}\ncolumns = {columns}\n[loading]\ncompressive_steps = {compressive_steps}\n"

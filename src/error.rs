@@ -44,6 +44,14 @@ pub enum Error {
     },
     #[error("GPU: {0}")]
     Gpu(String),
+    #[error("two scenes of the sweep are named {name:?}: {first} and {second}; each needs its own `name`")]
+    DuplicateName {
+        name: String,
+        first: PathBuf,
+        second: PathBuf,
+    },
+    #[error("output folder {path} holds another run's outputs ({found}); pass --force to clear them first")]
+    FolderInUse { path: PathBuf, found: String },
     #[error("output {path}: {source}")]
     Output {
         path: PathBuf,

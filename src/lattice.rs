@@ -1,4 +1,4 @@
-//! Hexagonal close packing of one layer, its bonds and named elements (MODEL §1, §7).
+//! Hexagonal close packing of one layer, its bonds and named elements (docs/model.md §1, §7).
 //!
 //! Rows are `d·√3/2` apart; even rows hold `columns` elements from x = R,
 //! odd rows `columns − 1` from x = d. Elements are numbered row by row from

@@ -86,6 +86,9 @@ enum Command {
         /// No progress bar and no summary.
         #[arg(long)]
         quiet: bool,
+        /// Clear another run's outputs from the output folder first (otherwise it is refused).
+        #[arg(long)]
+        force: bool,
         /// Compressive steps between frames (default: the scene's output.frames_every; 0: none).
         #[arg(long)]
         frames_every: Option<u64>,
@@ -182,6 +185,9 @@ enum Command {
         /// Only rebuild report.md and contact_sheet.png from the folders of an earlier sweep.
         #[arg(long)]
         report_only: bool,
+        /// Clear earlier outputs from the scenes' folders first (otherwise they are refused).
+        #[arg(long)]
+        force: bool,
         /// Run each scene this many times, each with its own tiny reproducible perturbation
         /// of the initial positions (folders `<name>_r1` …); 0: once, unperturbed.
         #[arg(long, default_value_t = 0)]
@@ -215,6 +221,7 @@ fn real_main() -> Result<()> {
             steps,
             allow_unstable,
             quiet,
+            force,
             frames_every,
             color_by,
             no_bonds,
@@ -254,6 +261,7 @@ fn real_main() -> Result<()> {
                     path,
                 },
             };
+            pipeline::claim_folder(&out_dir, force)?;
             let mut engine = pipeline::engine(&setup, &backend)?;
             let frames_every = frames_every.unwrap_or(setup.scene.output.frames_every);
             let style = FrameStyle {
@@ -401,6 +409,7 @@ fn real_main() -> Result<()> {
             jobs,
             report_only,
             replicas,
+            force,
         } => {
             let files = sweep::scene_files(&scenes)?;
             if files.is_empty() {
@@ -438,14 +447,21 @@ fn real_main() -> Result<()> {
                     indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {pos}/{len} scenes, ETA {eta} {msg}")
                         .expect("valid template"),
                 );
-                let outcomes =
-                    sweep::run_all(&files, &out, &backend, jobs, replicas, &|name, k, n| {
+                let outcomes = sweep::run_all(
+                    &files,
+                    &out,
+                    &backend,
+                    jobs,
+                    replicas,
+                    force,
+                    &|name, k, n| {
                         bar.set_position(k as u64);
                         bar.set_message(name.to_string());
                         if bar.is_hidden() {
                             eprintln!("[{k}/{n}] {name} done");
                         }
-                    })?;
+                    },
+                )?;
                 bar.finish_and_clear();
                 for o in &outcomes {
                     if let Err(e) = &o.result {

@@ -1,8 +1,8 @@
-//! Rock properties → interelement parameters (MODEL §2, and the 2-D reading of §9).
+//! Rock properties → interelement parameters (docs/model.md §2, and the 2-D reading of §9).
 
 use serde::{Deserialize, Serialize};
 
-/// Which conversion formulas turn E and ν into spring stiffnesses (MODEL §9).
+/// Which conversion formulas turn E and ν into spring stiffnesses (docs/model.md §9).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Conversion {
@@ -42,7 +42,7 @@ pub struct Rock {
     pub diameter: f64,
 }
 
-/// Interelement parameters (MODEL §2).
+/// Interelement parameters (docs/model.md §2).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Interelement {
     /// Normal stiffness Kn (N/m).
@@ -106,7 +106,7 @@ pub fn convert(rock: &Rock, conversion: Conversion) -> Interelement {
 
 /// Young's modulus and Poisson's ratio of a single hexagonal layer of normal
 /// (Kn) and shear (Ks) springs of spacing d, in plane stress per unit thickness d:
-/// E = 2√3·Kn(Kn+Ks)/((3Kn+Ks)·d), ν = (Kn−Ks)/(3Kn+Ks) (MODEL §9).
+/// E = 2√3·Kn(Kn+Ks)/((3Kn+Ks)·d), ν = (Kn−Ks)/(3Kn+Ks) (docs/model.md §9).
 pub fn hexagonal_layer_elastic(kn: f64, ks: f64, d: f64) -> (f64, f64) {
     let s3 = 3f64.sqrt();
     (

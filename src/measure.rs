@@ -1,4 +1,4 @@
-//! Macroscopic measurements (MODEL §6): wall stresses, strains, energy, counts, Love–Weber element stress.
+//! Macroscopic measurements (docs/model.md §6): wall stresses, strains, energy, counts, Love–Weber element stress.
 
 use serde::Serialize;
 

@@ -142,7 +142,7 @@ impl Derived {
 /// λ(M⁻¹K) ≤ max_i (2·Σ_bonds k_max + Σ_walls Kw)/m_i, with k_max = max(Kn, Ks)
 /// the largest eigenvalue of one bond's 2×2 stiffness block. It is a bound,
 /// so dt ≤ 2/ω_bound is stable; for the reference lattice it is 0.72 of the
-/// ~2.5·√(Kn/m) estimate of MODEL §5, i.e. conservative by 28 %.
+/// ~2.5·√(Kn/m) estimate of docs/model.md §5, i.e. conservative by 28 %.
 fn omega_bound(lattice: &Lattice, k_bond: f64, kw: f64, mass: f64) -> (f64, String) {
     let mut degree = vec![0u32; lattice.len()];
     for &[i, j] in &lattice.bonds {

@@ -76,6 +76,50 @@ pub struct FrameReport {
     pub gif_seconds: f64,
 }
 
+/// What a run writes into its folder; another run's copies of these make the folder taken.
+pub const RUN_OUTPUTS: [&str; 11] = [
+    "resolved.toml",
+    "summary.json",
+    "stress_strain.csv",
+    "events.csv",
+    "tip.csv",
+    "stress_strain.png",
+    "band.gif",
+    "band_stress.gif",
+    "frames",
+    "frames_stress",
+    "snapshots",
+];
+
+/// Makes `out_dir` this run's own: refused while it holds another run's outputs, unless
+/// `force`, which removes them (and only them) first.
+pub fn claim_folder(out_dir: &Path, force: bool) -> Result<()> {
+    let found: Vec<&str> = RUN_OUTPUTS
+        .iter()
+        .copied()
+        .filter(|n| out_dir.join(n).exists())
+        .collect();
+    if found.is_empty() {
+        return Ok(());
+    }
+    if !force {
+        return Err(Error::FolderInUse {
+            path: out_dir.to_path_buf(),
+            found: found.join(", "),
+        });
+    }
+    for n in found {
+        let p = out_dir.join(n);
+        let r = if p.is_dir() {
+            std::fs::remove_dir_all(&p)
+        } else {
+            std::fs::remove_file(&p)
+        };
+        r.map_err(|source| Error::Output { path: p, source })?;
+    }
+    Ok(())
+}
+
 /// Runs `compressive_steps` of the scene on `engine` and writes every output into `out_dir`.
 pub fn run_to_folder(
     setup: &Setup,

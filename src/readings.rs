@@ -1,4 +1,4 @@
-//! The readings of MODEL §9: where the paper leaves a choice, a scene option with the paper's default.
+//! The readings of docs/model.md §9: where the paper leaves a choice, a scene option with the paper's default.
 //!
 //! The kernels take these as switches (see [`crate::switches`]); no reading is
 //! a copy of kernel code.
@@ -99,7 +99,7 @@ pub enum WallStiffness {
     BoundaryLayer,
 }
 
-/// All readings, defaults first as in MODEL §9.
+/// All readings, defaults first as in docs/model.md §9.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct Readings {

@@ -1,4 +1,4 @@
-//! The loading protocol of MODEL §5 driving any [`Engine`], with the guard and the onset bookkeeping.
+//! The loading protocol of docs/model.md §5 driving any [`Engine`], with the guard and the onset bookkeeping.
 
 use std::time::Instant;
 

@@ -1,6 +1,6 @@
 //! TOML scene files → a validated [`Scene`] with every default filled in; every error names its field.
 //!
-//! A scene states only what differs from the reference model of MODEL §2–§5;
+//! A scene states only what differs from the reference model of docs/model.md §2–§5;
 //! the defaults below are that model. Two things have no sensible default and
 //! are required: the lattice size (`lattice.rows`, `lattice.columns`) and the
 //! length of the run (`loading.compressive_steps`).

@@ -61,7 +61,7 @@ impl Setup {
     }
 
     /// Inward displacement of each wall after `compressive_step` compressive steps
-    /// (an integer count times the step size, never a running sum: MODEL §5).
+    /// (an integer count times the step size, never a running sum: docs/model.md §5).
     pub fn wall_disp(&self, compressive_step: u64) -> [f64; 4] {
         let w = &self.scene.walls;
         let step = [w.step_x, w.step_x, w.step_y, w.step_y];

@@ -1,6 +1,6 @@
 //! Structure-of-arrays state shared by both backends; every Pod struct here has a WGSL twin in `shaders/common.wgsl`.
 //!
-//! Positions are never stored absolutely (MODEL §8): an element's state is its
+//! Positions are never stored absolutely (docs/model.md §8): an element's state is its
 //! displacement `u` from its initial lattice site, and a bond's geometry is its
 //! initial vector `r0` plus `u_j − u_i`. All stored quantities are then small
 //! numbers that float32 resolves.

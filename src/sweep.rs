@@ -80,13 +80,26 @@ pub fn run_all(
     backend: &Backend,
     jobs: usize,
     replicas: u32,
+    force: bool,
     done: &(dyn Fn(&str, usize, usize) + Sync),
 ) -> Result<Vec<Outcome>> {
     let mut setups = Vec::new();
+    let mut names = std::collections::HashMap::<String, PathBuf>::new();
     for f in files {
-        for scene in replicate(Scene::load(f)?, replicas) {
+        let scene = Scene::load(f)?;
+        if let Some(other) = names.insert(scene.name.clone(), f.clone()) {
+            return Err(Error::DuplicateName {
+                name: scene.name,
+                first: other,
+                second: f.clone(),
+            });
+        }
+        for scene in replicate(scene, replicas) {
             setups.push(Setup::new(scene, false)?);
         }
+    }
+    for s in &setups {
+        pipeline::claim_folder(&out.join(&s.scene.name), force)?;
     }
     let mut order: Vec<usize> = (0..setups.len()).collect();
     let cost = |s: &Setup| s.lattice.len() as u64 * s.time_steps(s.scene.loading.compressive_steps);

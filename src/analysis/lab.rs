@@ -1,4 +1,4 @@
-//! Virtual laboratory tests on a scene's lattice and parameters (MODEL §7): the model's own E, ν,
+//! Virtual laboratory tests on a scene's lattice and parameters (docs/model.md §7): the model's own E, ν,
 //! tensile strength, uniaxial compressive strength and yield stress.
 
 use serde::Serialize;
@@ -33,7 +33,7 @@ pub struct LabResult {
     pub input_nu: f64,
     pub input_tensile: f64,
     pub input_ucs: f64,
-    /// Plane-stress moduli of a single hexagonal layer of the scene's Kn, Ks (MODEL §9).
+    /// Plane-stress moduli of a single hexagonal layer of the scene's Kn, Ks (docs/model.md §9).
     pub layer_young: f64,
     pub layer_nu: f64,
     /// Measured on the lattice.

@@ -1,4 +1,4 @@
-//! Band geometry and onset of a finished run, from its events and final snapshot (MODEL §6).
+//! Band geometry and onset of a finished run, from its events and final snapshot (docs/model.md §6).
 
 use serde::Serialize;
 

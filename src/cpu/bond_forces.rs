@@ -10,7 +10,7 @@ use crate::switches::Switches;
 /// Computes the bond's geometry and its elastic forces before any break or
 /// slide (that is [`super::break_check`]). The stretch |x_j − x_i| − L0 is
 /// formed as (2·r0·Δu + Δu·Δu)/(L + L0), which has no cancellation in float32
-/// (MODEL §8). The shear displacement is the tangential part of Δu = u_j − u_i
+/// (docs/model.md §8). The shear displacement is the tangential part of Δu = u_j − u_i
 /// in the current tangent plane minus the slip offset: a total, not an
 /// incremental sum, so it does not drift.
 #[inline(always)]

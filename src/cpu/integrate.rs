@@ -6,7 +6,7 @@ use crate::real::Real;
 use crate::state::{Aux, BondForce, Kin, Model, StepCtx};
 use crate::switches::Switches;
 
-/// Velocity Verlet in MatDEM's order (MODEL §5), rotated so that one time
+/// Velocity Verlet in MatDEM's order (docs/model.md §5), rotated so that one time
 /// step needs a single pass over the elements: this step's forces (damping
 /// with the velocity of the start of the step) give a′ = F/m and
 /// v += ½·dt·(a + a′); then the next step's position u += v·dt + ½·a′·dt²

@@ -1,6 +1,6 @@
 //! Twin of `shaders/yield_check.wgsl`: has one of the element's compressive contacts reached its own cap?
 //!
-//! One invocation per element, after every bond's [`super::break_check`] (MODEL §4).
+//! One invocation per element, after every bond's [`super::break_check`] (docs/model.md §4).
 
 use crate::real::Real;
 use crate::state::{status, Aux, BondForce, ElemFlags, Model, StepCtx, WALL_EVENT};
