@@ -221,6 +221,21 @@ fn wall_work(setup: &Setup, row: &Row) -> f64 {
         + row.sigma_xx * height * d * (moves(0) + moves(1)) * w.step_x
 }
 
+/// Energy one wall step can put into the elements touching the moving walls (J): ½·Kw·step²
+/// for each of them.
+fn wall_kick(setup: &Setup) -> f64 {
+    let w = &setup.scene.walls;
+    let step = [w.step_x, w.step_x, w.step_y, w.step_y];
+    let gaps = setup.lattice.wall_gaps();
+    (0..4)
+        .filter(|&k| setup.scene.wall_moves(k))
+        .map(|k| {
+            let touching = gaps.iter().filter(|g| g[k] == 0.0).count() as f64;
+            0.5 * setup.derived.kw * step[k] * step[k] * touching
+        })
+        .sum()
+}
+
 /// The energy guard: no correct run holds more kinetic energy than ten times what was put in —
 /// the walls' work, the energy of every element moving at the wall speed, and for each
 /// compaction at most the energy of its six bonds stretched by the radius lost (a shrink can
@@ -236,8 +251,11 @@ fn energy_runaway(
     let v_wall =
         setup.scene.walls.step_y.max(setup.scene.walls.step_x) / (l.substeps as f64 * l.dt);
     let floor = 0.5 * setup.derived.mass * setup.lattice.len() as f64 * v_wall * v_wall;
+    // A wall step is a sudden overlap: against a stiff wall it puts up to ½·Kw·step² into each
+    // touching element at once, before the wall's force (and so its measured work) has risen.
+    let kick = wall_kick(setup) * cs as f64;
     let per_compaction = 3.0 * setup.derived.kn * setup.derived.shrink * setup.derived.shrink;
-    let limit = 10.0 * (work.abs() + floor + row.compactions as f64 * per_compaction);
+    let limit = 10.0 * (work.abs() + floor + kick + row.compactions as f64 * per_compaction);
     if row.kinetic.is_finite() && row.kinetic <= limit {
         return None;
     }

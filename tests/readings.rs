@@ -235,3 +235,19 @@ fn strips_of_one_k_are_that_k_everywhere() {
     assert!(s.scene.cap.k_strips.is_empty());
     assert_eq!(s.model::<f64>().params.inv_k, 2.0);
 }
+
+#[test]
+fn stiff_walls_within_the_stability_limit_are_not_taken_for_a_run_away() {
+    // Kw = 100·Kn puts dt at 0.63 of the stability limit; the first wall step then kicks the
+    // touching elements before the walls' measured work has risen (the guard once stopped this
+    // run at compressive step 1).
+    let s = setup("[seeds]\nshape = \"diamond\"\n[walls]\nkw_factor = 100");
+    let mut engine = cbdem::engine::CpuEngine::<f64>::new(&s, 1);
+    let out = cbdem::run::run(&s, &mut engine, 10, |_| {}).unwrap();
+    assert_eq!(out.stopped, None);
+    assert_eq!(out.rows.len(), 10);
+    assert!(out
+        .rows
+        .iter()
+        .all(|r| r.kinetic > 0.0 && r.kinetic.is_finite()));
+}
