@@ -11,6 +11,7 @@ pub mod cpu;
 pub mod engine;
 pub mod error;
 pub mod gpu;
+pub mod interrupt;
 pub mod lattice;
 pub mod material;
 pub mod measure;

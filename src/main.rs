@@ -202,6 +202,7 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    cbdem::interrupt::install();
     if let Err(e) = real_main() {
         eprintln!("error: {e:#}");
         std::process::exit(1);
@@ -296,6 +297,13 @@ fn real_main() -> Result<()> {
             }
             if let Some(why) = output.stopped {
                 bail!("{why} (outputs up to there are in {})", out_dir.display());
+            }
+            if output.summary.status == "interrupted" {
+                bail!(
+                    "interrupted after compressive step {}; every output up to there is in {} (status \"interrupted\")",
+                    output.summary.compressive_steps,
+                    out_dir.display()
+                );
             }
             Ok(())
         }

@@ -76,6 +76,62 @@ pub struct FrameReport {
     pub gif_seconds: f64,
 }
 
+/// stress_strain.csv and events.csv written line by line and flushed every compressive step.
+struct Stream {
+    rows: std::io::BufWriter<std::fs::File>,
+    events: std::io::BufWriter<std::fs::File>,
+    rows_path: std::path::PathBuf,
+    events_path: std::path::PathBuf,
+}
+
+impl Stream {
+    fn open(dir: &Path) -> Result<Stream> {
+        let open = |name: &str,
+                    header: &str|
+         -> Result<(std::io::BufWriter<std::fs::File>, std::path::PathBuf)> {
+            let path = dir.join(name);
+            let err = |source| Error::Output {
+                path: path.clone(),
+                source,
+            };
+            let mut w = std::io::BufWriter::new(std::fs::File::create(&path).map_err(err)?);
+            std::io::Write::write_all(&mut w, header.as_bytes()).map_err(err)?;
+            Ok((w, path))
+        };
+        let (rows, rows_path) = open("stress_strain.csv", report::STRESS_STRAIN_HEADER)?;
+        let (events, events_path) = open("events.csv", report::EVENTS_HEADER)?;
+        Ok(Stream {
+            rows,
+            events,
+            rows_path,
+            events_path,
+        })
+    }
+
+    fn step(&mut self, row: &Row, events: &[crate::engine::Event], every: u64) -> Result<()> {
+        use std::io::Write;
+        let err = |path: &std::path::PathBuf| {
+            let path = path.clone();
+            move |source| Error::Output { path, source }
+        };
+        for e in events {
+            self.events
+                .write_all(report::event_line(e).as_bytes())
+                .map_err(err(&self.events_path))?;
+        }
+        if !events.is_empty() {
+            self.events.flush().map_err(err(&self.events_path))?;
+        }
+        if row.compressive_step % every == 0 {
+            self.rows
+                .write_all(report::stress_strain_line(row).as_bytes())
+                .map_err(err(&self.rows_path))?;
+            self.rows.flush().map_err(err(&self.rows_path))?;
+        }
+        Ok(())
+    }
+}
+
 /// What a run writes into its folder; another run's copies of these make the folder taken.
 pub const RUN_OUTPUTS: [&str; 11] = [
     "resolved.toml",
@@ -158,14 +214,31 @@ pub fn run_to_folder(
         }
         Ok(())
     };
-    let mut output = run_observed(
+    // Streamed as the run goes, so a killed run leaves its history; rewritten whole at the end.
+    let mut stream = Stream::open(out_dir)?;
+    let every = setup.scene.output.every;
+    let mut on_step = |row: &Row, events: &[crate::engine::Event]| -> Result<()> {
+        stream.step(row, events, every)
+    };
+    let run = run_observed(
         setup,
         engine,
         compressive_steps,
         progress,
         frames_every,
         &mut on_frame,
-    )?;
+        &mut on_step,
+    );
+    // The movie gets its trailer on every exit path.
+    let mut output = match run {
+        Ok(o) => o,
+        Err(e) => {
+            if let Some(f) = frames.take() {
+                let _ = f.finish();
+            }
+            return Err(e);
+        }
+    };
     if let Some(last) = output.rows.last() {
         let snap = Snapshot::new(setup, &engine.state_f64(), last);
         output.summary.band = Some(crate::analysis::run_band::analyze(

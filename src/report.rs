@@ -1,11 +1,12 @@
 //! The output folder: resolved.toml, stress_strain.csv, events.csv, summary.json.
 
-use std::fmt::Write as _;
 use std::path::Path;
 
 use serde::Serialize;
 
+use crate::engine::{Event, EventKind};
 use crate::error::{Error, Result};
+use crate::measure::Row;
 use crate::params::Derived;
 use crate::run::RunOutput;
 use crate::scene::Scene;
@@ -76,35 +77,46 @@ pub fn resolved_toml(setup: &Setup, backend: &str, compressive_steps: u64) -> St
     toml::to_string(&r).expect("the resolved scene is plain data")
 }
 
+pub const STRESS_STRAIN_HEADER: &str =
+    "compressive_step,eps_yy,eps_xx,sigma_yy_pa,sigma_xx_pa,compacted,compactions,broken_bonds,kinetic_j\n";
+
+/// One line of stress_strain.csv.
+pub fn stress_strain_line(r: &Row) -> String {
+    format!(
+        "{},{:.9e},{:.9e},{:.9e},{:.9e},{},{},{},{:.6e}\n",
+        r.compressive_step,
+        r.eps_yy,
+        r.eps_xx,
+        r.sigma_yy,
+        r.sigma_xx,
+        r.compacted,
+        r.compactions,
+        r.broken_bonds,
+        r.kinetic
+    )
+}
+
+/// Whether row `k` of `n` goes into stress_strain.csv: every `every` compressive steps and the last.
+pub fn row_kept(r: &Row, k: usize, n: usize, every: u64) -> bool {
+    r.compressive_step % every == 0 || k + 1 == n
+}
+
 pub fn stress_strain_csv(out: &RunOutput, every: u64) -> String {
-    let mut s = String::from(
-        "compressive_step,eps_yy,eps_xx,sigma_yy_pa,sigma_xx_pa,compacted,compactions,broken_bonds,kinetic_j\n",
-    );
+    let mut s = String::from(STRESS_STRAIN_HEADER);
     let n = out.rows.len();
     for (k, r) in out.rows.iter().enumerate() {
-        if r.compressive_step % every == 0 || k + 1 == n {
-            let _ = writeln!(
-                s,
-                "{},{:.9e},{:.9e},{:.9e},{:.9e},{},{},{},{:.6e}",
-                r.compressive_step,
-                r.eps_yy,
-                r.eps_xx,
-                r.sigma_yy,
-                r.sigma_xx,
-                r.compacted,
-                r.compactions,
-                r.broken_bonds,
-                r.kinetic
-            );
+        if row_kept(r, k, n, every) {
+            s += &stress_strain_line(r);
         }
     }
     s
 }
 
-pub fn events_csv(out: &RunOutput) -> String {
-    let mut s = String::from(
-        "time_step,kind,index,compaction_number,fn_n,fs_n,wall,sigma_yy_pa,trigger,runner,runner_r,settled_fn_n\n",
-    );
+pub const EVENTS_HEADER: &str =
+    "time_step,kind,index,compaction_number,fn_n,fs_n,wall,sigma_yy_pa,trigger,runner,runner_r,settled_fn_n\n";
+
+/// One line of events.csv.
+pub fn event_line(e: &Event) -> String {
     let num = |x: f64| {
         if x.is_nan() {
             String::new()
@@ -112,29 +124,33 @@ pub fn events_csv(out: &RunOutput) -> String {
             format!("{x:.9e}")
         }
     };
+    format!(
+        "{},{},{},{},{:.9e},{:.9e},{},{},{},{},{},{}\n",
+        e.step,
+        e.kind.name(),
+        e.index,
+        e.number,
+        e.fn_,
+        e.fs,
+        e.wall
+            .map_or(String::new(), |w| crate::scene::WALL_NAMES[w as usize]
+                .to_string()),
+        num(e.sigma_yy),
+        contact_name(e.trigger),
+        contact_name(e.runner),
+        if e.kind == EventKind::Compaction {
+            num(e.runner_r)
+        } else {
+            String::new()
+        },
+        num(e.settled_fn),
+    )
+}
+
+pub fn events_csv(out: &RunOutput) -> String {
+    let mut s = String::from(EVENTS_HEADER);
     for e in &out.events {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{:.9e},{:.9e},{},{},{},{},{},{}",
-            e.step,
-            e.kind.name(),
-            e.index,
-            e.number,
-            e.fn_,
-            e.fs,
-            e.wall
-                .map_or(String::new(), |w| crate::scene::WALL_NAMES[w as usize]
-                    .to_string()),
-            num(e.sigma_yy),
-            contact_name(e.trigger),
-            contact_name(e.runner),
-            if e.kind == crate::engine::EventKind::Compaction {
-                num(e.runner_r)
-            } else {
-                String::new()
-            },
-            num(e.settled_fn),
-        );
+        s += &event_line(e);
     }
     s
 }

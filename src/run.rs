@@ -50,7 +50,7 @@ pub struct Summary {
     /// Element-steps per second of the simulation alone (frames excluded).
     pub element_steps_per_s: f64,
     pub stopped: Option<String>,
-    /// `complete`, or `stopped` when the guard ended the run early.
+    /// `complete`; `stopped` when the guard ended the run early; `interrupted` by a signal.
     pub status: String,
     /// Band geometry and onset of the final state (filled in by the pipeline).
     pub band: Option<crate::analysis::run_band::BandReport>,
@@ -72,11 +72,16 @@ pub fn run(
         progress,
         0,
         &mut |_, _| Ok(()),
+        &mut |_, _| Ok(()),
     )
 }
 
 /// Like [`run`], and calls `on_frame(row, state)` every `frame_every` compressive steps
-/// (0: never) and after the last one; its time is counted apart from the simulation's.
+/// (0: never) and after the last one, its time counted apart from the simulation's; and
+/// `on_step(row, events)` after every compressive step with its row and the events that are
+/// final by then (those of the step before, once their settled Fn is read). A stop asked for
+/// through [`crate::interrupt`] ends the run after the current compressive step, `interrupted`.
+#[expect(clippy::too_many_arguments, reason = "the loop's hooks, each optional")]
 pub fn run_observed(
     setup: &Setup,
     engine: &mut dyn Engine,
@@ -84,6 +89,7 @@ pub fn run_observed(
     mut progress: impl FnMut(u64),
     frame_every: u64,
     on_frame: &mut dyn FnMut(&Row, &crate::state::State<f64>) -> Result<()>,
+    on_step: &mut dyn FnMut(&Row, &[Event]) -> Result<()>,
 ) -> Result<RunOutput> {
     let start = Instant::now();
     // Grown as the run goes: a long run must not reserve its whole history up front.
@@ -94,10 +100,12 @@ pub fn run_observed(
     engine.set_horizon(compressive_steps);
     let mut work = 0.0;
     let mut pending = 0..0;
+    let mut interrupted = false;
     for cs in 1..=compressive_steps {
         let before = events.len();
         engine.compressive_step(setup, cs, &mut events)?;
-        record_settled_fn(engine, &mut events[pending]);
+        record_settled_fn(engine, &mut events[pending.clone()]);
+        let settled = pending.clone();
         pending = before..events.len();
         if let Err(e) = engine.guard(setup, cs) {
             stopped = Some(e.to_string());
@@ -110,12 +118,19 @@ pub fn run_observed(
             break;
         }
         rows.push(row);
-        if frame_every > 0 && (cs % frame_every == 0 || cs == compressive_steps) {
+        on_step(&row, &events[settled])?;
+        if crate::interrupt::requested() {
+            interrupted = true;
+        }
+        if frame_every > 0 && (cs % frame_every == 0 || cs == compressive_steps || interrupted) {
             let t = Instant::now();
             on_frame(&row, &engine.state_f64())?;
             frame_seconds += t.elapsed().as_secs_f64();
         }
         progress(cs);
+        if interrupted {
+            break;
+        }
     }
     if frame_every > 0 && stopped.is_some() {
         if let Some(row) = rows.last() {
@@ -170,6 +185,8 @@ pub fn run_observed(
         stopped: stopped.clone(),
         status: if stopped.is_some() {
             "stopped"
+        } else if interrupted {
+            "interrupted"
         } else {
             "complete"
         }

@@ -117,6 +117,16 @@ pub fn run_all(
             .map(|&i| {
                 let setup = &setups[i];
                 let dir = out.join(&setup.scene.name);
+                if crate::interrupt::requested() {
+                    return (
+                        i,
+                        Outcome {
+                            name: setup.scene.name.clone(),
+                            dir,
+                            result: Err("not run: the sweep was interrupted".into()),
+                        },
+                    );
+                }
                 let result = pipeline::engine(setup, backend)
                     .and_then(|mut engine| {
                         pipeline::run_to_folder(

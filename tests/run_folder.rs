@@ -106,3 +106,101 @@ fn replicas_are_named_and_perturbed_each_their_own_way() {
     assert_eq!(cbdem::sweep::replica_base("small_k2"), "small_k2");
     assert_eq!(cbdem::sweep::replicate(scene, 0)[0].perturbation, None);
 }
+
+/// Starts `cbdem run` on the small model and waits until its streamed stress_strain.csv has
+/// `rows` data lines.
+fn start_run(dir: &std::path::Path, rows: usize) -> std::process::Child {
+    let scene = dir.join("small.toml");
+    std::fs::write(
+        &scene,
+        "[lattice]\nrows = 13\ncolumns = 48\n[seeds]\nshape = \"diamond\"\n[loading]\ncompressive_steps = 18000\n[output]\nframes_every = 500\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_cbdem"))
+        .args([
+            "run",
+            scene.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--quiet",
+        ])
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let csv = out.join("stress_strain.csv");
+    let start = std::time::Instant::now();
+    while std::fs::read_to_string(&csv).map_or(0, |t| t.lines().count().saturating_sub(1)) < rows {
+        assert!(
+            start.elapsed().as_secs() < 120,
+            "the run did not stream {rows} rows in 120 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    child
+}
+
+#[test]
+fn sigint_leaves_a_complete_folder_marked_interrupted() {
+    let dir = temp("sigint");
+    let mut child = start_run(&dir, 30);
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let status = child.wait().unwrap();
+    assert!(!status.success(), "an interrupted run exits with an error");
+    let out = dir.join("out");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["status"], "interrupted");
+    let done = s["compressive_steps"].as_u64().unwrap();
+    assert!(
+        done >= 300 && done < 18000,
+        "stopped after {done} compressive steps"
+    );
+    let rows = std::fs::read_to_string(out.join("stress_strain.csv")).unwrap();
+    let last: u64 = rows
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert_eq!(last, done, "the last row is the last compressive step run");
+    for f in [
+        "resolved.toml",
+        "events.csv",
+        "tip.csv",
+        "stress_strain.png",
+        "band.gif",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let gif = std::fs::read(out.join("band.gif")).unwrap();
+    assert_eq!(gif.last(), Some(&0x3b), "band.gif ends with its trailer");
+}
+
+#[test]
+fn sigkill_leaves_the_streamed_history_and_a_running_status() {
+    let dir = temp("sigkill");
+    let mut child = start_run(&dir, 20);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let out = dir.join("out");
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        s["status"], "running",
+        "a killed run says it never finished"
+    );
+    let rows = std::fs::read_to_string(out.join("stress_strain.csv")).unwrap();
+    assert!(rows.lines().count() > 20, "the streamed rows are kept");
+    assert!(
+        rows.lines().all(|l| l.split(',').count() == 9),
+        "no half-written line"
+    );
+    assert!(out.join("resolved.toml").exists());
+}
