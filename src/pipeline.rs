@@ -122,7 +122,7 @@ impl Stream {
         if !events.is_empty() {
             self.events.flush().map_err(err(&self.events_path))?;
         }
-        if row.compressive_step % every == 0 {
+        if row.compressive_step.is_multiple_of(every) {
             self.rows
                 .write_all(report::stress_strain_line(row).as_bytes())
                 .map_err(err(&self.rows_path))?;

@@ -98,7 +98,7 @@ pub fn stress_strain_line(r: &Row) -> String {
 
 /// Whether row `k` of `n` goes into stress_strain.csv: every `every` compressive steps and the last.
 pub fn row_kept(r: &Row, k: usize, n: usize, every: u64) -> bool {
-    r.compressive_step % every == 0 || k + 1 == n
+    r.compressive_step.is_multiple_of(every) || k + 1 == n
 }
 
 pub fn stress_strain_csv(out: &RunOutput, every: u64) -> String {

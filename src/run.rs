@@ -81,7 +81,6 @@ pub fn run(
 /// `on_step(row, events)` after every compressive step with its row and the events that are
 /// final by then (those of the step before, once their settled Fn is read). A stop asked for
 /// through [`crate::interrupt`] ends the run after the current compressive step, `interrupted`.
-#[expect(clippy::too_many_arguments, reason = "the loop's hooks, each optional")]
 pub fn run_observed(
     setup: &Setup,
     engine: &mut dyn Engine,

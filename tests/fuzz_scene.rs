@@ -3,6 +3,7 @@
 
 use proptest::prelude::*;
 
+use cbdem::error::Error;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 
@@ -133,20 +134,180 @@ fn scene_text() -> impl Strategy<Value = String> {
     })
 }
 
-fn check(text: &str) {
+/// Where a message points a reader: the field (`section.key`, maybe with an index) of an
+/// out-of-range or missing value, `loading.dt` for an unstable one, or the parser's line and
+/// column (with the line itself) for malformed TOML, an unknown key or a value of the wrong type.
+fn pointer(e: &Error) -> Option<String> {
+    let msg = e.to_string();
+    match e {
+        Error::Invalid { field, .. } | Error::Missing { field, .. } => {
+            (msg.contains(&format!("`{field}`")) && !field.is_empty()).then(|| field.clone())
+        }
+        Error::Unstable { .. } => msg.contains("loading.dt").then(|| "loading.dt".to_string()),
+        Error::Toml { message, .. } => {
+            let at = message.find("line ")?;
+            let line: String = message[at + 5..]
+                .chars()
+                .take_while(char::is_ascii_digit)
+                .collect();
+            (!line.is_empty()).then(|| format!("line {line}"))
+        }
+        _ => None,
+    }
+}
+
+/// Whether `e` names the field `section.key` that was given the random value. A value out of
+/// range names the field itself; malformed TOML, an unknown key or a wrong type is the
+/// parser's message, which quotes the line (`key = value`) or names the key in backticks.
+fn names_the_field(e: &Error, section: &str, key: &str) -> bool {
+    match e {
+        Error::Invalid { field, .. } | Error::Missing { field, .. } => {
+            let full = format!("{section}.{key}");
+            field == &full || field.starts_with(&format!("{full}["))
+        }
+        Error::Toml { message, .. } => {
+            message.contains(&format!("`{key}`")) || message.contains(&format!("{key} ="))
+        }
+        _ => false,
+    }
+}
+
+/// Whether `v` is a TOML value at all: an unclosed string such as `"""` makes the rest of
+/// the file malformed, and the parser then points at the line where it gave up, not the key.
+fn is_toml_value(v: &str) -> bool {
+    format!("x = {v}\n").parse::<toml::Table>().is_ok()
+}
+
+/// Errors about what the set-up derives from the fields rather than about one field: the
+/// stability limit (it names `loading.dt`, the field to lower, and the element that bounds
+/// it), and rock properties that give a non-positive interelement parameter (it names the
+/// `material` table and the parameter, e.g. `mu_p = -3.5e-1` from `mu_i = 0.16`).
+fn derived_from(e: &Error, section: &str) -> bool {
+    match e {
+        Error::Unstable { .. } => true,
+        Error::Invalid { field, value, .. } => {
+            section == "material" && field == "material" && value.contains(" = ")
+        }
+        _ => false,
+    }
+}
+
+/// Parses and sets up `text`: an error must point somewhere (and, where one field was given
+/// a random TOML value, name that field or be about what is derived from it), a scene must set up
+/// with a finite positive dt_crit.
+fn check(text: &str, fuzzed: Option<(&str, &str, &str)>) {
+    let named = |e: &Error| {
+        let at = pointer(e);
+        assert!(
+            at.is_some(),
+            "the error names no field: {e}\n--- scene:\n{text}"
+        );
+        if let Some((section, key, v)) = fuzzed.filter(|f| is_toml_value(f.2)) {
+            assert!(
+                names_the_field(e, section, key) || derived_from(e, section),
+                "the error does not name {section}.{key} (= {v}): {e}\n--- scene:\n{text}"
+            );
+        }
+    };
     match Scene::parse(text, "fuzz") {
-        Err(e) => assert!(!e.to_string().is_empty()),
+        Err(e) => named(&e),
         Ok(scene) => {
             if scene.lattice.rows * scene.lattice.columns <= 100_000 {
                 match Setup::new(scene, false) {
                     Ok(setup) => {
                         assert!(setup.derived.dt_crit > 0.0 && setup.derived.dt_crit.is_finite())
                     }
-                    Err(e) => assert!(!e.to_string().is_empty()),
+                    Err(e) => named(&e),
                 }
             }
         }
     }
+}
+
+/// The valid base scene with `section.key = v`.
+fn one_value(section: usize, k: &str, v: &str) -> String {
+    let mut text =
+        String::from("[lattice]\nrows = 5\ncolumns = 6\n[loading]\ncompressive_steps = 2\n");
+    if KEYS[section].0 == "lattice" || KEYS[section].0 == "loading" {
+        text = text.replace(
+            &format!("[{}]\n", KEYS[section].0),
+            &format!("[{}]\n{k} = {v}\n", KEYS[section].0),
+        );
+    } else {
+        text += &format!("[{}]\n{k} = {v}\n", KEYS[section].0);
+    }
+    text
+}
+
+#[test]
+fn every_key_with_a_bad_value_is_named_in_the_error() {
+    let values = [
+        "inf",
+        "-inf",
+        "nan",
+        "0.0",
+        "-0.0",
+        "1e308",
+        "1e-300",
+        "-1e10",
+        "4e-8",
+        "0.16",
+        "0.2",
+        "-1",
+        "0",
+        "1",
+        "3",
+        "199",
+        "9223372036854775807",
+        "-9223372036854775808",
+        "true",
+        "\"\"",
+        "\"x\"",
+        "\"2d\"",
+        "\"top\"",
+        "\"a\"b\"",
+        "[]",
+        "[1, 2]",
+        "[[1, 2]]",
+        "[[-1, 5]]",
+        "[\"left\", \"up\"]",
+    ];
+    let (mut errors, mut named, mut derived) = (0, 0, 0);
+    let mut unnamed = Vec::new();
+    for (s, (section, keys)) in KEYS.iter().enumerate() {
+        for key in *keys {
+            for v in values {
+                let text = one_value(s, key, v);
+                let e = match Scene::parse(&text, "fuzz") {
+                    Err(e) => e,
+                    Ok(scene) => match Setup::new(scene, false) {
+                        Err(e) => e,
+                        Ok(_) => continue,
+                    },
+                };
+                errors += 1;
+                assert!(pointer(&e).is_some(), "{section}.{key} = {v}: {e}");
+                if names_the_field(&e, section, key) {
+                    named += 1;
+                } else if derived_from(&e, section) {
+                    derived += 1;
+                } else {
+                    unnamed.push(format!("{section}.{key} = {v}: {e}"));
+                }
+            }
+        }
+    }
+    println!(
+        "{errors} errors: {named} name the field given the bad value, {derived} what the set-up derives from it"
+    );
+    for u in &unnamed {
+        println!("UNNAMED {u}");
+    }
+    assert!(
+        unnamed.is_empty(),
+        "{} errors do not name their field",
+        unnamed.len()
+    );
 }
 
 proptest! {
@@ -154,24 +315,18 @@ proptest! {
 
     #[test]
     fn random_scenes_end_in_an_error_or_a_valid_scene(text in scene_text()) {
-        check(&text);
+        check(&text, None);
     }
 
     #[test]
     fn random_bytes_never_panic(text in "\\PC{0,200}") {
-        check(&text);
+        check(&text, None);
     }
 
     #[test]
     fn a_valid_base_with_one_random_value_never_panics(section in 0..KEYS.len(), key in any::<prop::sample::Index>(), v in value()) {
         let keys = KEYS[section].1;
         let k = keys[key.index(keys.len())];
-        let mut text = String::from("[lattice]\nrows = 5\ncolumns = 6\n[loading]\ncompressive_steps = 2\n");
-        if KEYS[section].0 == "lattice" || KEYS[section].0 == "loading" {
-            text = text.replace(&format!("[{}]\n", KEYS[section].0), &format!("[{}]\n{k} = {v}\n", KEYS[section].0));
-        } else {
-            text += &format!("[{}]\n{k} = {v}\n", KEYS[section].0);
-        }
-        check(&text);
+        check(&one_value(section, k, &v), Some((KEYS[section].0, k, &v)));
     }
 }

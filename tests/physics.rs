@@ -60,7 +60,7 @@ fn two_element_spring_oscillates_at_sqrt_2kn_over_m() {
     let periods = (crossings.len() - 1) as f64;
     let measured =
         periods / (crossings.last().unwrap() - crossings[0]) * 2.0 * std::f64::consts::PI;
-    let expected = (2.0 * setup.derived.kn / setup.derived.mass).sqrt();
+    let expected = (2.0 * setup.derived.kn / mass_from_scene(&setup)).sqrt();
     let err = (measured - expected).abs() / expected;
     println!("ω measured {measured:.6e}, analytical {expected:.6e}, relative error {err:.2e}");
     assert!(err < 1e-3, "relative frequency error {err}");
@@ -99,7 +99,7 @@ fn viscous_damping_decays_at_eta_over_2m() {
     let (t1, x1) = *peaks.last().unwrap();
     let measured = (x0 / x1).ln() / (t1 - t0);
     // Relative coordinate: (m/2)·ẍ = −Kn·x − (η/2)·ẋ, so the envelope decays as exp(−η/(2m)·t).
-    let expected = eta / (2.0 * setup.derived.mass);
+    let expected = eta / (2.0 * mass_from_scene(&setup));
     let err = (measured - expected).abs() / expected;
     println!(
         "decay rate measured {measured:.5e} /s, analytical {expected:.5e} /s, error {err:.2e}"
@@ -305,9 +305,54 @@ fn compaction_shrinks_by_eps_r0_at_most_max_times_once_per_step() {
             h.2
         );
     }
-    // Mass does not change with compaction: the parameter is per model, and the
-    // oscillation after compaction keeps the frequency √(2Kn/m).
-    assert_eq!(model.params.mass, setup.derived.mass);
+    // Mass does not change with compaction: the parameter is per model (the kernels' one is
+    // still the formula's from the scene's ρ and d), and the oscillation after compaction keeps
+    // the frequency √(2Kn/m).
+    let m = mass_from_scene(&setup);
+    println!(
+        "mass: model {:.6e} kg, ρ·√2·d³/2 {m:.6e} kg",
+        model.params.mass
+    );
+    assert!(
+        (model.params.mass - m).abs() <= 1e-12 * m,
+        "model mass {} against ρ·√2·d³/2 = {m}",
+        model.params.mass
+    );
+}
+
+/// m = ρ·√2·d³/2 (docs/model.md: the volume share of a sphere in a close packing), from the
+/// scene's ρ and d, independently of the set-up's own computation.
+fn mass_from_scene(setup: &Setup) -> f64 {
+    let (rho, d) = (setup.scene.material.rho, setup.scene.material.d);
+    rho * 2f64.sqrt() * d.powi(3) / 2.0
+}
+
+#[test]
+fn the_element_mass_is_rho_sqrt2_d3_over_2() {
+    let (setup, model, _) = pair("");
+    let m = mass_from_scene(&setup);
+    println!(
+        "ρ {} kg/m³, d {} m: m {m:.4e} kg; derived {:.4e} (relative difference {:.1e}), model {:.4e}",
+        setup.scene.material.rho,
+        setup.scene.material.d,
+        setup.derived.mass,
+        (setup.derived.mass - m).abs() / m,
+        model.params.mass
+    );
+    // Both are the same product of f64 values, up to the order of the factors (measured: 0).
+    // The reference rock (ρ = 2250 kg/m³, d = 1 mm): 1.591e-6 kg.
+    assert!((m - 1.591e-6).abs() < 0.0005e-6, "reference mass {m:e}");
+    for mass in [setup.derived.mass, model.params.mass] {
+        assert!((mass - m).abs() <= 1e-12 * m, "mass {mass:e} against {m:e}");
+    }
+    // And for another ρ and d: the set-up follows both.
+    let (other, _, _) = pair("[material]\nrho = 2650\nd = 2e-3\n");
+    let m2 = 2650.0 * 2f64.sqrt() * 8e-9 / 2.0;
+    assert!(
+        (other.derived.mass - m2).abs() <= 1e-12 * m2,
+        "mass {:e} against {m2:e}",
+        other.derived.mass
+    );
 }
 
 #[test]
@@ -333,7 +378,7 @@ fn compacted_pair_keeps_its_frequency() {
     let measured = (crossings.len() - 1) as f64 / (crossings.last().unwrap() - crossings[0])
         * 2.0
         * std::f64::consts::PI;
-    let expected = (2.0 * setup.derived.kn / setup.derived.mass).sqrt();
+    let expected = (2.0 * setup.derived.kn / mass_from_scene(&setup)).sqrt();
     assert!(((measured - expected) / expected).abs() < 1e-3);
 }
 
