@@ -765,12 +765,24 @@ fn print_summary(out: &RunOutput, dir: &Path) {
                 b.band.turns.len()
             );
         }
-        if let (Some(sig), Some(eps)) = (b.onset_sigma_yy, b.onset_eps_yy) {
+        let deg = |g: Option<f64>| g.map_or("—".to_string(), |g| format!("{g:.0}°"));
+        let l = &b.limbs;
+        println!(
+            "  band angle γ (90° = perpendicular to σ1): arms of the first 48 compactions {}, limbs {} ({} limbs, {} turns, {} at a wall)",
+            deg(b.arms.first_48.arm_gamma_deg),
+            deg(l.mean_gamma_deg),
+            l.limbs.len(),
+            l.turns.len(),
+            l.turns.iter().filter(|t| t.at_wall).count()
+        );
+        let c = &b.central_onset;
+        if let Some(sig) = c.sigma_yy {
             println!(
-                "  onset (first regular interior compaction) σyy {:.2} MPa at εyy {:.4} %, σxx before it {:.2} MPa",
+                "  central onset (band leaves the seeds) σyy {:.2} MPa at εyy {:.4} %; {} boundary compactions before it{}",
                 sig * 1e-6,
-                eps * 100.0,
-                b.propagation_sigma_xx.unwrap_or(f64::NAN) * 1e-6
+                c.eps_yy.unwrap_or(f64::NAN) * 100.0,
+                c.boundary_compactions,
+                if c.boundary_first { " (boundary first)" } else { "" }
             );
         }
     }

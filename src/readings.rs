@@ -66,9 +66,10 @@ pub enum TensionShearLimit {
 #[serde(rename_all = "snake_case")]
 pub enum CapCheck {
     /// Every time step ("compacted immediately").
-    #[default]
     EveryStep,
-    /// Once per compressive step, after its settling time steps.
+    /// Once per compressive step, after its settling time steps: the default, chosen by the
+    /// readings search (docs/paper/readings.md) together with `cap_on_walls`.
+    #[default]
     PerCompressiveStep,
 }
 
@@ -99,8 +100,10 @@ pub enum WallStiffness {
     BoundaryLayer,
 }
 
-/// All readings, defaults first as in docs/model.md §9.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+/// All readings (docs/model.md §9). The default reading is the combination that reproduced
+/// most of the paper's observations in the readings search: the cap acts on wall contacts too,
+/// and is checked once per compressive step; everything else as first listed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Readings {
     pub shrink: Shrink,
@@ -111,4 +114,19 @@ pub struct Readings {
     pub wall_stiffness: WallStiffness,
     pub trigger: Trigger,
     pub ks: ShearStiffness,
+}
+
+impl Default for Readings {
+    fn default() -> Readings {
+        Readings {
+            shrink: Shrink::default(),
+            cap_on_walls: true,
+            tension_shear_limit: TensionShearLimit::default(),
+            cap_check: CapCheck::default(),
+            repeat_compaction: RepeatCompaction::default(),
+            wall_stiffness: WallStiffness::default(),
+            trigger: Trigger::default(),
+            ks: ShearStiffness::default(),
+        }
+    }
 }

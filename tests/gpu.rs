@@ -1,6 +1,10 @@
 //! The GPU backend against the CPU reference on whatever adapter is there (lavapipe in CI).
 //!
-//! With `CI` set, a missing adapter fails these tests; elsewhere they are skipped with the reason.
+//! With `CI` set, a missing adapter fails these tests; elsewhere they are reported ignored, with
+//! the reason (libtest-mimic harness, tests/common).
+
+#[macro_use]
+mod common;
 
 use cbdem::engine::{CpuEngine, Engine, EventKind};
 use cbdem::gpu::GpuEngine;
@@ -8,18 +12,18 @@ use cbdem::run::{run, RunOutput};
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 use cbdem::state::State;
+use common::{adapter, gpu, Outcome};
 
-fn gpu(setup: &Setup) -> Option<GpuEngine> {
-    match GpuEngine::new(setup, None) {
-        Ok(g) => Some(g),
-        Err(e) if std::env::var_os("CI").is_some() => {
-            panic!("CI is set but the GPU backend is unavailable: {e}")
-        }
-        Err(e) => {
-            eprintln!("skipping GPU test: {e}");
-            None
-        }
-    }
+fn main() {
+    common::run(trials![
+        one_time_step_and_1000_time_steps_agree_with_the_cpu_in_f32,
+        first_compactions_match_and_the_whole_run_follows_the_f64_reference,
+        the_fused_path_agrees_with_the_dispatch_path,
+        two_gpu_runs_are_bit_identical,
+        a_scene_without_the_cap_runs_a_pipeline_without_it_with_the_same_result,
+        a_scene_too_large_for_the_adapter_is_refused_with_the_numbers,
+        an_unknown_adapter_name_is_a_clear_error,
+    ]);
 }
 
 fn scene(extra: &str, substeps: u32) -> Setup {
@@ -66,11 +70,12 @@ fn distance(a: &State<f64>, b: &State<f64>) -> (f64, f64) {
     (du / u, df / f)
 }
 
-#[test]
-fn one_time_step_and_1000_time_steps_agree_with_the_cpu_in_f32() {
-    for (substeps, compressive_steps, tol) in [(1u32, 1u64, 1e-6), (50, 20, 1e-5)] {
+fn one_time_step_and_1000_time_steps_agree_with_the_cpu_in_f32() -> Outcome {
+    // After 1 time step the GPU equals CPU f32 bit for bit (measured on lavapipe, Vulkan and GL);
+    // after 1,000 they differ by 3.04e-7 (u) and 2.41e-6 (Fn) of the largest, measured.
+    for (substeps, compressive_steps, tol) in [(1u32, 1u64, None), (50, 20, Some(1e-5))] {
         let setup = scene("", substeps);
-        let Some(mut g) = gpu(&setup) else { return };
+        let mut g = gpu(&setup)?;
         let gpu_state = advance(&setup, &mut g, compressive_steps);
         let cpu32 = advance(
             &setup,
@@ -89,10 +94,21 @@ fn one_time_step_and_1000_time_steps_agree_with_the_cpu_in_f32() {
             "{} time steps: GPU vs CPU f32: |Δu| {du:.2e}, |ΔFn| {df:.2e}; GPU vs CPU f64: {du64:.2e}, {df64:.2e}; CPU f32 vs f64: {cu64:.2e}, {cf64:.2e} (relative to max)",
             substeps as u64 * compressive_steps
         );
-        assert!(
-            du < tol && df < tol,
-            "GPU and CPU f32 differ by {du:e} (u), {df:e} (Fn)"
+        println!(
+            "  GPU state == CPU f32 state (bit for bit): {}",
+            gpu_state == cpu32
         );
+        match tol {
+            // None: bit for bit.
+            None => assert!(
+                gpu_state == cpu32,
+                "after one time step GPU and CPU f32 differ by {du:e} (u), {df:e} (Fn)"
+            ),
+            Some(tol) => assert!(
+                du < tol && df < tol,
+                "GPU and CPU f32 differ by {du:e} (u), {df:e} (Fn)"
+            ),
+        }
         assert!(
             du64 < 1e-4 && df64 < 1e-4,
             "GPU far from f64: {du64:e}, {df64:e}"
@@ -100,16 +116,16 @@ fn one_time_step_and_1000_time_steps_agree_with_the_cpu_in_f32() {
         assert_eq!(gpu_state.flags, cpu32.flags);
         assert_eq!(gpu_state.bond_status, cpu32.bond_status);
     }
+    Ok(())
 }
 
 fn full_run(setup: &Setup, engine: &mut dyn Engine) -> RunOutput {
     run(setup, engine, setup.scene.loading.compressive_steps, |_| {}).unwrap()
 }
 
-#[test]
-fn first_compactions_match_and_the_whole_run_follows_the_f64_reference() {
+fn first_compactions_match_and_the_whole_run_follows_the_f64_reference() -> Outcome {
     let setup = fast("");
-    let Some(mut g) = gpu(&setup) else { return };
+    let mut g = gpu(&setup)?;
     let on_gpu = full_run(&setup, &mut g);
     let cpu32 = full_run(&setup, &mut CpuEngine::<f32>::new(&setup, 2));
     let cpu64 = full_run(&setup, &mut CpuEngine::<f64>::new(&setup, 2));
@@ -162,16 +178,17 @@ fn first_compactions_match_and_the_whole_run_follows_the_f64_reference() {
     };
     let (eg, e32) = (l2(&on_gpu), l2(&cpu32));
     let (jg, j32) = (jaccard(&on_gpu), jaccard(&cpu32));
-    println!("σyy curve vs CPU f64: GPU {eg:.3e}, CPU f32 {e32:.3e}; compacted-set overlap: GPU {jg:.3}, CPU f32 {j32:.3}");
+    println!("σyy curve vs CPU f64: GPU {eg:.3e}, CPU f32 {e32:.3e}; compacted-set overlap: GPU {jg:.4}, CPU f32 {j32:.4}");
     assert!(eg < 0.05, "GPU stress–strain curve {eg} from f64");
-    assert!(jg > 0.5, "GPU band overlaps the f64 band by only {jg}");
+    // measured 0.990 on lavapipe (Vulkan and GL): at least 1 − 10 × (1 − 0.990).
+    assert!(jg >= 0.9, "GPU band overlaps the f64 band by only {jg}");
+    Ok(())
 }
 
-#[test]
-fn the_fused_path_agrees_with_the_dispatch_path() {
+fn the_fused_path_agrees_with_the_dispatch_path() -> Outcome {
     use cbdem::gpu::layout::GpuPath;
     let setup = fast("");
-    let Some(_) = gpu(&setup) else { return };
+    adapter()?;
     let mut d = GpuEngine::with_path(&setup, None, Some(GpuPath::Dispatches)).unwrap();
     let mut f = GpuEngine::with_path(&setup, None, Some(GpuPath::Fused)).unwrap();
     let (a, b) = (
@@ -186,6 +203,7 @@ fn the_fused_path_agrees_with_the_dispatch_path() {
         "fused and dispatch paths differ: {du:e} (u), {df:e} (Fn)"
     );
     assert_eq!(a.0, b.0, "the σyy rows of the two paths");
+    Ok(())
 }
 
 fn full_run_n(setup: &Setup, engine: &mut dyn Engine, n: u64) -> (Vec<f64>, State<f64>) {
@@ -198,17 +216,16 @@ fn full_run_n(setup: &Setup, engine: &mut dyn Engine, n: u64) -> (Vec<f64>, Stat
     (rows, engine.state_f64())
 }
 
-#[test]
-fn two_gpu_runs_are_bit_identical() {
+fn two_gpu_runs_are_bit_identical() -> Outcome {
     let setup = fast("");
-    let Some(mut a) = gpu(&setup) else { return };
-    let mut b = gpu(&setup).unwrap();
+    let mut a = gpu(&setup)?;
+    let mut b = gpu(&setup)?;
     let (sa, sb) = (advance(&setup, &mut a, 300), advance(&setup, &mut b, 300));
     assert!(sa == sb, "two GPU runs differ");
+    Ok(())
 }
 
-#[test]
-fn a_scene_without_the_cap_runs_a_pipeline_without_it_with_the_same_result() {
+fn a_scene_without_the_cap_runs_a_pipeline_without_it_with_the_same_result() -> Outcome {
     // cap.enabled = false compiles the cap out (CAP = false); Ff = 1e9 N keeps it in but unreachable.
     let off = fast("[cap]\nenabled = false\n");
     let unreachable = fast("[interelement]\nFf = 1e9\n");
@@ -223,39 +240,37 @@ fn a_scene_without_the_cap_runs_a_pipeline_without_it_with_the_same_result() {
         cpu_off == cpu_on,
         "CPU: cap compiled out differs from cap unreachable"
     );
-    let Some(mut g_off) = gpu(&off) else { return };
-    let mut g_on = gpu(&unreachable).unwrap();
+    let mut g_off = gpu(&off)?;
+    let mut g_on = gpu(&unreachable)?;
     let (a, b) = (
         advance(&off, &mut g_off, 300),
         advance(&unreachable, &mut g_on, 300),
     );
     assert!(a == b, "GPU: cap compiled out differs from cap unreachable");
     assert!(a.kin.iter().any(|k| k.u[1] != 0.0), "the scene was loaded");
+    Ok(())
 }
 
-#[test]
-fn a_scene_too_large_for_the_adapter_is_refused_with_the_numbers() {
+fn a_scene_too_large_for_the_adapter_is_refused_with_the_numbers() -> Outcome {
     // 4000 × 4000 elements: the bond buffer alone is ~1.5 GB, beyond a 128 MiB binding.
     let text = "[lattice]\nrows = 4000\ncolumns = 4000\n[loading]\ncompressive_steps = 1\n";
     let setup = Setup::new(Scene::parse(text, "huge").unwrap(), false).unwrap();
+    adapter()?;
     match GpuEngine::new(&setup, None) {
         Ok(_) => panic!("a 16e6-element scene was accepted"),
         Err(e) => {
             let msg = e.to_string();
-            if msg.contains("no GPU adapter") && std::env::var_os("CI").is_none() {
-                eprintln!("skipping: {msg}");
-                return;
-            }
             assert!(msg.contains("too large") && msg.contains("bytes"), "{msg}");
         }
     }
+    Ok(())
 }
 
-#[test]
-fn an_unknown_adapter_name_is_a_clear_error() {
+fn an_unknown_adapter_name_is_a_clear_error() -> Outcome {
     let setup = scene("", 1);
     let e = GpuEngine::new(&setup, Some("no-such-adapter-xyz"))
         .err()
         .expect("must fail");
     assert!(e.to_string().contains("no-such-adapter-xyz"), "{e}");
+    Ok(())
 }

@@ -5,24 +5,27 @@
 //! about 5e-4 after 20,000, measured — so such a tie may go either way without changing which
 //! element compacts).
 //!
-//! With `CI` set, a missing adapter fails these tests; elsewhere they are skipped with the reason.
+//! With `CI` set, a missing adapter fails these tests; elsewhere they are reported ignored, with
+//! the reason (libtest-mimic harness, tests/common).
+
+#[macro_use]
+mod common;
 
 use cbdem::engine::{CpuEngine, Engine, Event, EventKind};
-use cbdem::gpu::GpuEngine;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
+use common::{gpu, Outcome};
 
-fn gpu(setup: &Setup) -> Option<GpuEngine> {
-    match GpuEngine::new(setup, None) {
-        Ok(g) => Some(g),
-        Err(e) if std::env::var_os("CI").is_some() => {
-            panic!("CI is set but the GPU backend is unavailable: {e}")
-        }
-        Err(e) => {
-            eprintln!("skipping GPU test: {e}");
-            None
-        }
-    }
+fn main() {
+    common::run(trials![
+        shrink_front_end_agrees,
+        intact_bonds_trigger_agrees,
+        stiff_walls_as_a_multiple_of_kn_agree,
+        seed_shapes_agree,
+        ks_from_the_tested_nu_agrees,
+        a_perturbed_replica_agrees,
+        a_combination_of_readings_agrees,
+    ]);
 }
 
 /// The small model loaded `speed` × faster per compressive step than the paper's (the run
@@ -64,15 +67,15 @@ fn first_compactions(setup: &Setup, engine: &mut dyn Engine, n: usize) -> Vec<Ev
         .collect()
 }
 
-fn agree(extra: &str, seeds: &str) {
-    agree_walls(extra, seeds, "");
+fn agree(extra: &str, seeds: &str) -> Outcome {
+    agree_walls(extra, seeds, "")
 }
 
 /// Where the band starts from a slow approach to the cap, the time step of a compaction is
 /// ill-conditioned: float32 rounding alone moves it (CPU f32 and CPU f64 then part by up to 250
 /// time steps, measured). A loading rate is used where CPU f32 still gives the f64 answer —
 /// 20× first, then 80× and 40× — and there the GPU must give the same answer as CPU f32.
-fn agree_walls(extra: &str, seeds: &str, walls: &str) {
+fn agree_walls(extra: &str, seeds: &str, walls: &str) -> Outcome {
     let key = |ev: &[Event]| ev.iter().map(|e| (e.step, e.index)).collect::<Vec<_>>();
     let Some(setup) = [20, 80, 40].into_iter().find_map(|speed| {
         let setup = fast(extra, seeds, walls, speed);
@@ -82,7 +85,7 @@ fn agree_walls(extra: &str, seeds: &str, walls: &str) {
     }) else {
         panic!("{extra}: no loading rate where CPU f32 reproduces the f64 compactions");
     };
-    let Some(mut g) = gpu(&setup) else { return };
+    let mut g = gpu(&setup)?;
     let on_gpu = first_compactions(&setup, &mut g, 20);
     let cpu32 = first_compactions(&setup, &mut CpuEngine::<f32>::new(&setup, 2), 20);
     assert_eq!(
@@ -121,44 +124,38 @@ fn agree_walls(extra: &str, seeds: &str, walls: &str) {
         }
     }
     println!("{extra} {seeds}: {near_ties} of 20 triggers were near-ties");
+    Ok(())
 }
 
-#[test]
-fn shrink_front_end_agrees() {
-    agree("[readings]\nshrink = \"front_end\"", DIAMOND);
+fn shrink_front_end_agrees() -> Outcome {
+    agree("[readings]\nshrink = \"front_end\"", DIAMOND)
 }
 
-#[test]
-fn intact_bonds_trigger_agrees() {
-    agree("[readings]\ntrigger = \"intact_bonds\"", DIAMOND);
+fn intact_bonds_trigger_agrees() -> Outcome {
+    agree("[readings]\ntrigger = \"intact_bonds\"", DIAMOND)
 }
 
-#[test]
-fn stiff_walls_as_a_multiple_of_kn_agree() {
-    agree_walls("[readings]\ncap_on_walls = true", DIAMOND, "kw_factor = 10");
+fn stiff_walls_as_a_multiple_of_kn_agree() -> Outcome {
+    agree_walls("[readings]\ncap_on_walls = true", DIAMOND, "kw_factor = 10")
 }
 
-#[test]
-fn seed_shapes_agree() {
-    agree("", "shape = \"row3\"");
-    agree("", "shape = \"triangle3\"");
+fn seed_shapes_agree() -> Outcome {
+    agree("", "shape = \"row3\"")?;
+    agree("", "shape = \"triangle3\"")
 }
 
-#[test]
-fn ks_from_the_tested_nu_agrees() {
-    agree("[readings]\nks = \"tested_nu\"", DIAMOND);
+fn ks_from_the_tested_nu_agrees() -> Outcome {
+    agree("[readings]\nks = \"tested_nu\"", DIAMOND)
 }
 
-#[test]
-fn a_perturbed_replica_agrees() {
-    agree("[perturbation]\nseed = 3\namplitude = 1e-6", DIAMOND);
+fn a_perturbed_replica_agrees() -> Outcome {
+    agree("[perturbation]\nseed = 3\namplitude = 1e-6", DIAMOND)
 }
 
-#[test]
-fn a_combination_of_readings_agrees() {
+fn a_combination_of_readings_agrees() -> Outcome {
     agree_walls(
         "[readings]\ncap_on_walls = true\nshrink = \"front_end\"\ncap_check = \"per_compressive_step\"\ntrigger = \"intact_bonds\"\nks = \"tested_nu\"",
         DIAMOND,
         "kw_factor = 10",
-    );
+    )
 }

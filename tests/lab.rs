@@ -24,11 +24,14 @@ fn lab_tests_recover_the_hexagonal_layer_moduli_and_finite_strengths() {
         r.young,
         r.layer_young
     );
-    // ν measures 0.0290 below the layer's on the 9 × 16 lattice (0.2320 against 0.2610; the
+    // ν measures 0.0294 below the layer's on the 9 × 16 lattice (0.2315 against 0.2609; the
     // 13 × 48 lattice: 0.243, README), an edge effect like E's and deterministic, not noise: 10×
     // it would loosen the old ±0.05, so the bound is the measured deficit plus 20 %, one-sided.
     let deficit = r.layer_nu - r.nu;
-    println!("ν {:.4} against the layer's {:.4}: {deficit:.4} below", r.nu, r.layer_nu);
+    println!(
+        "ν {:.4} against the layer's {:.4}: {deficit:.4} below",
+        r.nu, r.layer_nu
+    );
     assert!(
         deficit > 0.0 && deficit < 0.035,
         "ν {} against {}",

@@ -1,4 +1,10 @@
 //! Headless frames on the adapter (lavapipe in CI): state colours at element centres, PNG size, plot.
+//!
+//! With `CI` set, a missing adapter fails the frame tests; elsewhere they are reported ignored,
+//! with the reason (libtest-mimic harness, tests/common).
+
+#[macro_use]
+mod common;
 
 use cbdem::measure::Row;
 use cbdem::render::frame::{state_color, Layout, INTACT, ONCE, SEED, TWICE};
@@ -7,6 +13,15 @@ use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 use cbdem::snapshot::Snapshot;
 use cbdem::state::State;
+use common::{adapter, NoAdapter, Outcome};
+
+fn main() {
+    common::run(trials![
+        element_centres_show_their_state_colour_and_the_png_has_the_requested_size,
+        stress_colouring_and_bonds_render,
+        the_stress_strain_plot_is_written,
+    ]);
+}
 
 fn tiny() -> (Setup, Snapshot) {
     let text = "[lattice]\nrows = 3\ncolumns = 4\n[seeds]\nelements = [[1, 1]]\n[loading]\ncompressive_steps = 1\n";
@@ -32,21 +47,15 @@ fn tiny() -> (Setup, Snapshot) {
     (setup, snap)
 }
 
-fn frames(dir: &std::path::Path, extent: [f64; 2], style: FrameStyle) -> Option<Frames> {
-    match Frames::new(dir, extent, style, true) {
-        Ok(f) => Some(f),
-        Err(e) if std::env::var_os("CI").is_some() => {
-            panic!("CI is set but frames cannot be rendered: {e}")
-        }
-        Err(e) => {
-            eprintln!("skipping render test: {e}");
-            None
-        }
-    }
+/// Frames on the default adapter: `Err` where no adapter opened (the trial is ignored, or
+/// fails where `CI` is set); a panic where one did and the renderer still could not start.
+fn frames(dir: &std::path::Path, extent: [f64; 2], style: FrameStyle) -> Result<Frames, NoAdapter> {
+    adapter()?;
+    Ok(Frames::new(dir, extent, style, true)
+        .unwrap_or_else(|e| panic!("the adapter opened but frames cannot be rendered: {e}")))
 }
 
-#[test]
-fn element_centres_show_their_state_colour_and_the_png_has_the_requested_size() {
+fn element_centres_show_their_state_colour_and_the_png_has_the_requested_size() -> Outcome {
     let (setup, snap) = tiny();
     let dir = std::env::temp_dir().join(format!("cbdem-render-{}", std::process::id()));
     let style = FrameStyle {
@@ -54,9 +63,7 @@ fn element_centres_show_their_state_colour_and_the_png_has_the_requested_size() 
         color_by: ColorBy::State,
         bonds: false,
     };
-    let Some(mut f) = frames(&dir, snap.extent_mm, style) else {
-        return;
-    };
+    let mut f = frames(&dir, snap.extent_mm, style)?;
     let layout = Layout::new(800, snap.extent_mm);
     let rgb = f.image(&snap).unwrap();
     assert_eq!(rgb.len() as u32, layout.width * layout.height * 3);
@@ -87,10 +94,10 @@ fn element_centres_show_their_state_colour_and_the_png_has_the_requested_size() 
     assert_eq!(path.file_name().unwrap(), "000007.png");
     assert!(std::fs::metadata(dir.join("band.gif")).unwrap().len() > 100);
     std::fs::remove_dir_all(&dir).ok();
+    Ok(())
 }
 
-#[test]
-fn stress_colouring_and_bonds_render() {
+fn stress_colouring_and_bonds_render() -> Outcome {
     let (_, snap) = tiny();
     let dir = std::env::temp_dir().join(format!("cbdem-render-s-{}", std::process::id()));
     let style = FrameStyle {
@@ -98,9 +105,7 @@ fn stress_colouring_and_bonds_render() {
         color_by: ColorBy::Stress,
         bonds: true,
     };
-    let Some(f) = frames(&dir, snap.extent_mm, style) else {
-        return;
-    };
+    let f = frames(&dir, snap.extent_mm, style)?;
     let rgb = f.image(&snap).unwrap();
     // Unloaded elements have σyy = 0: the bottom of the colour map (viridis: dark purple).
     let layout = Layout::new(640, snap.extent_mm);
@@ -112,10 +117,10 @@ fn stress_colouring_and_bonds_render() {
         &rgb[at..at + 3]
     );
     std::fs::remove_dir_all(&dir).ok();
+    Ok(())
 }
 
-#[test]
-fn the_stress_strain_plot_is_written() {
+fn the_stress_strain_plot_is_written() -> Outcome {
     let rows: Vec<Row> = (1..=50)
         .map(|k| Row {
             compressive_step: k,
@@ -136,4 +141,5 @@ fn the_stress_strain_plot_is_written() {
         .unwrap();
     assert_eq!((reader.info().width, reader.info().height), (1200, 800));
     std::fs::remove_file(&path).ok();
+    Ok(())
 }

@@ -156,7 +156,7 @@ fn sigint_leaves_a_complete_folder_marked_interrupted() {
     assert_eq!(s["status"], "interrupted");
     let done = s["compressive_steps"].as_u64().unwrap();
     assert!(
-        done >= 300 && done < 18000,
+        (300..18000).contains(&done),
         "stopped after {done} compressive steps"
     );
     let rows = std::fs::read_to_string(out.join("stress_strain.csv")).unwrap();

@@ -51,6 +51,8 @@ pub struct TipRecord {
     pub runner_r: f64,
     /// Both ends of the trigger bond compacted through it in the same time step.
     pub both_ends: bool,
+    /// The trigger bond's other end had compacted before: the load came from the band.
+    pub from_band: bool,
     /// Fn of the trigger bond at the end of its compressive step (N); NaN where not recorded.
     pub settled_fn: f64,
     /// Compactions (all elements) in the same compressive step.
@@ -87,6 +89,10 @@ pub fn records(setup: &Setup, events: &[Event]) -> Vec<TipRecord> {
     for e in &compactions {
         *per_cs.entry(e.step.div_ceil(substeps)).or_default() += 1;
     }
+    let mut first = vec![u64::MAX; setup.lattice.len()];
+    for e in &compactions {
+        first[e.index] = first[e.index].min(e.step);
+    }
     let mut out = Vec::new();
     for e in compactions {
         let i = e.index;
@@ -111,6 +117,11 @@ pub fn records(setup: &Setup, events: &[Event]) -> Vec<TipRecord> {
                     && x.trigger == e.trigger
             })
         });
+        let other = trigger_bond.map(|b| {
+            let [p, q] = setup.lattice.bonds[b];
+            (if p as usize == i { q } else { p }) as usize
+        });
+        let from_band = other.is_some_and(|j| first[j] < e.step);
         let cs = e.step.div_ceil(substeps);
         out.push(TipRecord {
             step: e.step,
@@ -123,6 +134,7 @@ pub fn records(setup: &Setup, events: &[Event]) -> Vec<TipRecord> {
             runner_orientation: orientation(setup, e.runner),
             runner_r: e.runner_r,
             both_ends,
+            from_band,
             settled_fn: e.settled_fn,
             avalanche: per_cs.get(&cs).copied().unwrap_or(0),
             sigma_yy: e.sigma_yy,
@@ -134,12 +146,12 @@ pub fn records(setup: &Setup, events: &[Event]) -> Vec<TipRecord> {
 /// tip.csv: one line per record.
 pub fn csv(records: &[TipRecord]) -> String {
     let mut s = String::from(
-        "time_step,compressive_step,element,compaction_number,trigger_bond,orientation,r,runner_orientation,runner_r,both_ends,settled_fn_n,avalanche,sigma_yy_pa\n",
+        "time_step,compressive_step,element,compaction_number,trigger_bond,orientation,r,runner_orientation,runner_r,both_ends,from_band,settled_fn_n,avalanche,sigma_yy_pa\n",
     );
     for t in records {
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{:.6},{},{:.6},{},{},{},{:.6e}",
+            "{},{},{},{},{},{},{:.6},{},{:.6},{},{},{},{},{:.6e}",
             t.step,
             t.compressive_step,
             t.element,
@@ -150,6 +162,7 @@ pub fn csv(records: &[TipRecord]) -> String {
             t.runner_orientation.name(),
             t.runner_r,
             t.both_ends,
+            t.from_band,
             if t.settled_fn.is_nan() {
                 String::new()
             } else {
@@ -180,6 +193,8 @@ pub struct TipSummary {
     pub rival_other_orientation_share: f64,
     /// Share where both ends of the trigger bond shrank in the same time step.
     pub both_ends_share: f64,
+    /// Share whose trigger bond leads to an element compacted before: load moved from the band.
+    pub from_band_share: f64,
     /// Median settled Fn of the trigger bond (N) and the share at or below Ff − ε·R0·Kn.
     pub median_settled_fn: Option<f64>,
     pub settled_below_share: Option<f64>,
@@ -223,6 +238,7 @@ pub fn summarize(setup: &Setup, records: &[TipRecord]) -> TipSummary {
             t.runner_orientation != Orientation::None && t.runner_orientation != t.orientation
         }),
         both_ends_share: share(&|t| t.both_ends),
+        from_band_share: share(&|t| t.from_band),
         median_settled_fn: (!settled.is_empty()).then(|| median(settled.clone())),
         settled_below_share: (!settled.is_empty())
             .then(|| settled.iter().filter(|&&x| x <= bound).count() as f64 / settled.len() as f64),
@@ -274,8 +290,9 @@ pub fn describe(s: &TipSummary, records: &[TipRecord]) -> String {
     }
     let _ = writeln!(
         t,
-        "both ends of the trigger bond shrank: {:.0} %",
-        100.0 * s.both_ends_share
+        "both ends of the trigger bond shrank: {:.0} %; trigger bond leads to an element compacted before (load from the band): {:.0} %",
+        100.0 * s.both_ends_share,
+        100.0 * s.from_band_share
     );
     match (s.median_settled_fn, s.settled_below_share) {
         (Some(m), Some(b)) => {

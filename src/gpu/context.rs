@@ -11,7 +11,33 @@ pub struct GpuContext {
 }
 
 fn instance() -> wgpu::Instance {
+    quiet_mesa();
     wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+/// Mesa prints "error: XDG_RUNTIME_DIR is invalid" at every instance creation when the variable
+/// is unset (CI, containers, ssh without a session), so a run that succeeds shows "error"
+/// twice. Where it is unset, point it at a private folder first, once per process.
+fn quiet_mesa() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("XDG_RUNTIME_DIR").is_some() {
+            return;
+        }
+        // One per user, reused: nothing is left behind per run.
+        // SAFETY: getuid has no preconditions.
+        let uid = unsafe { libc::getuid() };
+        let dir = std::env::temp_dir().join(format!("cbdem-runtime-{uid}"));
+        if std::fs::create_dir_all(&dir).is_ok() {
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::PermissionsExt;
+                let _ = std::fs::set_permissions(&dir, std::fs::Permissions::from_mode(0o700));
+            }
+            // The first GPU call of the process, before any thread of ours reads the environment.
+            std::env::set_var("XDG_RUNTIME_DIR", &dir);
+        }
+    });
 }
 
 /// Every adapter the instance sees, with its limits (for `cbdem info`).
