@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use crate::checkpoint::AnyState;
 use crate::error::{Error, Result};
 use crate::measure::{self, Row};
 use crate::real::Real;
@@ -79,6 +80,26 @@ pub trait Engine {
     /// that state (the CPU does; the GPU works batches ahead and returns None).
     fn bond_normal_forces(&mut self, _bonds: &[usize]) -> Option<Vec<f64>> {
         None
+    }
+    /// The state at the end of the compressive step just run, in the backend's own precision,
+    /// and the time steps done by then, for a checkpoint; `None` where the backend does not hold
+    /// that state now (the GPU holds it only after the last compressive step of a batch).
+    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
+        None
+    }
+    /// Continues from a checkpoint: `state` is the state at the end of compressive step `cs`,
+    /// after `time_steps` time steps; the next call is `compressive_step(cs + 1)`.
+    fn restore(
+        &mut self,
+        _setup: &Setup,
+        cs: u64,
+        _time_steps: u64,
+        _state: &AnyState,
+    ) -> Result<()> {
+        Err(Error::Checkpoint(format!(
+            "{} cannot resume a run (compressive step {cs})",
+            self.describe()
+        )))
     }
     /// Stops the run if the state has left physics (non-finite or runaway values).
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
@@ -198,7 +219,8 @@ pub fn step_ctx<T: Real>(setup: &Setup, cs: u64, s: u32) -> ([f64; 4], StepCtx<T
     let ctx = StepCtx {
         wall_disp: disp.map(T::of),
         wall_disp_next: next.map(T::of),
-        check_cap: !setup.switches.cap_once_per_compressive_step || s + 1 == substeps,
+        check_cap: !setup.switches.cap_quasi_static
+            && (!setup.switches.cap_once_per_compressive_step || s + 1 == substeps),
     };
     (disp, ctx)
 }
@@ -238,6 +260,51 @@ impl<T: Real> Engine for CpuEngine<T> {
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
         check_state(setup, &self.state, cs)
     }
+
+    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
+        Some(Ok((AnyState::of(&self.state), self.steps)))
+    }
+
+    fn restore(
+        &mut self,
+        _setup: &Setup,
+        cs: u64,
+        time_steps: u64,
+        state: &AnyState,
+    ) -> Result<()> {
+        let Some(st) = state.to::<T>() else {
+            return Err(Error::Checkpoint(format!(
+                "an {} checkpoint does not resume on {} (f64 resumes on the CPU in f64, f32 on the CPU in f32 or the GPU)",
+                state.precision(),
+                self.describe()
+            )));
+        };
+        check_sizes(&self.model, state, cs)?;
+        self.state = st;
+        self.steps = time_steps;
+        Ok(())
+    }
+}
+
+/// Refuses a checkpointed state of another lattice than the model's.
+pub fn check_sizes<T: Real>(model: &Model<T>, state: &AnyState, cs: u64) -> Result<()> {
+    let [elements, aux, flags, bonds, status] = state.lengths();
+    if [elements, aux, flags, bonds, status]
+        != [
+            model.elements(),
+            model.elements(),
+            model.elements(),
+            model.bonds(),
+            model.bonds(),
+        ]
+    {
+        return Err(Error::Checkpoint(format!(
+            "the state of compressive step {cs} has {elements} elements and {bonds} bonds, the scene {} and {}",
+            model.elements(),
+            model.bonds()
+        )));
+    }
+    Ok(())
 }
 
 /// Converts a state to float64.

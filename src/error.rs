@@ -9,6 +9,47 @@ pub enum Error {
         path: PathBuf,
         source: std::io::Error,
     },
+    /// A file other than a scene that cannot be read; `what` names its kind
+    /// ("snapshot", "run folder file", "convergence table", …).
+    #[error("cannot read {what} {path}: {source}")]
+    Read {
+        what: &'static str,
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A JSON file (snapshot, summary.json) that is not what it should be.
+    #[error("{what} {path}: {message}")]
+    Json {
+        what: &'static str,
+        path: PathBuf,
+        message: String,
+    },
+    /// A readable file of another kind (a run folder's CSV or TOML, a PNG, a report table)
+    /// whose content is not what it should be.
+    #[error("{what} {path}: {message}")]
+    Malformed {
+        what: &'static str,
+        path: PathBuf,
+        message: String,
+    },
+    /// A command-line value out of range.
+    #[error("`{flag}` = {value} is out of range: {allowed}")]
+    Flag {
+        flag: String,
+        value: String,
+        allowed: String,
+    },
+    /// The run would need more memory than the machine has available.
+    #[error(
+        "the scene needs an estimated {needed} of memory but only {available} is available \
+         (MemAvailable in /proc/meminfo): {detail}"
+    )]
+    Memory {
+        needed: Bytes,
+        available: Bytes,
+        /// What the estimate is made of, by field, and which field to lower.
+        detail: String,
+    },
     /// Malformed TOML, an unknown key or a value of the wrong type; `message`
     /// is the TOML parser's, which names the key and the line.
     #[error("scene file {path}: {message}")]
@@ -52,6 +93,9 @@ pub enum Error {
     },
     #[error("output folder {path} holds another run's outputs ({found}); pass --force to clear them first")]
     FolderInUse { path: PathBuf, found: String },
+    /// A checkpoint that cannot be read, or does not fit the run or backend resuming it.
+    #[error("checkpoint: {0}")]
+    Checkpoint(String),
     #[error("output {path}: {source}")]
     Output {
         path: PathBuf,
@@ -60,3 +104,22 @@ pub enum Error {
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// A byte count, shown in B, kB, MB, GB or TB (powers of 1000) with its exact value.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub struct Bytes(pub u64);
+
+impl std::fmt::Display for Bytes {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let b = self.0 as f64;
+        let (v, unit) = [(1e12, "TB"), (1e9, "GB"), (1e6, "MB"), (1e3, "kB")]
+            .into_iter()
+            .find(|(u, _)| b >= *u)
+            .map_or((b, "B"), |(u, n)| (b / u, n));
+        if unit == "B" {
+            write!(f, "{} B", self.0)
+        } else {
+            write!(f, "{v:.1} {unit}")
+        }
+    }
+}

@@ -7,6 +7,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod checkpoint;
 pub mod cpu;
 pub mod engine;
 pub mod error;
@@ -17,6 +18,7 @@ pub mod material;
 pub mod measure;
 pub mod params;
 pub mod pipeline;
+pub mod quasi_static;
 pub mod readings;
 pub mod real;
 pub mod render;

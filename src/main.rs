@@ -59,7 +59,9 @@ impl From<PathArg> for GpuPath {
 enum Command {
     /// Simulate a scene and write its output folder.
     Run {
-        scene: PathBuf,
+        /// The scene file (not with --resume, which reads the folder's resolved.toml).
+        #[arg(required_unless_present = "resume")]
+        scene: Option<PathBuf>,
         /// Output folder (default: out/<scene name>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -98,6 +100,15 @@ enum Command {
         /// Leave broken bonds out of the frames.
         #[arg(long)]
         no_bonds: bool,
+        /// Write OUT/checkpoint.bin every N compressive steps (default: about every 2 minutes
+        /// of wall time; 0: never); a run that completes removes it.
+        #[arg(long)]
+        checkpoint_every: Option<u64>,
+        /// Continue the run in this output folder from its checkpoint.bin, with its scene, its
+        /// length and its frames; the backend comes from the flags (an f64 checkpoint resumes on
+        /// the CPU in f64, an f32 one on the CPU in f32 or the GPU).
+        #[arg(long, value_name = "OUT_DIR", conflicts_with_all = ["scene", "out", "steps", "force", "frames_every", "allow_unstable"])]
+        resume: Option<PathBuf>,
     },
     /// The band tip of a finished run: which bonds trigger, how close the runner-up is,
     /// which ends shrink, the settled force and the avalanche sizes.
@@ -226,9 +237,24 @@ fn real_main() -> Result<()> {
             frames_every,
             color_by,
             no_bonds,
+            checkpoint_every,
+            resume,
         } => {
-            let setup = Setup::new(Scene::load(&scene)?, allow_unstable)?;
-            let total = steps.unwrap_or(setup.scene.loading.compressive_steps);
+            let (setup, checkpoint) = match &resume {
+                Some(dir) => {
+                    let (setup, c) = pipeline::open_resume(dir)
+                        .with_context(|| format!("resuming the run in {}", dir.display()))?;
+                    (setup, Some(c))
+                }
+                None => {
+                    let scene = scene.expect("clap requires SCENE without --resume");
+                    (Setup::new(Scene::load(&scene)?, allow_unstable)?, None)
+                }
+            };
+            let total = match &checkpoint {
+                Some(c) => c.mark.total,
+                None => steps.unwrap_or(setup.scene.loading.compressive_steps),
+            };
             if total == 0 {
                 bail!("--steps 0: a run needs at least one compressive step");
             }
@@ -241,7 +267,12 @@ fn real_main() -> Result<()> {
             if matches!(backend, Backend::Gpu) && precision == Some(Precision::F64) {
                 bail!("--precision f64 with --backend gpu: the GPU backend runs float32 only (f64 transcendentals are wrong on lavapipe and many GPUs lack f64); use --backend cpu for f64");
             }
-            let precision = precision.unwrap_or(Precision::F64);
+            // A resumed run keeps its checkpoint's precision unless told otherwise.
+            let precision =
+                precision.unwrap_or(match checkpoint.as_ref().map(|c| c.state.precision()) {
+                    Some("f32") => Precision::F32,
+                    _ => Precision::F64,
+                });
             // More threads than a few thousand elements' worth only wait at the barriers.
             let cap = (setup.lattice.len() / 256).max(1);
             let threads = if threads > cap {
@@ -250,7 +281,10 @@ fn real_main() -> Result<()> {
             } else {
                 threads
             };
-            let out_dir = out.unwrap_or_else(|| Path::new("out").join(&setup.scene.name));
+            let out_dir = match &resume {
+                Some(dir) => dir.clone(),
+                None => out.unwrap_or_else(|| Path::new("out").join(&setup.scene.name)),
+            };
             let path = gpu_path.map(Into::into);
             let backend = match backend {
                 Backend::Cpu => pipeline::Backend::Cpu { precision, threads },
@@ -262,22 +296,37 @@ fn real_main() -> Result<()> {
                     path,
                 },
             };
-            pipeline::claim_folder(&out_dir, force)?;
+            if checkpoint.is_none() {
+                pipeline::claim_folder(&out_dir, force)?;
+            }
             let mut engine = pipeline::engine(&setup, &backend)?;
-            let frames_every = frames_every.unwrap_or(setup.scene.output.frames_every);
+            let frames_every = match &checkpoint {
+                Some(c) => c.mark.frames_every,
+                None => frames_every.unwrap_or(setup.scene.output.frames_every),
+            };
             let style = FrameStyle {
                 color_by,
                 bonds: !no_bonds,
                 ..Default::default()
             };
-            let bar = progress_bar(total, quiet, &setup);
-            let (output, frames) = pipeline::run_to_folder(
+            let first = checkpoint.as_ref().map_or(0, |c| c.mark.cs);
+            let opts = pipeline::RunOptions {
+                frames_every,
+                style,
+                checkpoint_every: match checkpoint_every {
+                    None => cbdem::run::CheckpointEvery::Seconds(120.0),
+                    Some(0) => cbdem::run::CheckpointEvery::Never,
+                    Some(n) => cbdem::run::CheckpointEvery::Steps(n),
+                },
+                resume: checkpoint,
+            };
+            let bar = progress_bar(total, first, quiet, &setup);
+            let (output, frames) = pipeline::run_to_folder_with(
                 &setup,
                 engine.as_mut(),
                 total,
-                frames_every,
-                style,
                 &out_dir,
+                opts,
                 |cs| bar.tick(cs),
             )
             .with_context(|| format!("running {} into {}", setup.scene.name, out_dir.display()))?;
@@ -578,7 +627,10 @@ fn real_main() -> Result<()> {
                     println!("{}", conv::line(r))
                 })?
             };
-            std::fs::write(out.join("convergence.csv"), conv::csv(&runs))?;
+            // --report-only reads the user's table; it never writes it.
+            if !report_only {
+                std::fs::write(out.join("convergence.csv"), conv::csv(&runs))?;
+            }
             let mut md = format!(
                 "# Error against run time: {} ({} compressive steps)
 
@@ -688,10 +740,12 @@ Observed order in dt ({s}, elastic σyy error against the reference): {p:.2}
 struct Progress {
     bar: indicatif::ProgressBar,
     start: std::time::Instant,
+    /// The compressive step the run starts after (a resumed run's checkpoint).
+    first: u64,
     element_steps_per_cs: f64,
 }
 
-fn progress_bar(total: u64, quiet: bool, setup: &Setup) -> Progress {
+fn progress_bar(total: u64, first: u64, quiet: bool, setup: &Setup) -> Progress {
     let bar = if quiet || !std::io::stderr().is_terminal() {
         indicatif::ProgressBar::hidden()
     } else {
@@ -706,6 +760,7 @@ fn progress_bar(total: u64, quiet: bool, setup: &Setup) -> Progress {
     Progress {
         bar,
         start: std::time::Instant::now(),
+        first,
         element_steps_per_cs: setup.lattice.len() as f64 * setup.scene.loading.substeps as f64,
     }
 }
@@ -714,7 +769,7 @@ impl Progress {
     fn tick(&self, cs: u64) {
         if cs.is_multiple_of(20) {
             self.bar.set_position(cs);
-            let rate = self.element_steps_per_cs * cs as f64
+            let rate = self.element_steps_per_cs * (cs - self.first.min(cs)) as f64
                 / self.start.elapsed().as_secs_f64().max(1e-9);
             self.bar.set_message(format!("{rate:.2e} element-steps/s"));
         }

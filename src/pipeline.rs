@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use crate::checkpoint::{self, Checkpoint};
 use crate::engine::{CpuEngine, Engine};
 use crate::error::{Error, Result};
 use crate::gpu::layout::GpuPath;
@@ -9,7 +10,7 @@ use crate::gpu::GpuEngine;
 use crate::measure::Row;
 use crate::render::{plot, FrameStyle, Frames};
 use crate::report;
-use crate::run::{run_observed, RunOutput};
+use crate::run::{run_from, CheckpointEvery, Checkpointed, Observers, Resume, RunOutput};
 use crate::setup::Setup;
 use crate::snapshot::Snapshot;
 use crate::state::State;
@@ -41,12 +42,24 @@ pub enum Backend {
 }
 
 pub fn engine(setup: &Setup, backend: &Backend) -> Result<Box<dyn Engine>> {
+    let quasi = setup.switches.cap_quasi_static;
     let cpu = |precision: Precision, threads: usize| -> Box<dyn Engine> {
-        match precision {
-            Precision::F64 => Box::new(CpuEngine::<f64>::new(setup, threads)),
-            Precision::F32 => Box::new(CpuEngine::<f32>::new(setup, threads)),
+        match (precision, quasi) {
+            (Precision::F64, false) => Box::new(CpuEngine::<f64>::new(setup, threads)),
+            (Precision::F32, false) => Box::new(CpuEngine::<f32>::new(setup, threads)),
+            (Precision::F64, true) => {
+                Box::new(crate::quasi_static::QuasiStatic::<f64>::new(setup, threads))
+            }
+            (Precision::F32, true) => {
+                Box::new(crate::quasi_static::QuasiStatic::<f32>::new(setup, threads))
+            }
         }
     };
+    if quasi && matches!(backend, Backend::Gpu { .. }) {
+        return Err(Error::Gpu(
+            "readings.cap_check = \"quasi_static\" runs on the CPU backend only (its host loop settles between single compactions); use --backend cpu".into(),
+        ));
+    }
     Ok(match backend {
         Backend::Cpu { precision, threads } => cpu(*precision, *threads),
         Backend::Gpu { adapter, path } => {
@@ -57,13 +70,16 @@ pub fn engine(setup: &Setup, backend: &Backend) -> Result<Box<dyn Engine>> {
             threads,
             adapter,
             path,
-        } => match GpuEngine::with_path(setup, adapter.as_deref(), *path) {
+        } if !quasi => match GpuEngine::with_path(setup, adapter.as_deref(), *path) {
             Ok(g) => Box::new(g),
             Err(e) => {
                 eprintln!("auto backend: {e}; using the CPU");
                 cpu(*precision, *threads)
             }
         },
+        Backend::Auto {
+            precision, threads, ..
+        } => cpu(*precision, *threads),
     })
 }
 
@@ -108,6 +124,31 @@ impl Stream {
         })
     }
 
+    /// Writes what a run had streamed by its checkpoint: the rows every `every` compressive
+    /// steps and the events that were final.
+    fn replay(&mut self, rows: &[Row], events: &[crate::engine::Event], every: u64) -> Result<()> {
+        use std::io::Write;
+        let err = |path: &std::path::PathBuf| {
+            let path = path.clone();
+            move |source| Error::Output { path, source }
+        };
+        for e in events {
+            self.events
+                .write_all(report::event_line(e).as_bytes())
+                .map_err(err(&self.events_path))?;
+        }
+        self.events.flush().map_err(err(&self.events_path))?;
+        for r in rows
+            .iter()
+            .filter(|r| r.compressive_step.is_multiple_of(every))
+        {
+            self.rows
+                .write_all(report::stress_strain_line(r).as_bytes())
+                .map_err(err(&self.rows_path))?;
+        }
+        self.rows.flush().map_err(err(&self.rows_path))
+    }
+
     fn step(&mut self, row: &Row, events: &[crate::engine::Event], every: u64) -> Result<()> {
         use std::io::Write;
         let err = |path: &std::path::PathBuf| {
@@ -133,8 +174,9 @@ impl Stream {
 }
 
 /// What a run writes into its folder; another run's copies of these make the folder taken.
-pub const RUN_OUTPUTS: [&str; 11] = [
+pub const RUN_OUTPUTS: [&str; 12] = [
     "resolved.toml",
+    "checkpoint.bin",
     "summary.json",
     "stress_strain.csv",
     "events.csv",
@@ -186,6 +228,76 @@ pub fn run_to_folder(
     out_dir: &Path,
     progress: impl FnMut(u64),
 ) -> Result<(RunOutput, FrameReport)> {
+    let opts = RunOptions {
+        frames_every,
+        style,
+        checkpoint_every: CheckpointEvery::Never,
+        resume: None,
+    };
+    run_to_folder_with(setup, engine, compressive_steps, out_dir, opts, progress)
+}
+
+/// How [`run_to_folder_with`] runs: frames, checkpoints, and the checkpoint it resumes from.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Compressive steps between frames (0: none); a resumed run takes its checkpoint's.
+    pub frames_every: u64,
+    pub style: FrameStyle,
+    /// How often `out_dir/checkpoint.bin` is written (see [`crate::checkpoint`]).
+    pub checkpoint_every: CheckpointEvery,
+    /// Continue from this checkpoint of `out_dir` (from [`open_resume`]).
+    pub resume: Option<Checkpoint>,
+}
+
+/// The scene of a run's folder (its resolved.toml) and the folder's checkpoint, refused where
+/// the two are not of the same scene.
+pub fn open_resume(dir: &Path) -> Result<(Setup, Checkpoint)> {
+    let setup = crate::analysis::sweep_report::setup_of(dir)?;
+    if !checkpoint::path(dir).exists() {
+        return Err(Error::Checkpoint(format!(
+            "{} holds no {} (a run writes one with --checkpoint-every, and removes it once complete)",
+            dir.display(),
+            checkpoint::FILE
+        )));
+    }
+    let ck = checkpoint::load(dir)?;
+    if toml::to_string(&setup.scene).ok().as_deref() != Some(ck.scene.as_str()) {
+        return Err(Error::Checkpoint(format!(
+            "{} is not of the scene in {}",
+            checkpoint::path(dir).display(),
+            dir.join("resolved.toml").display()
+        )));
+    }
+    Ok((setup, ck))
+}
+
+/// [`run_to_folder`] with checkpoints, or resumed from one: the resumed run rewrites the
+/// streamed stress_strain.csv and events.csv as they stood at the checkpoint, continues
+/// them, and ends with the files the run uninterrupted would have written (wall times
+/// aside). A run that completes removes its checkpoint.
+pub fn run_to_folder_with(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    out_dir: &Path,
+    opts: RunOptions,
+    mut progress: impl FnMut(u64),
+) -> Result<(RunOutput, FrameReport)> {
+    let RunOptions {
+        frames_every,
+        style,
+        checkpoint_every,
+        resume,
+    } = opts;
+    if let Some(c) = &resume {
+        if c.mark.total != compressive_steps {
+            return Err(Error::Checkpoint(format!(
+                "the checkpoint is of a run of {} compressive steps, not {compressive_steps}",
+                c.mark.total
+            )));
+        }
+        engine.restore(setup, c.mark.cs, c.mark.time_steps, &c.state)?;
+    }
     report::write_start(out_dir, setup, &engine.describe(), compressive_steps)?;
     let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
     let mut frames = if frames_every > 0 {
@@ -205,6 +317,16 @@ pub fn run_to_folder(
             path: snap_dir.clone(),
             source,
         })?;
+        if let Some(c) = &resume {
+            refeed_frames(
+                out_dir,
+                &snap_dir,
+                frames_every,
+                c.mark.cs,
+                style,
+                &mut frames,
+            )?;
+        }
     }
     let mut on_frame = |row: &Row, st: &State<f64>| -> Result<()> {
         let snap = Snapshot::new(setup, st, row);
@@ -217,17 +339,44 @@ pub fn run_to_folder(
     // Streamed as the run goes, so a killed run leaves its history; rewritten whole at the end.
     let mut stream = Stream::open(out_dir)?;
     let every = setup.scene.output.every;
+    if let Some(c) = &resume {
+        stream.replay(&c.rows, &c.events[..c.mark.pending_from], every)?;
+    }
     let mut on_step = |row: &Row, events: &[crate::engine::Event]| -> Result<()> {
         stream.step(row, events, every)
     };
-    let run = run_observed(
+    let scene_text = toml::to_string(&setup.scene).expect("the scene is plain data");
+    let backend = engine.describe();
+    let mut on_checkpoint = |c: Checkpointed<'_>| -> Result<()> {
+        checkpoint::save(
+            out_dir,
+            checkpoint::Parts {
+                scene: &scene_text,
+                backend: &backend,
+                mark: c.mark,
+                state: c.state,
+                rows: c.rows,
+                events: c.events,
+            },
+        )
+    };
+    let run = run_from(
         setup,
         engine,
         compressive_steps,
-        progress,
-        frames_every,
-        &mut on_frame,
-        &mut on_step,
+        resume.map(|c| Resume {
+            mark: c.mark,
+            rows: c.rows,
+            events: c.events,
+        }),
+        Observers {
+            progress: &mut progress,
+            frame_every: frames_every,
+            on_frame: &mut on_frame,
+            on_step: &mut on_step,
+            checkpoint_every,
+            on_checkpoint: &mut on_checkpoint,
+        },
     );
     // The movie gets its trailer on every exit path.
     let mut output = match run {
@@ -273,5 +422,52 @@ pub fn run_to_folder(
         &output.rows,
         onset,
     )?;
+    if output.summary.status == "complete" {
+        let path = checkpoint::path(out_dir);
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(Error::Output { path, source: e })
+            }
+            _ => {}
+        }
+    }
     Ok((output, rep))
+}
+
+/// Before a resumed run's first step: drops the snapshots and frames that the run resumed
+/// would not have (those after the checkpoint, and those of an earlier interruption off the
+/// `frames_every` schedule) and renders the checkpoint's frames into the new movie again.
+fn refeed_frames(
+    out_dir: &Path,
+    snap_dir: &Path,
+    frames_every: u64,
+    cs: u64,
+    style: FrameStyle,
+    frames: &mut Option<Frames>,
+) -> Result<()> {
+    let frame_dir = out_dir.join(Frames::names(style.color_by).0);
+    for dir in [snap_dir, frame_dir.as_path()] {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            let step = p
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(|s| s.parse::<u64>().ok());
+            if step.is_some_and(|s| s > cs || !s.is_multiple_of(frames_every)) {
+                std::fs::remove_file(&p).map_err(|source| Error::Output { path: p, source })?;
+            }
+        }
+    }
+    if let Some(f) = frames.as_mut() {
+        for step in (frames_every..=cs).step_by(frames_every as usize) {
+            let p = snap_dir.join(format!("{step:06}.json"));
+            if p.exists() {
+                f.frame(&Snapshot::load(&p)?)?;
+            }
+        }
+    }
+    Ok(())
 }

@@ -71,6 +71,10 @@ pub enum CapCheck {
     /// readings search (docs/paper/readings.md) together with `cap_on_walls`.
     #[default]
     PerCompressiveStep,
+    /// After the settling time steps, only the contact with the largest cap ratio compacts (and
+    /// its mirror twin), the model settles again with the walls held, and so on until no contact
+    /// is at its cap (src/quasi_static.rs; CPU backend only).
+    QuasiStatic,
 }
 
 /// When an element that has compacted may compact again.

@@ -4,6 +4,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::checkpoint::{AnyState, Mark};
 use crate::engine::{Engine, Event, EventKind};
 use crate::error::Result;
 use crate::measure::Row;
@@ -90,17 +91,110 @@ pub fn run_observed(
     on_frame: &mut dyn FnMut(&Row, &crate::state::State<f64>) -> Result<()>,
     on_step: &mut dyn FnMut(&Row, &[Event]) -> Result<()>,
 ) -> Result<RunOutput> {
+    run_from(
+        setup,
+        engine,
+        compressive_steps,
+        None,
+        Observers {
+            progress: &mut progress,
+            frame_every,
+            on_frame,
+            on_step,
+            checkpoint_every: CheckpointEvery::Never,
+            on_checkpoint: &mut |_| Ok(()),
+        },
+    )
+}
+
+/// How often the loop hands a checkpoint out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum CheckpointEvery {
+    Never,
+    /// Every this many compressive steps (on the GPU at the end of the first batch from there).
+    Steps(u64),
+    /// At the end of the first compressive step this many seconds of wall time after the last.
+    Seconds(f64),
+}
+
+/// What the loop hands out at a checkpoint; the caller writes it ([`crate::checkpoint::save`]).
+pub struct Checkpointed<'a> {
+    pub mark: &'a Mark,
+    pub state: &'a AnyState,
+    pub rows: &'a [Row],
+    pub events: &'a [Event],
+}
+
+/// The loop's callbacks (see [`run_observed`]) and its checkpoints: `on_checkpoint` at the
+/// cadence `checkpoint_every`, and after a compressive step that an interrupt ends unless
+/// `Never` — where the backend holds the state of that step, and never after the last one.
+pub struct Observers<'a> {
+    pub progress: &'a mut dyn FnMut(u64),
+    pub frame_every: u64,
+    pub on_frame: &'a mut dyn FnMut(&Row, &crate::state::State<f64>) -> Result<()>,
+    pub on_step: &'a mut dyn FnMut(&Row, &[Event]) -> Result<()>,
+    pub checkpoint_every: CheckpointEvery,
+    pub on_checkpoint: &'a mut dyn FnMut(Checkpointed<'_>) -> Result<()>,
+}
+
+/// Where a resumed run starts: what the loop had kept at a checkpoint. The engine must already
+/// hold the checkpoint's state ([`Engine::restore`]).
+#[derive(Debug, Clone)]
+pub struct Resume {
+    pub mark: Mark,
+    pub rows: Vec<Row>,
+    pub events: Vec<Event>,
+}
+
+/// The loading loop of [`run_observed`], from the start or from a checkpoint (`resume`): a
+/// resumed run continues with compressive step `mark.cs + 1` and returns the whole run's rows,
+/// events and summary, as the run uninterrupted would have.
+pub fn run_from(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    resume: Option<Resume>,
+    obs: Observers<'_>,
+) -> Result<RunOutput> {
+    let Observers {
+        progress,
+        frame_every,
+        on_frame,
+        on_step,
+        checkpoint_every,
+        on_checkpoint,
+    } = obs;
     let start = Instant::now();
-    // Grown as the run goes: a long run must not reserve its whole history up front.
-    let mut rows = Vec::with_capacity(compressive_steps.min(1 << 16) as usize);
-    let mut events = Vec::new();
+    let (first, mut rows, mut events, mut work, mut pending, wall_before, mut frame_seconds) =
+        match resume {
+            Some(r) => {
+                let pending = r.mark.pending_from..r.events.len();
+                (
+                    r.mark.cs + 1,
+                    r.rows,
+                    r.events,
+                    r.mark.work,
+                    pending,
+                    r.mark.wall_seconds,
+                    r.mark.frame_seconds,
+                )
+            }
+            // Grown as the run goes: a long run must not reserve its whole history up front.
+            None => (
+                1,
+                Vec::with_capacity(compressive_steps.min(1 << 16) as usize),
+                Vec::new(),
+                0.0,
+                0..0,
+                0.0,
+                0.0,
+            ),
+        };
     let mut stopped = None;
-    let mut frame_seconds = 0.0;
     engine.set_horizon(compressive_steps);
-    let mut work = 0.0;
-    let mut pending = 0..0;
     let mut interrupted = false;
-    for cs in 1..=compressive_steps {
+    let mut last_checkpoint = (first - 1, Instant::now());
+    for cs in first..=compressive_steps {
         let before = events.len();
         engine.compressive_step(setup, cs, &mut events)?;
         record_settled_fn(engine, &mut events[pending.clone()]);
@@ -126,6 +220,35 @@ pub fn run_observed(
             on_frame(&row, &engine.state_f64())?;
             frame_seconds += t.elapsed().as_secs_f64();
         }
+        let due = match checkpoint_every {
+            CheckpointEvery::Never => false,
+            CheckpointEvery::Steps(n) => interrupted || cs - last_checkpoint.0 >= n.max(1),
+            CheckpointEvery::Seconds(s) => {
+                interrupted || last_checkpoint.1.elapsed().as_secs_f64() >= s
+            }
+        };
+        if due && cs < compressive_steps {
+            if let Some(saved) = engine.saved_state() {
+                let (state, time_steps) = saved?;
+                let mark = Mark {
+                    total: compressive_steps,
+                    cs,
+                    time_steps,
+                    pending_from: pending.start,
+                    frames_every: frame_every,
+                    work,
+                    wall_seconds: wall_before + start.elapsed().as_secs_f64(),
+                    frame_seconds,
+                };
+                on_checkpoint(Checkpointed {
+                    mark: &mark,
+                    state: &state,
+                    rows: &rows,
+                    events: &events,
+                })?;
+                last_checkpoint = (cs, Instant::now());
+            }
+        }
         progress(cs);
         if interrupted {
             break;
@@ -136,7 +259,7 @@ pub fn run_observed(
             on_frame(row, &engine.state_f64())?;
         }
     }
-    let wall = start.elapsed().as_secs_f64();
+    let wall = wall_before + start.elapsed().as_secs_f64();
     let sim = wall - frame_seconds;
     let done = rows.len() as u64;
     let time_steps = setup.time_steps(done);

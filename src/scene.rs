@@ -327,6 +327,33 @@ pub struct Output {
     pub frames_every: u64,
 }
 
+/// Most time steps (compressive steps × substeps) a scene may ask for: far beyond any run of
+/// the paper (≈ 1e6), and at 1e10 element-steps/s still a day of a one-element lattice.
+pub const MAX_TIME_STEPS: u64 = 10_000_000_000;
+
+impl Loading {
+    /// Time steps of the whole run, compressive steps × substeps (saturating).
+    pub fn time_steps(&self) -> u64 {
+        self.compressive_steps.saturating_mul(self.substeps as u64)
+    }
+
+    /// Refuses a run longer than [`MAX_TIME_STEPS`] time steps, naming `loading.compressive_steps`.
+    pub fn check_time_steps(&self) -> Result<()> {
+        check(
+            self.time_steps() <= MAX_TIME_STEPS,
+            "loading.compressive_steps",
+            self.compressive_steps,
+            &format!(
+                "compressive_steps × loading.substeps ({} × {} = {:.3e} time steps) must be at most {:e} time steps",
+                self.compressive_steps,
+                self.substeps,
+                self.time_steps() as f64,
+                MAX_TIME_STEPS as f64
+            ),
+        )
+    }
+}
+
 /// Wall order used everywhere (state arrays, kernels, CSV): left, right, bottom, top.
 pub const WALL_NAMES: [&str; 4] = ["left", "right", "bottom", "top"];
 
@@ -695,6 +722,7 @@ impl Scene {
             eta: non_negative(l.eta, 0.5023, "loading.eta")?,
             gravity: non_negative(l.gravity, 0.0, "loading.gravity")?,
         };
+        loading.check_time_steps()?;
         let output = Output {
             every: count(
                 f.output.every,

@@ -1,11 +1,13 @@
 //! A scene made ready to run: lattice, derived parameters, switches and seed marks, all in float64.
 
-use crate::error::Result;
+use crate::engine::Event;
+use crate::error::{Bytes, Error, Result};
 use crate::lattice::Lattice;
+use crate::measure::Row;
 use crate::params::Derived;
 use crate::real::Real;
 use crate::scene::Scene;
-use crate::state::{Model, State};
+use crate::state::{Aux, BondForce, ElemFlags, Kin, Model, State};
 use crate::switches::Switches;
 
 #[derive(Debug, Clone)]
@@ -20,7 +22,13 @@ pub struct Setup {
 
 impl Setup {
     /// Builds the lattice and derives everything; refuses an unstable dt unless `allow_unstable`.
+    ///
+    /// Before anything is allocated it also refuses a run longer than
+    /// [`crate::scene::MAX_TIME_STEPS`] time steps and a scene whose [`MemoryEstimate`]
+    /// exceeds the memory available ([`available_memory`]; not checked where unknown).
     pub fn new(scene: Scene, allow_unstable: bool) -> Result<Setup> {
+        scene.loading.check_time_steps()?;
+        MemoryEstimate::of(&scene).check(available_memory())?;
         let lattice = Lattice::build(scene.lattice.rows, scene.lattice.columns, scene.material.d);
         let derived = Derived::new(&scene, &lattice, allow_unstable)?;
         let switches = Switches::new(&scene, &derived);
@@ -78,4 +86,135 @@ impl Setup {
     pub fn time_steps(&self, compressive_steps: u64) -> u64 {
         compressive_steps * self.scene.loading.substeps as u64
     }
+}
+
+/// Copies of the evolving state a run may hold at once: the backend's own, the float64 copy
+/// handed to frames, snapshots and checks, and the copy a checkpoint is written from (on a
+/// CPU adapter such as lavapipe a GPU's buffers are host memory too).
+pub const STATE_COPIES: u64 = 3;
+
+/// Bytes per element and per bond of what a run keeps besides the evolving state: the
+/// lattice (positions, rows and columns, bonds), the model (bond geometry, adjacency,
+/// strengths, wall gaps) and the outputs (a snapshot and its JSON text, element stresses),
+/// and the events, estimated at one per element.
+const ELEMENT_FIXED: u64 = 16 + 8 + 1 // lattice: pos, row_col; seed mark
+    + 4 + 56 // adjacency: start, and the per-element lists it is built from
+    + 8 + 8 + 32 + 4 // model: Ff, 1/k, wall gaps, fixed walls (float64)
+    + 4 + 32 // ω bound: degree, wall gaps
+    + 21 + 64 + 16; // snapshot: x, y, r, σyy, compactions, seed; its JSON; element stress
+const BOND_FIXED: u64 = 8 // lattice bond
+    + 8 + 16 + 16 + 8 // model: ends, r0, initial length and overlap, adjacency entries
+    + 8; // snapshot: a broken bond's element pair
+
+/// Memory a run of a scene needs, estimated before anything is allocated from the lattice
+/// size and the run length alone: per element and per bond from the sizes of the state's
+/// structs ([`Kin`], [`Aux`], [`ElemFlags`], [`BondForce`] in float64 and the bond status)
+/// times [`STATE_COPIES`], plus the lattice, model and outputs; and one [`Row`] per
+/// compressive step (twice over: a growing list may hold its old and new buffer at once).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MemoryEstimate {
+    pub elements: u64,
+    pub bonds: u64,
+    pub compressive_steps: u64,
+    /// Lattice, model, state copies, outputs and events (bytes).
+    pub lattice_bytes: u64,
+    /// Rows of the whole run (bytes).
+    pub rows_bytes: u64,
+}
+
+impl MemoryEstimate {
+    /// Elements and bonds of a `rows` × `columns` lattice, counted as [`Lattice::build`] lays
+    /// them out (even rows `columns`, odd rows `columns − 1`) without building it.
+    pub fn counts(rows: u64, columns: u64) -> (u64, u64) {
+        let (even, odd) = (rows.div_ceil(2), rows / 2);
+        let (c1, c2) = (columns.saturating_sub(1), columns.saturating_sub(2));
+        let elements = even
+            .saturating_mul(columns)
+            .saturating_add(odd.saturating_mul(c1));
+        let horizontal = even
+            .saturating_mul(c1)
+            .saturating_add(odd.saturating_mul(c2));
+        let upward = c1.saturating_mul(rows.saturating_sub(1)).saturating_mul(2);
+        (elements, horizontal.saturating_add(upward))
+    }
+
+    pub fn of(scene: &Scene) -> MemoryEstimate {
+        let (elements, bonds) =
+            Self::counts(scene.lattice.rows as u64, scene.lattice.columns as u64);
+        let size = |n: usize| n as u64;
+        let per_element = STATE_COPIES
+            * size(
+                std::mem::size_of::<Kin<f64>>()
+                    + std::mem::size_of::<Aux<f64>>()
+                    + std::mem::size_of::<ElemFlags>(),
+            )
+            + ELEMENT_FIXED
+            + size(std::mem::size_of::<Event>());
+        let per_bond = STATE_COPIES
+            * size(std::mem::size_of::<BondForce<f64>>() + std::mem::size_of::<u32>())
+            + BOND_FIXED;
+        let steps = scene.loading.compressive_steps;
+        MemoryEstimate {
+            elements,
+            bonds,
+            compressive_steps: steps,
+            lattice_bytes: elements
+                .saturating_mul(per_element)
+                .saturating_add(bonds.saturating_mul(per_bond)),
+            rows_bytes: steps.saturating_mul(2 * size(std::mem::size_of::<Row>())),
+        }
+    }
+
+    pub fn total(&self) -> u64 {
+        self.lattice_bytes.saturating_add(self.rows_bytes)
+    }
+
+    /// Refuses the scene when the estimate exceeds `available` bytes (`None`: unknown, accepted).
+    pub fn check(&self, available: Option<u64>) -> Result<()> {
+        match available {
+            Some(available) if self.total() > available => Err(Error::Memory {
+                needed: Bytes(self.total()),
+                available: Bytes(available),
+                detail: format!(
+                    "the lattice (`lattice.rows` × `lattice.columns` = {} elements, {} bonds) takes {}, \
+                     the rows of the run (one per compressive step, `loading.compressive_steps` = {}) take {}; {}",
+                    self.elements,
+                    self.bonds,
+                    Bytes(self.lattice_bytes),
+                    self.compressive_steps,
+                    Bytes(self.rows_bytes),
+                    if self.lattice_bytes >= self.rows_bytes {
+                        "lower `lattice.rows` or `lattice.columns`"
+                    } else {
+                        "lower `loading.compressive_steps`"
+                    }
+                ),
+            }),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// Memory available to a new run: MemAvailable of /proc/meminfo, in bytes; `None` where it
+/// cannot be read (not Linux, or no /proc), and the memory check is then skipped.
+pub fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    parse_mem_available(&text)
+}
+
+/// MemAvailable from the text of /proc/meminfo ("MemAvailable:   24104400 kB"), in bytes.
+pub fn parse_mem_available(meminfo: &str) -> Option<u64> {
+    let line = meminfo
+        .lines()
+        .find_map(|l| l.strip_prefix("MemAvailable:"))?;
+    let mut parts = line.split_whitespace();
+    let value: u64 = parts.next()?.parse().ok()?;
+    let scale = match parts.next() {
+        None | Some("B") => 1,
+        Some("kB") => 1024,
+        Some("MB") => 1024 * 1024,
+        Some("GB") => 1024 * 1024 * 1024,
+        Some(_) => return None,
+    };
+    value.checked_mul(scale)
 }

@@ -96,11 +96,13 @@ impl Snapshot {
     }
 
     pub fn load(path: &Path) -> Result<Snapshot> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+            what: "snapshot",
             path: path.to_path_buf(),
             source,
         })?;
-        serde_json::from_str(&text).map_err(|e| Error::Toml {
+        serde_json::from_str(&text).map_err(|e| Error::Json {
+            what: "snapshot",
             path: path.to_path_buf(),
             message: format!("not a cbdem snapshot: {e}"),
         })

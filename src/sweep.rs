@@ -17,7 +17,8 @@ pub fn scene_files(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
     for a in args {
         if a.is_dir() {
             let mut found: Vec<PathBuf> = std::fs::read_dir(a)
-                .map_err(|source| Error::Io {
+                .map_err(|source| Error::Read {
+                    what: "scene folder",
                     path: a.clone(),
                     source,
                 })?

@@ -42,6 +42,9 @@ pub struct Switches {
     pub shrink_front_end: bool,
     /// Reading: only intact bonds trigger a compaction.
     pub intact_trigger: bool,
+    /// Reading: the quasi-static cap check. Not a kernel feature (the kernels never check the cap
+    /// then; the host loop of src/quasi_static.rs does), so not in [`Switches::list`].
+    pub cap_quasi_static: bool,
 }
 
 impl Switches {
@@ -68,6 +71,7 @@ impl Switches {
             repeat_after_relief: r.repeat_compaction == RepeatCompaction::AfterRelief,
             shrink_front_end: cap && r.shrink == Shrink::FrontEnd,
             intact_trigger: cap && r.trigger == Trigger::IntactBonds,
+            cap_quasi_static: cap && r.cap_check == CapCheck::QuasiStatic,
         }
     }
 

@@ -144,6 +144,10 @@ fn pointer(e: &Error) -> Option<String> {
             (msg.contains(&format!("`{field}`")) && !field.is_empty()).then(|| field.clone())
         }
         Error::Unstable { .. } => msg.contains("loading.dt").then(|| "loading.dt".to_string()),
+        // Too large for the memory available: it names the lattice and the run length.
+        Error::Memory { .. } => (msg.contains("`lattice.rows`")
+            && msg.contains("`loading.compressive_steps`"))
+        .then(|| "lattice.rows / loading.compressive_steps".to_string()),
         Error::Toml { message, .. } => {
             let at = message.find("line ")?;
             let line: String = message[at + 5..]
@@ -167,6 +171,13 @@ fn names_the_field(e: &Error, section: &str, key: &str) -> bool {
         }
         Error::Toml { message, .. } => {
             message.contains(&format!("`{key}`")) || message.contains(&format!("{key} ="))
+        }
+        Error::Memory { .. } => {
+            let full = format!("{section}.{key}");
+            matches!(
+                full.as_str(),
+                "lattice.rows" | "lattice.columns" | "loading.compressive_steps"
+            ) && e.to_string().contains(&format!("`{full}`"))
         }
         _ => false,
     }

@@ -252,8 +252,10 @@ fn a_scene_without_the_cap_runs_a_pipeline_without_it_with_the_same_result() -> 
 }
 
 fn a_scene_too_large_for_the_adapter_is_refused_with_the_numbers() -> Outcome {
-    // 4000 × 4000 elements: the bond buffer alone is ~1.5 GB, beyond a 128 MiB binding.
-    let text = "[lattice]\nrows = 4000\ncolumns = 4000\n[loading]\ncompressive_steps = 1\n";
+    // 1300 × 1300 elements: the bond buffer alone is ~162 MB (5.1e6 bonds × 32 B), beyond a
+    // 128 MiB binding, while the scene fits this machine's memory (the set-up refuses scenes
+    // that do not, before any GPU check).
+    let text = "[lattice]\nrows = 1300\ncolumns = 1300\n[loading]\ncompressive_steps = 1\n";
     let setup = Setup::new(Scene::parse(text, "huge").unwrap(), false).unwrap();
     adapter()?;
     match GpuEngine::new(&setup, None) {

@@ -204,3 +204,68 @@ fn sigkill_leaves_the_streamed_history_and_a_running_status() {
     );
     assert!(out.join("resolved.toml").exists());
 }
+
+fn cbdem(args: &[&str]) -> (bool, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_cbdem"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stderr).into_owned() + &String::from_utf8_lossy(&out.stdout),
+    )
+}
+
+#[test]
+fn bad_flags_are_refused_with_the_flag_named() {
+    let dir = temp("flags");
+    let scene = dir.join("tiny.toml");
+    std::fs::write(&scene, TINY).unwrap();
+    let s = scene.to_str().unwrap();
+    let out = dir.join("o");
+    let o = out.to_str().unwrap();
+    for (args, want) in [
+        (
+            vec!["run", s, "--out", o, "--steps", "18446744073709551615"],
+            "--steps",
+        ),
+        (
+            vec!["run", s, "--out", o, "--steps", "6"],
+            "longer than the scene",
+        ),
+        (
+            vec![
+                "run",
+                s,
+                "--out",
+                o,
+                "--backend",
+                "gpu",
+                "--precision",
+                "f64",
+            ],
+            "float32 only",
+        ),
+        (vec!["render", o, "--width", "0"], "--width"),
+        (vec!["render", o, "--width", "100000"], "--width"),
+        (
+            vec![
+                "readings",
+                dir.to_str().unwrap(),
+                "--doc",
+                dir.join("r.md").to_str().unwrap(),
+            ],
+            "no report was written",
+        ),
+    ] {
+        let (ok, text) = cbdem(&args);
+        assert!(!ok, "{args:?} succeeded");
+        assert!(text.contains(want), "{args:?}: {text}");
+        assert!(!text.contains("panicked"), "{args:?} panicked: {text}");
+    }
+    assert!(!dir.join("r.md").exists(), "no report from garbage");
+    // Far more threads than elements: capped with a note, and the run completes.
+    let (ok, text) = cbdem(&["run", s, "--out", o, "--threads", "1000", "--quiet"]);
+    assert!(ok, "{text}");
+    assert!(text.contains("capped at 1"), "{text}");
+}

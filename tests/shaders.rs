@@ -84,6 +84,7 @@ fn all(on: bool) -> cbdem::switches::Switches {
         repeat_after_relief: on,
         shrink_front_end: on,
         intact_trigger: on,
+        cap_quasi_static: on,
     }
 }
 

@@ -108,7 +108,11 @@ fn compacted(st: &State<f64>) -> std::collections::BTreeSet<usize> {
         .collect()
 }
 
-/// Runs the study; `line` is called with each run as it finishes.
+/// What convergence.csv is called in error messages.
+const TABLE: &str = "convergence table";
+
+/// Runs the study; `line` is called with each run as it finishes. `steps` (the `--steps` of
+/// `cbdem convergence`) must be ≥ 1 and short enough for the reference's 4× substeps.
 pub fn study(
     base: &Scene,
     steps: u64,
@@ -117,6 +121,24 @@ pub fn study(
 ) -> Result<Vec<ConvRun>> {
     let dt0 = base.loading.dt;
     let n0 = base.loading.substeps;
+    if steps == 0 {
+        return Err(Error::Flag {
+            flag: "--steps".into(),
+            value: "0".into(),
+            allowed: "the convergence study needs at least one compressive step per run".into(),
+        });
+    }
+    let finest = steps.saturating_mul(n0 as u64 * 4);
+    if finest > crate::scene::MAX_TIME_STEPS {
+        return Err(Error::Flag {
+            flag: "--steps".into(),
+            value: steps.to_string(),
+            allowed: format!(
+                "the reference runs 4 × {n0} substeps per compressive step ({finest:.3e} time steps); at most {:e} time steps",
+                crate::scene::MAX_TIME_STEPS as f64
+            ),
+        });
+    }
     let variant = |dt_factor: f64, substeps: u32| {
         let mut s = base.clone();
         s.loading.dt = dt0 * dt_factor;
@@ -340,9 +362,48 @@ pub fn csv(runs: &[ConvRun]) -> String {
     s
 }
 
+/// The runs a log–log plot can show: finite, positive wall time and elastic σyy error.
+fn plottable(runs: &[ConvRun]) -> Vec<&ConvRun> {
+    let ok = |v: f64| v.is_finite() && v > 0.0;
+    runs.iter()
+        .filter(|r| ok(r.wall_s) && ok(r.sigma_l2_elastic))
+        .collect()
+}
+
+/// Why `runs` cannot be drawn on log axes, if they cannot: each axis needs at least two
+/// distinct finite positive values (a one-point or zero range has no logarithmic extent).
+pub fn degenerate(runs: &[ConvRun]) -> Option<String> {
+    let pts = plottable(runs);
+    let distinct = |v: Vec<f64>| {
+        let mut v = v;
+        v.sort_by(f64::total_cmp);
+        v.dedup();
+        v.len()
+    };
+    let times = distinct(pts.iter().map(|r| r.wall_s).collect());
+    let errors = distinct(pts.iter().map(|r| r.sigma_l2_elastic).collect());
+    (times < 2 || errors < 2).then(|| {
+        format!(
+            "{} of {} runs have a positive wall time and elastic σyy error, with {times} distinct \
+             wall time(s) and {errors} distinct error(s): a log–log plot needs at least 2 of each \
+             (are the runs too short to reach the reference's first compaction, or all equal?)",
+            pts.len(),
+            runs.len()
+        )
+    })
+}
+
 /// error_vs_time.png: elastic σyy error against wall time, log–log, one series per backend/precision.
+/// Refuses data with fewer than two distinct positive values on an axis ([`degenerate`]).
 pub fn plot(path: &Path, title: &str, runs: &[ConvRun]) -> Result<()> {
-    let pts: Vec<&ConvRun> = runs.iter().filter(|r| r.sigma_l2_elastic > 0.0).collect();
+    if let Some(why) = degenerate(runs) {
+        return Err(Error::Malformed {
+            what: "error-against-time plot",
+            path: path.to_path_buf(),
+            message: format!("nothing to plot: {why}"),
+        });
+    }
+    let pts = plottable(runs);
     let (tmin, tmax) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| {
         (a.min(r.wall_s), b.max(r.wall_s))
     });
@@ -407,31 +468,91 @@ pub fn plot(path: &Path, title: &str, runs: &[ConvRun]) -> Result<()> {
     })
 }
 
-/// Reads back convergence.csv (for rebuilding the table and plot without re-running).
+/// Reads back convergence.csv (for rebuilding the table and plot without re-running, as
+/// `cbdem convergence --report-only` does). Refuses a file that is not a whole table of
+/// [`csv`] — a different header, a line of the wrong width or an unreadable number, naming the
+/// line — and one whose runs cannot be plotted ([`degenerate`]), so that nothing is rebuilt,
+/// and nothing overwritten, from it.
 pub fn read_csv(path: &Path) -> Result<Vec<ConvRun>> {
-    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Read {
+        what: TABLE,
         path: path.to_path_buf(),
         source,
     })?;
-    Ok(text
-        .lines()
-        .skip(1)
-        .filter_map(|l| {
-            let f: Vec<&str> = l.split(',').collect();
-            (f.len() >= 12).then(|| ConvRun {
-                label: f[0].into(),
-                series: f[1].into(),
-                dt: f[2].parse().unwrap_or(f64::NAN),
-                substeps: f[3].parse().unwrap_or(0),
-                wall_s: f[4].parse().unwrap_or(f64::NAN),
-                sigma_l2_elastic: f[5].parse().unwrap_or(f64::NAN),
-                sigma_l2: f[6].parse().unwrap_or(f64::NAN),
-                rms_u: f[7].parse().unwrap_or(f64::NAN),
-                first_regular: f[8].parse().ok(),
-                first_regular_error: f[9].parse().ok(),
-                overlap: f[10].parse().unwrap_or(f64::NAN),
-                asymmetry: f[11].parse().unwrap_or(f64::NAN),
-            })
-        })
-        .collect())
+    let bad = |message: String| Error::Malformed {
+        what: TABLE,
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut lines = text.lines().enumerate();
+    let header = csv(&[]);
+    match lines.next() {
+        Some((_, h)) if h.trim_end() == header.trim_end() => {}
+        Some((_, h)) => {
+            return Err(bad(format!(
+                "line 1 is {h:?}, not the header of a convergence table ({:?})",
+                header.trim_end()
+            )))
+        }
+        None => return Err(bad("is empty".into())),
+    }
+    let mut runs = Vec::new();
+    for (n, l) in lines {
+        if l.trim().is_empty() {
+            continue;
+        }
+        let line = n + 1;
+        let f: Vec<&str> = l.split(',').collect();
+        if f.len() != 12 {
+            return Err(bad(format!(
+                "line {line} has {} field(s), a convergence table has 12",
+                f.len()
+            )));
+        }
+        let num = |k: usize, name: &str| -> Result<f64> {
+            f[k].trim()
+                .parse()
+                .map_err(|_| bad(format!("line {line}: {name} = {:?} is not a number", f[k])))
+        };
+        let opt_int = |k: usize, name: &str| -> Result<Option<i64>> {
+            let v = f[k].trim();
+            if v.is_empty() {
+                return Ok(None);
+            }
+            v.parse()
+                .map(Some)
+                .map_err(|_| bad(format!("line {line}: {name} = {v:?} is not an integer")))
+        };
+        runs.push(ConvRun {
+            label: f[0].into(),
+            series: f[1].into(),
+            dt: num(2, "dt_s")?,
+            substeps: f[3]
+                .trim()
+                .parse()
+                .map_err(|_| bad(format!("line {line}: substeps = {:?} is not a count", f[3])))?,
+            wall_s: num(4, "wall_s")?,
+            sigma_l2_elastic: num(5, "sigma_l2_elastic")?,
+            sigma_l2: num(6, "sigma_l2")?,
+            rms_u: num(7, "rms_u")?,
+            first_regular: match opt_int(8, "first_regular_cs")? {
+                Some(c) if c < 0 => {
+                    return Err(bad(format!(
+                        "line {line}: first_regular_cs = {c} is negative"
+                    )))
+                }
+                c => c.map(|c| c as u64),
+            },
+            first_regular_error: opt_int(9, "first_regular_error")?,
+            overlap: num(10, "overlap")?,
+            asymmetry: num(11, "asymmetry")?,
+        });
+    }
+    if runs.is_empty() {
+        return Err(bad("holds a header and no runs".into()));
+    }
+    if let Some(why) = degenerate(&runs) {
+        return Err(bad(why));
+    }
+    Ok(runs)
 }

@@ -4,7 +4,7 @@
 use serde::Serialize;
 
 use crate::engine::{CpuEngine, Engine, EventKind};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::material::hexagonal_layer_elastic;
 use crate::readings::WallStiffness;
 use crate::scene::Scene;
@@ -145,8 +145,38 @@ fn slope(x: &[f64], y: &[f64], lo: f64, hi: f64) -> f64 {
     num / den
 }
 
-/// Runs the three tests on the scene's lattice (seeds removed).
+/// Smallest lattice the lab tests measure on: the strains need distinct top and bottom rows
+/// and side elements, the elastic fit an interior, and a smaller lattice may never reach the
+/// loading curve's end (the peak and its fall) within the tests' step limit.
+pub const MIN_ROWS: usize = 4;
+pub const MIN_COLUMNS: usize = 6;
+
+/// Refuses a lattice too small for the lab tests, naming the scene's lattice field.
+fn check_lattice(base: &Scene) -> Result<()> {
+    let l = base.lattice;
+    for (field, value, min) in [
+        ("lattice.rows", l.rows, MIN_ROWS),
+        ("lattice.columns", l.columns, MIN_COLUMNS),
+    ] {
+        if value < min {
+            return Err(Error::Invalid {
+                field: field.into(),
+                value: value.to_string(),
+                allowed: format!(
+                    "the virtual lab tests (cbdem lab) need a lattice of at least {MIN_ROWS} rows \
+                     and {MIN_COLUMNS} columns; this one is {} × {}",
+                    l.rows, l.columns
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Runs the three tests on the scene's lattice (seeds removed); refuses a lattice smaller than
+/// [`MIN_ROWS`] × [`MIN_COLUMNS`].
 pub fn run(base: &Scene) -> Result<LabResult> {
+    check_lattice(base)?;
     let setup = Setup::new(base.clone(), false)?;
     let ucs_curve = load(lab_scene(base, false, false, false), 20_000, false)?;
     let tension_curve = load(lab_scene(base, true, false, false), 20_000, false)?;

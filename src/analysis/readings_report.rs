@@ -211,7 +211,8 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
     let mut bound = f64::NAN;
     for d in dirs {
         let mut entries: Vec<PathBuf> = std::fs::read_dir(d)
-            .map_err(|source| Error::Io {
+            .map_err(|source| Error::Read {
+                what: "sweep folder",
                 path: d.clone(),
                 source,
             })?
@@ -224,6 +225,14 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
             let Some((combo, k, seed)) = parse_name(name) else {
                 continue;
             };
+            // A run still going (or killed) has no final state to judge.
+            let status = std::fs::read_to_string(dir.join("summary.json"))
+                .ok()
+                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+                .and_then(|v| v.get("status").and_then(|s| s.as_str()).map(str::to_string));
+            if status.as_deref() == Some("running") {
+                continue;
+            }
             let f = facts(&dir)?;
             bound = f.setup.derived.ff - f.setup.derived.shrink * f.setup.derived.kn;
             if seed.is_none() || !unperturbed.contains_key(&(combo.clone(), k)) {
@@ -233,6 +242,13 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
         }
     }
     runs.retain(|_, by_k| by_k.iter().all(|r| !r.is_empty()));
+    if runs.is_empty() {
+        return Err(Error::Invalid {
+            field: "readings".into(),
+            value: format!("{dirs:?}"),
+            allowed: "folders holding finished runs named <combination>_k0.5, _k1 and _k2 (a sweep of scenarios/search); none found, so no report was written".into(),
+        });
+    }
     let mut ranked: Vec<(String, Vec<Verdict>)> = runs
         .iter()
         .map(|(c, by_k)| (c.clone(), judge(by_k, bound)))

@@ -13,8 +13,12 @@ use crate::scene::Scene;
 use crate::setup::Setup;
 use crate::snapshot::Snapshot;
 
+/// What a run folder's files are called in error messages.
+const RUN_FILE: &str = "run folder file";
+
 fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |source| Error::Io {
+    move |source| Error::Read {
+        what: RUN_FILE,
         path: path.to_path_buf(),
         source,
     }
@@ -24,19 +28,24 @@ fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
 pub fn setup_of(dir: &Path) -> Result<Setup> {
     let path = dir.join("resolved.toml");
     let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    let table: toml::Table = text.parse().map_err(|e: toml::de::Error| Error::Toml {
-        path: path.clone(),
-        message: e.to_string(),
-    })?;
-    let scene = table.get("scene").ok_or_else(|| Error::Toml {
+    let table: toml::Table = text
+        .parse()
+        .map_err(|e: toml::de::Error| Error::Malformed {
+            what: RUN_FILE,
+            path: path.clone(),
+            message: format!("not valid TOML: {e}"),
+        })?;
+    let scene = table.get("scene").ok_or_else(|| Error::Malformed {
+        what: RUN_FILE,
         path: path.clone(),
         message: "no [scene] table".into(),
     })?;
     let scene_text = toml::to_string(scene).expect("a TOML value re-serialises");
     let scene = Scene::parse(&scene_text, "scene").map_err(|e| match e {
-        Error::Toml { message, .. } => Error::Toml {
+        Error::Toml { message, .. } => Error::Malformed {
+            what: RUN_FILE,
             path: path.clone(),
-            message,
+            message: format!("[scene]: {message}"),
         },
         other => other,
     })?;
@@ -113,9 +122,10 @@ pub fn last_snapshot(dir: &Path) -> Result<(PathBuf, Snapshot)> {
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();
     files.sort();
-    let last = files.pop().ok_or_else(|| Error::Io {
+    let last = files.pop().ok_or_else(|| Error::Malformed {
+        what: "run folder",
         path: snaps.clone(),
-        source: std::io::Error::other("no snapshots"),
+        message: "holds no snapshots (*.json)".into(),
     })?;
     let snap = Snapshot::load(&last)?;
     Ok((last, snap))
@@ -136,9 +146,10 @@ pub fn facts(dir: &Path) -> Result<RunFacts> {
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(&spath).map_err(io(&spath))?,
     )
-    .map_err(|e| Error::Toml {
+    .map_err(|e| Error::Json {
+        what: RUN_FILE,
         path: spath.clone(),
-        message: e.to_string(),
+        message: format!("not valid JSON: {e}"),
     })?;
     let (snap_path, snap) = last_snapshot(dir)?;
     let band = analyze(&setup, &snap, &read_rows(dir)?, &read_events(dir)?);
@@ -169,6 +180,10 @@ pub fn k_label(setup: &Setup) -> String {
     }
 }
 
+fn deg(g: Option<f64>) -> String {
+    g.map_or("—".into(), |g| format!("{g:.0}°"))
+}
+
 /// γ of each segment, longest first, as "90 (12 mm), 45 (5 mm)".
 pub fn gamma_label(b: &BandReport) -> String {
     let mut segs = b.band.segments.clone();
@@ -194,9 +209,12 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
     }
     md += "γ: angle of each band segment to σ1 (90° = perpendicular to σ1), longest first, with its length. \
            Band elements: compacted elements connected to the seeds, none at a wall; in brackets the share \
-           compacted twice. Onset: σyy at the first compaction of a regular interior element; σxx: confinement just before it.\n\n";
-    md += "| scene | k | Ff/Fs0 | Fb factor | γ of each segment | thickness | band elements (share compacted twice) | onset σyy (MPa) | σxx at propagation (MPa) | compactions | breaks | wall time (s) | element-steps/s |\n";
-    md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+           compacted twice. Arms: γ of the first 48 non-seed compactions about the seeds. Limbs: length-weighted \
+           γ of the band skeleton's straight limbs, with their count and the turns at a wall. Central onset: σyy when \
+           the band first grows past the seeds (boundary compactions apart); σxx: confinement just before the first \
+           regular interior compaction.\n\n";
+    md += "| scene | k | Ff/Fs0 | Fb factor | arms γ | limbs γ (limbs, turns at wall) | γ of each segment | thickness | band elements (share compacted twice) | central onset σyy (MPa) | boundary first | σxx at propagation (MPa) | compactions | breaks | wall time (s) | element-steps/s |\n";
+    md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     let mut tiles = Vec::new();
     for name in names {
         let dir = out.join(name);
@@ -206,7 +224,7 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                 let num = |k: &str| s.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
                 let _ = writeln!(
                     md,
-                    "| {} | {} | {} | {} | {} | {:.1} | {} ({:.2}) | {} | {} | {} | {} | {:.0} | {:.2e} |",
+                    "| {} | {} | {} | {} | {} | {} ({}, {}) | {} | {:.1} | {} ({:.2}) | {} | {} | {} | {} | {} | {:.0} | {:.2e} |",
                     f.name,
                     k_label(&f.setup),
                     f.setup.scene.interelement.ff.map_or(
@@ -214,11 +232,16 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                         |ff| format!("{:.2}", ff / f.setup.derived.fs0)
                     ),
                     f.setup.scene.interelement.fb_factor,
+                    deg(f.band.arms.first_48.arm_gamma_deg),
+                    deg(f.band.limbs.mean_gamma_deg),
+                    f.band.limbs.limbs.len(),
+                    f.band.limbs.turns.iter().filter(|t| t.at_wall).count(),
                     gamma_label(&f.band),
                     f.band.band.mean_thickness,
                     f.band.band_elements,
                     f.band.twice_share,
-                    mpa(f.band.onset_sigma_yy),
+                    mpa(f.band.central_onset.sigma_yy),
+                    if f.band.central_onset.boundary_first { "yes" } else { "no" },
                     mpa(f.band.propagation_sigma_xx),
                     num("compactions"),
                     num("breaks_tension") + num("breaks_shear"),
@@ -230,7 +253,7 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                 }
             }
             Err(e) => {
-                let _ = writeln!(md, "| {name} | run folder unreadable: {e} |||||||||||");
+                let _ = writeln!(md, "| {name} | run folder unreadable: {e} ||||||||||||||");
             }
         }
     }
@@ -247,10 +270,15 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
 }
 
 fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
-    let file = std::fs::File::open(path).map_err(io(path))?;
-    let bad = |e: png::DecodingError| Error::Io {
+    let file = std::fs::File::open(path).map_err(|source| Error::Read {
+        what: "frame",
         path: path.to_path_buf(),
-        source: std::io::Error::other(e.to_string()),
+        source,
+    })?;
+    let bad = |e: png::DecodingError| Error::Malformed {
+        what: "frame",
+        path: path.to_path_buf(),
+        message: format!("not a PNG: {e}"),
     };
     let mut reader = png::Decoder::new(std::io::BufReader::new(file))
         .read_info()
@@ -262,9 +290,10 @@ fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
         png::ColorType::Rgb => buf,
         png::ColorType::Rgba => buf.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect(),
         other => {
-            return Err(Error::Io {
+            return Err(Error::Malformed {
+                what: "frame",
                 path: path.to_path_buf(),
-                source: std::io::Error::other(format!("unexpected PNG colour type {other:?}")),
+                message: format!("unexpected PNG colour type {other:?}"),
             })
         }
     };
@@ -316,12 +345,12 @@ fn contact_sheet(path: &Path, tiles: &[(String, PathBuf)]) -> Result<()> {
         let style = TextStyle::from(("sans-serif", 26).into_font()).color(&BLACK);
         for (name, x, y) in labels {
             root.draw_text(&name, &style, (x as i32, y as i32))
-                .map_err(|e| Error::Io {
+                .map_err(|e| Error::Output {
                     path: path.to_path_buf(),
                     source: std::io::Error::other(e.to_string()),
                 })?;
         }
-        root.present().map_err(|e| Error::Io {
+        root.present().map_err(|e| Error::Output {
             path: path.to_path_buf(),
             source: std::io::Error::other(e.to_string()),
         })?;

@@ -12,11 +12,12 @@ use wgpu::util::DeviceExt;
 use super::context::GpuContext;
 use super::layout::{self, GpuPath, CTX_STRIDE};
 use super::shaders;
+use crate::checkpoint::AnyState;
 use crate::engine::{check_state, step_ctx, Engine, Event, EventKind};
 use crate::error::{Error, Result};
 use crate::measure::Row;
 use crate::setup::Setup;
-use crate::state::{Aux, BondForce, ElemFlags, Kin, Model, State, WALL_EVENT};
+use crate::state::{status, Aux, BondForce, ElemFlags, Kin, Model, State, WALL_EVENT};
 
 /// Compressive steps per submission.
 const BATCH: u64 = 20;
@@ -613,9 +614,69 @@ impl Engine for GpuEngine {
         }
         Ok(())
     }
+
+    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
+        // The buffers hold the state of the step just handed out only once its batch is used up.
+        (self.current.is_some() && self.done.is_empty()).then(|| {
+            self.state_f32()
+                .map(|s| (AnyState::F32(s), self.steps_done))
+        })
+    }
+
+    fn restore(
+        &mut self,
+        _setup: &Setup,
+        cs: u64,
+        time_steps: u64,
+        state: &AnyState,
+    ) -> Result<()> {
+        let AnyState::F32(st) = state else {
+            return Err(Error::Checkpoint(format!(
+                "an {} checkpoint does not resume on the GPU, which runs f32 (resume it with --backend cpu --precision {})",
+                state.precision(),
+                state.precision()
+            )));
+        };
+        let [elements, aux, flags, bonds, statuses] = state.lengths();
+        let n = self.n_elements as usize;
+        let nb = self.n_bonds as usize;
+        if [elements, aux, flags, bonds, statuses] != [n, n, n, nb, nb] {
+            return Err(Error::Checkpoint(format!(
+                "the state of compressive step {cs} has {elements} elements and {bonds} bonds, the scene {n} and {nb}"
+            )));
+        }
+        self.upload_state(st, time_steps);
+        Ok(())
+    }
 }
 
 impl GpuEngine {
+    /// Writes `state` into the state buffers as the state after `time_steps` time steps: the
+    /// next batch starts from it, its rows count compactions and broken bonds from it, and
+    /// the results of a batch run ahead are dropped. The lengths must be the scene's.
+    pub fn upload_state(&mut self, state: &State<f32>, time_steps: u64) {
+        let q = &self.gpu.queue;
+        let write = |buf: &wgpu::Buffer, bytes: &[u8]| {
+            if !bytes.is_empty() {
+                q.write_buffer(buf, 0, bytes);
+            }
+        };
+        write(&self.buf.kin, bytemuck::cast_slice(&state.kin));
+        write(&self.buf.aux, bytemuck::cast_slice(&state.aux));
+        write(&self.buf.flags, bytemuck::cast_slice(&state.flags));
+        write(&self.buf.bond, bytemuck::cast_slice(&state.bond));
+        write(&self.buf.status, bytemuck::cast_slice(&state.bond_status));
+        self.steps_done = time_steps;
+        self.done.clear();
+        self.current = None;
+        self.compactions = state.flags.iter().map(|f| f.compactions).collect();
+        self.broken = state
+            .bond_status
+            .iter()
+            .filter(|&&s| s & status::STATE_MASK != status::INTACT)
+            .count();
+    }
+
     /// Reads the whole state back.
     pub fn state_f32(&self) -> Result<State<f32>> {
         let n = self.n_elements as usize;

@@ -1,0 +1,241 @@
+//! Reading `cap_check = "quasi_static"` (docs/model.md §9): one failure at a time on a settled
+//! state. After a compressive step's settling time steps (the cap not checked), the contact with
+//! the largest cap ratio r = (Fn² + (|Fs|/k)²)/Ff² over the whole model is found; if r ≥ 1 its
+//! end compacts (both ends where both are at their caps through it and the shrink reading allows
+//! both; the mirror-image contact too where it is tied within 1e-5, so the symmetric scene stays
+//! symmetric), the model settles again for `substeps` time steps with the walls held, and this
+//! repeats until no contact is at a cap. Then the walls move on.
+//!
+//! CPU only: the GPU backend refuses the reading (its batches run 20 compressive steps per
+//! submission; this loop needs the host between every settling). The search of the host step
+//! reads the bond forces of the last time step, as `yield_check` does.
+
+use crate::checkpoint::AnyState;
+use crate::engine::{log_events, step_ctx, CpuEngine, Engine, Event};
+use crate::error::Result;
+use crate::measure::Row;
+use crate::readings::Shrink;
+use crate::real::Real;
+use crate::setup::Setup;
+use crate::state::{status, State, StepCtx, WALL_EVENT};
+use crate::step::StepCounts;
+
+/// Settling rounds allowed per compressive step: far more than the compactions the model can
+/// hold (every element × max_compactions), so the bound only ever stops a logic error.
+fn max_rounds(setup: &Setup) -> usize {
+    setup.lattice.len() * setup.scene.cap.max_compactions as usize + 16
+}
+
+/// The CPU engine with the quasi-static cap check.
+pub struct QuasiStatic<T: Real> {
+    pub inner: CpuEngine<T>,
+}
+
+/// The best contact of element `i`: (r, contact code, Fn, |Fs|), contacts as in `yield_check`.
+fn best_contact<T: Real>(
+    setup: &Setup,
+    st: &State<T>,
+    model: &crate::state::Model<T>,
+    i: usize,
+) -> Option<(f64, u32, f64, f64)> {
+    ranked_contacts(setup, st, model, i).first().copied()
+}
+
+/// Every compressive contact of element `i` that may trigger, largest r first.
+fn ranked_contacts<T: Real>(
+    setup: &Setup,
+    st: &State<T>,
+    model: &crate::state::Model<T>,
+    i: usize,
+) -> Vec<(f64, u32, f64, f64)> {
+    let mut all = Vec::new();
+    let sw = &setup.switches;
+    let ff = model.elem_ff[i].to_f64();
+    let inv_k = if sw.per_element_k {
+        model.elem_inv_k[i]
+    } else {
+        model.params.inv_k
+    }
+    .to_f64();
+    let (start, end) = (model.adj_start[i] as usize, model.adj_start[i + 1] as usize);
+    for &e in &model.adj[start..end] {
+        let b = (e >> 1) as usize;
+        let f = st.bond[b];
+        let intact = st.bond_status[b] & status::STATE_MASK == status::INTACT;
+        let fn_ = f.fn_.to_f64();
+        if fn_ > 0.0 && (!sw.intact_trigger || intact) {
+            let s = if sw.cap_shear {
+                f.fs.to_f64() * inv_k
+            } else {
+                0.0
+            };
+            let r = (fn_ * fn_ + s * s) / (ff * ff);
+            all.push((r, 1 + b as u32, fn_, f.fs.to_f64().abs()));
+        }
+    }
+    if sw.cap_on_walls {
+        for w in 0..4 {
+            let fw = st.aux[i].wall[w].to_f64();
+            let r = fw * fw / (ff * ff);
+            if fw > 0.0 {
+                all.push((r, WALL_EVENT | w as u32, fw, 0.0));
+            }
+        }
+    }
+    // Stable: on a tie the first in bond order leads, as in `yield_check`.
+    all.sort_by(|a, b| b.0.total_cmp(&a.0));
+    all
+}
+
+impl<T: Real> QuasiStatic<T> {
+    pub fn new(setup: &Setup, threads: usize) -> QuasiStatic<T> {
+        QuasiStatic {
+            inner: CpuEngine::new(setup, threads),
+        }
+    }
+
+    /// Compacts the elements chosen this round; returns how many.
+    fn compact_round(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> usize {
+        let max = setup.scene.cap.max_compactions;
+        let e = &mut self.inner;
+        let (st, model) = (&mut e.state, &e.model);
+        let open = |st: &State<T>, i: usize| st.flags[i].compactions < max;
+        // The largest r over every element still able to compact.
+        let mut top: Option<(f64, usize, u32, f64, f64)> = None;
+        for i in 0..model.elements() {
+            if !open(st, i) {
+                continue;
+            }
+            if let Some((r, code, fn_, fs)) = best_contact(setup, st, model, i) {
+                if top.is_none_or(|t| r > t.0) {
+                    top = Some((r, i, code, fn_, fs));
+                }
+            }
+        }
+        let Some((r, i, code, _, _)) = top else {
+            return 0;
+        };
+        if r < 1.0 {
+            return 0;
+        }
+        let mut chosen = vec![i];
+        // The other end of the bond, where it is at its own cap through the same bond too.
+        if let Some(b) = Event::bond_of(code) {
+            let [p, q] = model.bond_ends[b];
+            let j = if p as usize == i { q } else { p } as usize;
+            let both = setup.scene.readings.shrink == Shrink::EveryElement;
+            if both && open(st, j) {
+                if let Some((rj, cj, _, _)) = best_contact(setup, st, model, j) {
+                    if cj == code && rj >= 1.0 {
+                        chosen.push(j);
+                    }
+                }
+            }
+        }
+        // Mirror twins, tied within the tolerance float rounding needs.
+        for k in chosen.clone() {
+            let m = setup.lattice.mirror(k);
+            if m != k && !chosen.contains(&m) && open(st, m) {
+                if let Some((rm, _, _, _)) = best_contact(setup, st, model, m) {
+                    if (rm - r).abs() <= 1e-5 * r {
+                        chosen.push(m);
+                    }
+                }
+            }
+        }
+        chosen.sort_unstable();
+        for f in st.flags.iter_mut() {
+            f.event = 0;
+        }
+        for &k in &chosen {
+            let ranked = ranked_contacts(setup, st, model, k);
+            let (_, c, fn_, fs) = ranked[0];
+            st.flags[k].event = c;
+            st.aux[k].ev_fn = T::of(fn_);
+            st.aux[k].ev_fs = T::of(fs);
+            let runner = ranked.get(1).copied().unwrap_or((0.0, 0, 0.0, 0.0));
+            st.flags[k].runner = runner.1;
+            st.aux[k].runner_r = T::of(runner.0);
+        }
+        let (disp, _) = step_ctx::<T>(setup, cs, 0);
+        log_events(
+            setup,
+            st,
+            e.steps,
+            disp,
+            StepCounts {
+                breaks: 0,
+                compactions: chosen.len(),
+            },
+            events,
+        );
+        for &k in &chosen {
+            crate::cpu::shrink(&mut st.flags[k]);
+            st.flags[k].event = 0;
+        }
+        chosen.len()
+    }
+}
+
+impl<T: Real> Engine for QuasiStatic<T> {
+    fn describe(&self) -> String {
+        format!("{} (quasi-static cap)", self.inner.describe())
+    }
+
+    fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
+        // The loading step itself: bond breaks are logged, the cap is not checked.
+        self.inner.advance(setup, cs, events);
+        for _ in 0..max_rounds(setup) {
+            if self.compact_round(setup, cs, events) == 0 {
+                break;
+            }
+            self.settle_logging(setup, cs, events);
+        }
+        Ok(())
+    }
+
+    fn measure(&mut self, setup: &Setup, cs: u64) -> Row {
+        self.inner.measure(setup, cs)
+    }
+
+    fn state_f64(&mut self) -> State<f64> {
+        self.inner.state_f64()
+    }
+
+    fn bond_normal_forces(&mut self, bonds: &[usize]) -> Option<Vec<f64>> {
+        self.inner.bond_normal_forces(bonds)
+    }
+
+    fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
+        self.inner.guard(setup, cs)
+    }
+
+    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
+        self.inner.saved_state()
+    }
+
+    fn restore(&mut self, setup: &Setup, cs: u64, time_steps: u64, state: &AnyState) -> Result<()> {
+        self.inner.restore(setup, cs, time_steps, state)
+    }
+}
+
+impl<T: Real> QuasiStatic<T> {
+    /// Settling with the bond breaks of those time steps logged.
+    fn settle_logging(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) {
+        let n = setup.scene.loading.substeps;
+        let (disp, _) = step_ctx::<T>(setup, cs, 0);
+        let ctx = |_s: u32| StepCtx {
+            wall_disp: disp.map(T::of),
+            wall_disp_next: disp.map(T::of),
+            check_cap: false,
+        };
+        let first = self.inner.steps;
+        let e = &mut self.inner;
+        let mut log = |s: u32, counts: StepCounts, st: &mut State<T>| {
+            log_events(setup, st, first + s as u64 + 1, disp, counts, events)
+        };
+        e.exec
+            .run_steps(&e.model, &setup.switches, &mut e.state, n, &ctx, &mut log);
+        e.steps += n as u64;
+    }
+}

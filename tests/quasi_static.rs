@@ -1,0 +1,119 @@
+//! Reading `cap_check = "quasi_static"`: after every compressive step no contact is left at its
+//! cap, compactions come one contact (and its mirror twin) at a time, and the GPU refuses it.
+
+use cbdem::engine::{Engine, EventKind};
+use cbdem::pipeline::{self, Backend, Precision};
+use cbdem::quasi_static::QuasiStatic;
+use cbdem::scene::Scene;
+use cbdem::setup::Setup;
+
+/// The small model loaded 20× faster per compressive step (900 steps reach the paper's strain).
+fn fast(extra: &str) -> Setup {
+    let text = format!(
+        "[lattice]\nrows = 13\ncolumns = 48\n[seeds]\nshape = \"diamond\"\n\
+         [walls]\nstep_y = 4.08e-8\nstep_x = 1.226e-8\n[loading]\ncompressive_steps = 900\n\
+         [readings]\ncap_check = \"quasi_static\"\n{extra}"
+    );
+    Setup::new(Scene::parse(&text, "qs").unwrap(), false).unwrap()
+}
+
+/// Largest cap ratio over the contacts of elements that can still compact.
+fn max_ratio(setup: &Setup, st: &cbdem::state::State<f64>) -> f64 {
+    let model = setup.model::<f64>();
+    let inv_k = model.params.inv_k;
+    let mut best = 0.0f64;
+    for i in 0..model.elements() {
+        if st.flags[i].compactions >= setup.scene.cap.max_compactions {
+            continue;
+        }
+        let ff = model.elem_ff[i];
+        for &e in &model.adj[model.adj_start[i] as usize..model.adj_start[i + 1] as usize] {
+            let f = st.bond[(e >> 1) as usize];
+            if f.fn_ > 0.0 {
+                best = best.max((f.fn_ * f.fn_ + (f.fs * inv_k).powi(2)) / (ff * ff));
+            }
+        }
+        for w in 0..4 {
+            let fw = st.aux[i].wall[w];
+            best = best.max(fw * fw / (ff * ff));
+        }
+    }
+    best
+}
+
+#[test]
+fn every_compressive_step_ends_with_no_contact_at_its_cap() {
+    let setup = fast("");
+    let mut engine = QuasiStatic::<f64>::new(&setup, 1);
+    let mut events = Vec::new();
+    let mut worst = 0.0f64;
+    for cs in 1..=400 {
+        engine.compressive_step(&setup, cs, &mut events).unwrap();
+        worst = worst.max(max_ratio(&setup, &engine.inner.state));
+    }
+    let compactions: Vec<_> = events
+        .iter()
+        .filter(|e| e.kind == EventKind::Compaction)
+        .collect();
+    println!(
+        "{} compactions in 400 compressive steps, largest r left {worst:.4}",
+        compactions.len()
+    );
+    assert!(
+        compactions.len() >= 20,
+        "only {} compactions",
+        compactions.len()
+    );
+    assert!(worst < 1.0, "a contact was left at its cap: r = {worst}");
+    // One contact (its two ends) and its mirror image per round: at most four elements a step.
+    let mut per_step = std::collections::BTreeMap::<u64, usize>::new();
+    for e in &compactions {
+        *per_step.entry(e.step).or_default() += 1;
+    }
+    assert!(per_step.values().all(|&n| n <= 4), "{per_step:?}");
+    assert!(engine
+        .inner
+        .state
+        .flags
+        .iter()
+        .all(|f| f.compactions <= setup.scene.cap.max_compactions));
+    // Mirror-symmetric: each compaction's mirror element compacted in the same round.
+    for e in &compactions {
+        let m = setup.lattice.mirror(e.index);
+        assert!(
+            compactions.iter().any(|x| x.step == e.step && x.index == m),
+            "element {} compacted at {} without its mirror {m}",
+            e.index,
+            e.step
+        );
+    }
+}
+
+#[test]
+fn the_gpu_refuses_the_quasi_static_reading_and_auto_falls_back_to_the_cpu() {
+    let setup = fast("");
+    let gpu = Backend::Gpu {
+        adapter: None,
+        path: None,
+    };
+    let e = match pipeline::engine(&setup, &gpu) {
+        Ok(_) => panic!("the GPU accepted quasi_static"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        e.contains("quasi_static") && e.contains("--backend cpu"),
+        "{e}"
+    );
+    let auto = Backend::Auto {
+        precision: Precision::F64,
+        threads: 1,
+        adapter: None,
+        path: None,
+    };
+    let engine = pipeline::engine(&setup, &auto).unwrap();
+    assert!(
+        engine.describe().contains("quasi-static"),
+        "{}",
+        engine.describe()
+    );
+}
