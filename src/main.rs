@@ -797,7 +797,7 @@ fn print_summary(out: &RunOutput, dir: &Path) {
     );
     match (s.onset_sigma_yy, s.onset_time_step) {
         (Some(sig), Some(step)) => println!(
-            "  onset (first non-seed compaction) σyy {:.2} MPa at time step {step}",
+            "  first non-seed compaction (boundary elements included) σyy {:.2} MPa at time step {step}",
             sig / 1e6
         ),
         _ => println!("  no non-seed element compacted"),

@@ -55,31 +55,30 @@ pub fn engine(setup: &Setup, backend: &Backend) -> Result<Box<dyn Engine>> {
             }
         }
     };
-    if quasi && matches!(backend, Backend::Gpu { .. }) {
-        return Err(Error::Gpu(
-            "readings.cap_check = \"quasi_static\" runs on the CPU backend only (its host loop settles between single compactions); use --backend cpu".into(),
-        ));
-    }
+    let gpu = |g: GpuEngine| -> Box<dyn Engine> {
+        if quasi {
+            Box::new(crate::quasi_static::GpuQuasiStatic::new(g, setup))
+        } else {
+            Box::new(g)
+        }
+    };
     Ok(match backend {
         Backend::Cpu { precision, threads } => cpu(*precision, *threads),
         Backend::Gpu { adapter, path } => {
-            Box::new(GpuEngine::with_path(setup, adapter.as_deref(), *path)?)
+            gpu(GpuEngine::with_path(setup, adapter.as_deref(), *path)?)
         }
         Backend::Auto {
             precision,
             threads,
             adapter,
             path,
-        } if !quasi => match GpuEngine::with_path(setup, adapter.as_deref(), *path) {
-            Ok(g) => Box::new(g),
+        } => match GpuEngine::with_path(setup, adapter.as_deref(), *path) {
+            Ok(g) => gpu(g),
             Err(e) => {
                 eprintln!("auto backend: {e}; using the CPU");
                 cpu(*precision, *threads)
             }
         },
-        Backend::Auto {
-            precision, threads, ..
-        } => cpu(*precision, *threads),
     })
 }
 

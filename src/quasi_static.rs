@@ -6,9 +6,11 @@
 //! symmetric), the model settles again for `substeps` time steps with the walls held, and this
 //! repeats until no contact is at a cap. Then the walls move on.
 //!
-//! CPU only: the GPU backend refuses the reading (its batches run 20 compressive steps per
-//! submission; this loop needs the host between every settling). The search of the host step
-//! reads the bond forces of the last time step, as `yield_check` does.
+//! Both backends: on the CPU ([`QuasiStatic`]) the host step works on the state in place; on
+//! the GPU ([`GpuQuasiStatic`]) each compressive step is its own submission and the state is
+//! read back and uploaded around the host step, which is [`compact_round`] on both. The host
+//! step reads the bond forces of the last time step, as `yield_check` does. A settling is the
+//! compressive step's time steps run again: wall positions are absolute, so the walls hold.
 
 use crate::checkpoint::AnyState;
 use crate::engine::{log_events, step_ctx, CpuEngine, Engine, Event};
@@ -17,7 +19,7 @@ use crate::measure::Row;
 use crate::readings::Shrink;
 use crate::real::Real;
 use crate::setup::Setup;
-use crate::state::{status, State, StepCtx, WALL_EVENT};
+use crate::state::{status, Model, State, WALL_EVENT};
 use crate::step::StepCounts;
 
 /// Settling rounds allowed per compressive step: far more than the compactions the model can
@@ -96,85 +98,98 @@ impl<T: Real> QuasiStatic<T> {
 
     /// Compacts the elements chosen this round; returns how many.
     fn compact_round(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> usize {
-        let max = setup.scene.cap.max_compactions;
         let e = &mut self.inner;
-        let (st, model) = (&mut e.state, &e.model);
-        let open = |st: &State<T>, i: usize| st.flags[i].compactions < max;
-        // The largest r over every element still able to compact.
-        let mut top: Option<(f64, usize, u32, f64, f64)> = None;
-        for i in 0..model.elements() {
-            if !open(st, i) {
-                continue;
-            }
-            if let Some((r, code, fn_, fs)) = best_contact(setup, st, model, i) {
-                if top.is_none_or(|t| r > t.0) {
-                    top = Some((r, i, code, fn_, fs));
-                }
-            }
-        }
-        let Some((r, i, code, _, _)) = top else {
-            return 0;
-        };
-        if r < 1.0 {
-            return 0;
-        }
-        let mut chosen = vec![i];
-        // The other end of the bond, where it is at its own cap through the same bond too.
-        if let Some(b) = Event::bond_of(code) {
-            let [p, q] = model.bond_ends[b];
-            let j = if p as usize == i { q } else { p } as usize;
-            let both = setup.scene.readings.shrink == Shrink::EveryElement;
-            if both && open(st, j) {
-                if let Some((rj, cj, _, _)) = best_contact(setup, st, model, j) {
-                    if cj == code && rj >= 1.0 {
-                        chosen.push(j);
-                    }
-                }
-            }
-        }
-        // Mirror twins, tied within the tolerance float rounding needs.
-        for k in chosen.clone() {
-            let m = setup.lattice.mirror(k);
-            if m != k && !chosen.contains(&m) && open(st, m) {
-                if let Some((rm, _, _, _)) = best_contact(setup, st, model, m) {
-                    if (rm - r).abs() <= 1e-5 * r {
-                        chosen.push(m);
-                    }
-                }
-            }
-        }
-        chosen.sort_unstable();
-        for f in st.flags.iter_mut() {
-            f.event = 0;
-        }
-        for &k in &chosen {
-            let ranked = ranked_contacts(setup, st, model, k);
-            let (_, c, fn_, fs) = ranked[0];
-            st.flags[k].event = c;
-            st.aux[k].ev_fn = T::of(fn_);
-            st.aux[k].ev_fs = T::of(fs);
-            let runner = ranked.get(1).copied().unwrap_or((0.0, 0, 0.0, 0.0));
-            st.flags[k].runner = runner.1;
-            st.aux[k].runner_r = T::of(runner.0);
-        }
-        let (disp, _) = step_ctx::<T>(setup, cs, 0);
-        log_events(
-            setup,
-            st,
-            e.steps,
-            disp,
-            StepCounts {
-                breaks: 0,
-                compactions: chosen.len(),
-            },
-            events,
-        );
-        for &k in &chosen {
-            crate::cpu::shrink(&mut st.flags[k]);
-            st.flags[k].event = 0;
-        }
-        chosen.len()
+        compact_round(setup, &e.model, &mut e.state, e.steps, cs, events)
     }
+}
+
+/// One round of the host step on any backend's state: finds the contact with the largest cap
+/// ratio, compacts its chosen elements (logging them at time step `steps`) and returns how many
+/// compacted (0: none at its cap, the compressive step is done).
+pub fn compact_round<T: Real>(
+    setup: &Setup,
+    model: &Model<T>,
+    st: &mut State<T>,
+    steps: u64,
+    cs: u64,
+    events: &mut Vec<Event>,
+) -> usize {
+    let max = setup.scene.cap.max_compactions;
+    let open = |st: &State<T>, i: usize| st.flags[i].compactions < max;
+    // The largest r over every element still able to compact.
+    let mut top: Option<(f64, usize, u32, f64, f64)> = None;
+    for i in 0..model.elements() {
+        if !open(st, i) {
+            continue;
+        }
+        if let Some((r, code, fn_, fs)) = best_contact(setup, st, model, i) {
+            if top.is_none_or(|t| r > t.0) {
+                top = Some((r, i, code, fn_, fs));
+            }
+        }
+    }
+    let Some((r, i, code, _, _)) = top else {
+        return 0;
+    };
+    if r < 1.0 {
+        return 0;
+    }
+    let mut chosen = vec![i];
+    // The other end of the bond, where it is at its own cap through the same bond too.
+    if let Some(b) = Event::bond_of(code) {
+        let [p, q] = model.bond_ends[b];
+        let j = if p as usize == i { q } else { p } as usize;
+        let both = setup.scene.readings.shrink == Shrink::EveryElement;
+        if both && open(st, j) {
+            if let Some((rj, cj, _, _)) = best_contact(setup, st, model, j) {
+                if cj == code && rj >= 1.0 {
+                    chosen.push(j);
+                }
+            }
+        }
+    }
+    // Mirror twins, tied within the tolerance float rounding needs.
+    for k in chosen.clone() {
+        let m = setup.lattice.mirror(k);
+        if m != k && !chosen.contains(&m) && open(st, m) {
+            if let Some((rm, _, _, _)) = best_contact(setup, st, model, m) {
+                if (rm - r).abs() <= 1e-5 * r {
+                    chosen.push(m);
+                }
+            }
+        }
+    }
+    chosen.sort_unstable();
+    for f in st.flags.iter_mut() {
+        f.event = 0;
+    }
+    for &k in &chosen {
+        let ranked = ranked_contacts(setup, st, model, k);
+        let (_, c, fn_, fs) = ranked[0];
+        st.flags[k].event = c;
+        st.aux[k].ev_fn = T::of(fn_);
+        st.aux[k].ev_fs = T::of(fs);
+        let runner = ranked.get(1).copied().unwrap_or((0.0, 0, 0.0, 0.0));
+        st.flags[k].runner = runner.1;
+        st.aux[k].runner_r = T::of(runner.0);
+    }
+    let (disp, _) = step_ctx::<T>(setup, cs, 0);
+    log_events(
+        setup,
+        st,
+        steps,
+        disp,
+        StepCounts {
+            breaks: 0,
+            compactions: chosen.len(),
+        },
+        events,
+    );
+    for &k in &chosen {
+        crate::cpu::shrink(&mut st.flags[k]);
+        st.flags[k].event = 0;
+    }
+    chosen.len()
 }
 
 impl<T: Real> Engine for QuasiStatic<T> {
@@ -189,7 +204,9 @@ impl<T: Real> Engine for QuasiStatic<T> {
             if self.compact_round(setup, cs, events) == 0 {
                 break;
             }
-            self.settle_logging(setup, cs, events);
+            // Settle with the walls where they are: the compressive step's time steps again
+            // (wall positions are absolute, so they do not move), bond breaks logged.
+            self.inner.advance(setup, cs, events);
         }
         Ok(())
     }
@@ -219,23 +236,62 @@ impl<T: Real> Engine for QuasiStatic<T> {
     }
 }
 
-impl<T: Real> QuasiStatic<T> {
-    /// Settling with the bond breaks of those time steps logged.
-    fn settle_logging(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) {
-        let n = setup.scene.loading.substeps;
-        let (disp, _) = step_ctx::<T>(setup, cs, 0);
-        let ctx = |_s: u32| StepCtx {
-            wall_disp: disp.map(T::of),
-            wall_disp_next: disp.map(T::of),
-            check_cap: false,
-        };
-        let first = self.inner.steps;
-        let e = &mut self.inner;
-        let mut log = |s: u32, counts: StepCounts, st: &mut State<T>| {
-            log_events(setup, st, first + s as u64 + 1, disp, counts, events)
-        };
-        e.exec
-            .run_steps(&e.model, &setup.switches, &mut e.state, n, &ctx, &mut log);
-        e.steps += n as u64;
+/// The GPU engine with the quasi-static cap check: each compressive step is its own
+/// submission, and between settlings the host reads the state back, runs [`compact_round`] on
+/// it — the same arithmetic on the same float32 state as the CPU f32 twin — and uploads it.
+pub struct GpuQuasiStatic {
+    pub inner: crate::gpu::GpuEngine,
+    model: Model<f32>,
+}
+
+impl GpuQuasiStatic {
+    pub fn new(inner: crate::gpu::GpuEngine, setup: &Setup) -> GpuQuasiStatic {
+        GpuQuasiStatic {
+            inner,
+            model: setup.model::<f32>(),
+        }
+    }
+}
+
+impl Engine for GpuQuasiStatic {
+    fn describe(&self) -> String {
+        format!("{} (quasi-static cap)", self.inner.describe())
+    }
+
+    fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
+        // One compressive step per batch: the host acts between settlings.
+        self.inner.set_horizon(cs);
+        self.inner.compressive_step(setup, cs, events)?;
+        for _ in 0..max_rounds(setup) {
+            let mut st = self.inner.state_f32()?;
+            let steps = self.inner.time_steps_done();
+            if compact_round(setup, &self.model, &mut st, steps, cs, events) == 0 {
+                break;
+            }
+            self.inner.upload_state(&st, steps);
+            // Settle: the compressive step's time steps again, the walls where they are.
+            self.inner.compressive_step(setup, cs, events)?;
+        }
+        Ok(())
+    }
+
+    fn measure(&mut self, setup: &Setup, cs: u64) -> Row {
+        self.inner.measure(setup, cs)
+    }
+
+    fn state_f64(&mut self) -> State<f64> {
+        self.inner.state_f64()
+    }
+
+    fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
+        self.inner.guard(setup, cs)
+    }
+
+    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
+        self.inner.saved_state()
+    }
+
+    fn restore(&mut self, setup: &Setup, cs: u64, time_steps: u64, state: &AnyState) -> Result<()> {
+        self.inner.restore(setup, cs, time_steps, state)
     }
 }

@@ -739,6 +739,13 @@ impl Scene {
                 "an integer ≥ 0 (compressive steps per frame; 0 for none)",
             )? as u64,
         };
+        check(
+            !(f.readings.cap_check == crate::readings::CapCheck::QuasiStatic
+                && f.readings.wall_stiffness == crate::readings::WallStiffness::BoundaryLayer),
+            "readings.cap_check",
+            "\"quasi_static\"",
+            "cannot be combined with readings.wall_stiffness = \"boundary_layer\" (a settling re-runs the compressive step, whose last time step already places the boundary layer at the next wall position)",
+        )?;
         let name = f.name.unwrap_or_else(|| default_name.to_string());
         check(
             !name.is_empty()

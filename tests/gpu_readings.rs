@@ -25,6 +25,7 @@ fn main() {
         ks_from_the_tested_nu_agrees,
         a_perturbed_replica_agrees,
         a_combination_of_readings_agrees,
+        the_quasi_static_reading_agrees,
     ]);
 }
 
@@ -158,4 +159,29 @@ fn a_combination_of_readings_agrees() -> Outcome {
         DIAMOND,
         "kw_factor = 10",
     )
+}
+
+/// The quasi-static cap check: the host step runs on the GPU's read-back float32 state, so the
+/// GPU must give the CPU f32 twin's compactions.
+fn the_quasi_static_reading_agrees() -> Outcome {
+    use cbdem::quasi_static::{GpuQuasiStatic, QuasiStatic};
+    let key = |ev: &[Event]| ev.iter().map(|e| (e.step, e.index)).collect::<Vec<_>>();
+    let extra = "[readings]\ncap_check = \"quasi_static\"";
+    let Some(setup) = [20, 80, 40].into_iter().find_map(|speed| {
+        let setup = fast(extra, DIAMOND, "", speed);
+        let c32 = first_compactions(&setup, &mut QuasiStatic::<f32>::new(&setup, 2), 20);
+        let c64 = first_compactions(&setup, &mut QuasiStatic::<f64>::new(&setup, 2), 20);
+        (c32.len() == 20 && key(&c32) == key(&c64)).then_some(setup)
+    }) else {
+        panic!("quasi_static: no loading rate where CPU f32 reproduces the f64 compactions");
+    };
+    let mut g = GpuQuasiStatic::new(gpu(&setup)?, &setup);
+    let on_gpu = first_compactions(&setup, &mut g, 20);
+    let cpu32 = first_compactions(&setup, &mut QuasiStatic::<f32>::new(&setup, 2), 20);
+    assert_eq!(
+        key(&on_gpu),
+        key(&cpu32),
+        "quasi_static: first 20 compactions (time step, element), GPU vs CPU f32"
+    );
+    Ok(())
 }

@@ -1,5 +1,6 @@
 //! Reading `cap_check = "quasi_static"`: after every compressive step no contact is left at its
-//! cap, compactions come one contact (and its mirror twin) at a time, and the GPU refuses it.
+//! cap, and compactions come one contact (and its mirror twin) at a time (the GPU's agreement
+//! with the CPU f32 twin is in tests/gpu_readings.rs).
 
 use cbdem::engine::{Engine, EventKind};
 use cbdem::pipeline::{self, Backend, Precision};
@@ -90,30 +91,32 @@ fn every_compressive_step_ends_with_no_contact_at_its_cap() {
 }
 
 #[test]
-fn the_gpu_refuses_the_quasi_static_reading_and_auto_falls_back_to_the_cpu() {
+fn the_cpu_backends_run_the_quasi_static_host_loop() {
     let setup = fast("");
-    let gpu = Backend::Gpu {
-        adapter: None,
-        path: None,
-    };
-    let e = match pipeline::engine(&setup, &gpu) {
-        Ok(_) => panic!("the GPU accepted quasi_static"),
-        Err(e) => e.to_string(),
-    };
+    for precision in [Precision::F64, Precision::F32] {
+        let engine = pipeline::engine(
+            &setup,
+            &Backend::Cpu {
+                precision,
+                threads: 1,
+            },
+        )
+        .unwrap();
+        assert!(
+            engine.describe().contains("quasi-static"),
+            "{}",
+            engine.describe()
+        );
+    }
+}
+
+#[test]
+fn quasi_static_with_a_boundary_layer_is_refused() {
+    let text = "[lattice]\nrows = 13\ncolumns = 48\n[loading]\ncompressive_steps = 10\n\
+                [readings]\ncap_check = \"quasi_static\"\nwall_stiffness = \"boundary_layer\"\n";
+    let e = Scene::parse(text, "qs").unwrap_err().to_string();
     assert!(
-        e.contains("quasi_static") && e.contains("--backend cpu"),
+        e.contains("readings.cap_check") && e.contains("boundary_layer"),
         "{e}"
-    );
-    let auto = Backend::Auto {
-        precision: Precision::F64,
-        threads: 1,
-        adapter: None,
-        path: None,
-    };
-    let engine = pipeline::engine(&setup, &auto).unwrap();
-    assert!(
-        engine.describe().contains("quasi-static"),
-        "{}",
-        engine.describe()
     );
 }

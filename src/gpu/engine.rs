@@ -552,6 +552,11 @@ impl GpuEngine {
         Ok(())
     }
 
+    /// Time steps run so far (those of batches run ahead included).
+    pub fn time_steps_done(&self) -> u64 {
+        self.steps_done
+    }
+
     pub fn adapter(&self) -> String {
         self.gpu.describe()
     }
