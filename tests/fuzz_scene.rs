@@ -230,6 +230,27 @@ fn check(text: &str, fuzzed: Option<(&str, &str, &str)>) {
                     }
                     Err(e) => named(&e),
                 }
+            } else {
+                // The large-lattice path without allocating gigabytes per case: the memory
+                // estimate that guards it must be finite and monotone in the lattice, and a
+                // scene it says will not fit must be refused before any allocation, naming
+                // the lattice fields.
+                let est = cbdem::setup::MemoryEstimate::of(&scene);
+                let (n, b) = cbdem::setup::MemoryEstimate::counts(
+                    scene.lattice.rows as u64,
+                    scene.lattice.columns as u64,
+                );
+                assert_eq!((est.elements, est.bonds), (n, b));
+                assert!(est.total() >= est.elements * 100, "{est:?}");
+                if let Err(e) = est.check(Some(est.total() - 1)) {
+                    let t = e.to_string();
+                    assert!(
+                        t.contains("lattice.rows") || t.contains("loading.compressive_steps"),
+                        "{t}"
+                    );
+                } else {
+                    panic!("a scene one byte short of its estimate was accepted: {est:?}");
+                }
             }
         }
     }
@@ -339,5 +360,23 @@ proptest! {
         let keys = KEYS[section].1;
         let k = keys[key.index(keys.len())];
         check(&one_value(section, k, &v), Some((KEYS[section].0, k, &v)));
+    }
+}
+
+/// The large-lattice path the random scenes rarely reach (their lattices stay under 1e5
+/// elements): lattices from 1e5 to the 5e7 maximum go through the memory estimate's checks.
+#[test]
+fn large_lattices_go_through_the_memory_estimate() {
+    for (rows, columns) in [
+        (317, 317),
+        (1000, 1000),
+        (2, 50_000),
+        (7071, 7071),
+        (5000, 10_000),
+    ] {
+        let text = format!(
+            "[lattice]\nrows = {rows}\ncolumns = {columns}\n[loading]\ncompressive_steps = 10\n"
+        );
+        check(&text, None);
     }
 }
