@@ -380,3 +380,65 @@ fn large_lattices_go_through_the_memory_estimate() {
         check(&text, None);
     }
 }
+
+fn flag() -> impl Strategy<Value = Vec<String>> {
+    let word = prop_oneof![
+        Just("--steps".to_string()),
+        Just("--threads".to_string()),
+        Just("--frames-every".to_string()),
+        Just("--precision".to_string()),
+        Just("--backend".to_string()),
+        Just("--gpu-path".to_string()),
+        Just("--color-by".to_string()),
+        Just("--checkpoint-every".to_string()),
+        Just("--adapter".to_string()),
+        Just("--quiet".to_string()),
+        Just("--force".to_string()),
+        Just("--no-bonds".to_string()),
+        Just("--allow-unstable".to_string()),
+    ];
+    let arg = prop_oneof![
+        Just("0".to_string()),
+        Just("1".to_string()),
+        Just("3".to_string()),
+        Just("-1".to_string()),
+        Just("18446744073709551615".to_string()),
+        Just("f64".to_string()),
+        Just("f32".to_string()),
+        Just("cpu".to_string()),
+        Just("gpu".to_string()),
+        Just("fused".to_string()),
+        Just("stress".to_string()),
+        Just("nope".to_string()),
+        Just("".to_string()),
+    ];
+    prop::collection::vec((word, prop::option::of(arg)), 0..5).prop_map(|v| {
+        v.into_iter()
+            .flat_map(|(w, a)| std::iter::once(w).chain(a))
+            .collect()
+    })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(40))]
+    /// `cbdem run` on a tiny scene with random flags: an error or a run, never a panic.
+    #[test]
+    fn random_run_flags_never_panic(flags in flag()) {
+        let dir = std::env::temp_dir().join(format!("cbdem-fuzz-flags-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let scene = dir.join("tiny.toml");
+        std::fs::write(&scene, "[lattice]\nrows = 3\ncolumns = 4\n[loading]\ncompressive_steps = 3\n[output]\nframes_every = 0\n").unwrap();
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_cbdem"))
+            .arg("run")
+            .arg(&scene)
+            .arg("--out")
+            .arg(dir.join("out"))
+            .arg("--force")
+            .args(&flags)
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stderr);
+        prop_assert!(!text.contains("panicked"), "{flags:?}: {text}");
+        prop_assert_ne!(out.status.code(), Some(101), "{:?}: {}", flags, text);
+    }
+}
