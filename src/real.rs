@@ -6,7 +6,7 @@ use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
 /// Arithmetic the CPU kernels need, implemented for `f32` and `f64` only.
 ///
 /// Only operations that are exact (correctly rounded) on both the CPU and
-/// lavapipe's f64 path appear here: no transcendentals (WGPU-NOTES: f64
+/// lavapipe's f64 path appear here: no transcendentals (measured on lavapipe: f64
 /// `sin`, `exp` are silently wrong there).
 pub trait Real:
     Copy
