@@ -255,7 +255,8 @@ fn stiff_walls_within_the_stability_limit_are_not_taken_for_a_run_away() {
 #[test]
 fn a_lattice_whose_size_overflows_is_refused_not_wrapped() {
     // 4294967295² overflows 64-bit arithmetic: the check must refuse it, not wrap past 5e7.
-    let text = "[lattice]\nrows = 4294967295\ncolumns = 4294967295\n[loading]\ncompressive_steps = 1\n";
+    let text =
+        "[lattice]\nrows = 4294967295\ncolumns = 4294967295\n[loading]\ncompressive_steps = 1\n";
     let e = Scene::parse(text, "t").unwrap_err().to_string();
     assert!(e.contains("lattice.rows") && e.contains("5e7"), "{e}");
 }
