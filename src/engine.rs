@@ -279,29 +279,19 @@ impl<T: Real> Engine for CpuEngine<T> {
                 self.describe()
             )));
         };
-        check_sizes(&self.model, state, cs)?;
+        check_sizes(self.model.elements(), self.model.bonds(), state, cs)?;
         self.state = st;
         self.steps = time_steps;
         Ok(())
     }
 }
 
-/// Refuses a checkpointed state of another lattice than the model's.
-pub fn check_sizes<T: Real>(model: &Model<T>, state: &AnyState, cs: u64) -> Result<()> {
-    let [elements, aux, flags, bonds, status] = state.lengths();
-    if [elements, aux, flags, bonds, status]
-        != [
-            model.elements(),
-            model.elements(),
-            model.elements(),
-            model.bonds(),
-            model.bonds(),
-        ]
-    {
+/// Refuses a checkpointed state of another lattice than the scene's `elements` and `bonds`.
+pub fn check_sizes(elements: usize, bonds: usize, state: &AnyState, cs: u64) -> Result<()> {
+    let [n, aux, flags, nb, status] = state.lengths();
+    if [n, aux, flags, nb, status] != [elements, elements, elements, bonds, bonds] {
         return Err(Error::Checkpoint(format!(
-            "the state of compressive step {cs} has {elements} elements and {bonds} bonds, the scene {} and {}",
-            model.elements(),
-            model.bonds()
+            "the state of compressive step {cs} has {n} elements and {nb} bonds, the scene {elements} and {bonds}"
         )));
     }
     Ok(())

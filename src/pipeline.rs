@@ -123,50 +123,52 @@ impl Stream {
         })
     }
 
+    /// Appends `events` to events.csv and flushes it.
+    fn write_events(&mut self, events: &[crate::engine::Event]) -> Result<()> {
+        use std::io::Write;
+        let err = |source| Error::Output {
+            path: self.events_path.clone(),
+            source,
+        };
+        for e in events {
+            self.events
+                .write_all(report::event_line(e).as_bytes())
+                .map_err(err)?;
+        }
+        self.events.flush().map_err(err)
+    }
+
+    /// Appends the rows to stress_strain.csv and flushes it.
+    fn write_rows<'r>(&mut self, rows: impl Iterator<Item = &'r Row>) -> Result<()> {
+        use std::io::Write;
+        let err = |source| Error::Output {
+            path: self.rows_path.clone(),
+            source,
+        };
+        for r in rows {
+            self.rows
+                .write_all(report::stress_strain_line(r).as_bytes())
+                .map_err(err)?;
+        }
+        self.rows.flush().map_err(err)
+    }
+
     /// Writes what a run had streamed by its checkpoint: the rows every `every` compressive
     /// steps and the events that were final.
     fn replay(&mut self, rows: &[Row], events: &[crate::engine::Event], every: u64) -> Result<()> {
-        use std::io::Write;
-        let err = |path: &std::path::PathBuf| {
-            let path = path.clone();
-            move |source| Error::Output { path, source }
-        };
-        for e in events {
-            self.events
-                .write_all(report::event_line(e).as_bytes())
-                .map_err(err(&self.events_path))?;
-        }
-        self.events.flush().map_err(err(&self.events_path))?;
-        for r in rows
-            .iter()
-            .filter(|r| r.compressive_step.is_multiple_of(every))
-        {
-            self.rows
-                .write_all(report::stress_strain_line(r).as_bytes())
-                .map_err(err(&self.rows_path))?;
-        }
-        self.rows.flush().map_err(err(&self.rows_path))
+        self.write_events(events)?;
+        self.write_rows(
+            rows.iter()
+                .filter(|r| r.compressive_step.is_multiple_of(every)),
+        )
     }
 
     fn step(&mut self, row: &Row, events: &[crate::engine::Event], every: u64) -> Result<()> {
-        use std::io::Write;
-        let err = |path: &std::path::PathBuf| {
-            let path = path.clone();
-            move |source| Error::Output { path, source }
-        };
-        for e in events {
-            self.events
-                .write_all(report::event_line(e).as_bytes())
-                .map_err(err(&self.events_path))?;
-        }
         if !events.is_empty() {
-            self.events.flush().map_err(err(&self.events_path))?;
+            self.write_events(events)?;
         }
         if row.compressive_step.is_multiple_of(every) {
-            self.rows
-                .write_all(report::stress_strain_line(row).as_bytes())
-                .map_err(err(&self.rows_path))?;
-            self.rows.flush().map_err(err(&self.rows_path))?;
+            self.write_rows(std::iter::once(row))?;
         }
         Ok(())
     }

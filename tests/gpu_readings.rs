@@ -11,7 +11,9 @@
 #[macro_use]
 mod common;
 
-use cbdem::engine::{CpuEngine, Engine, Event, EventKind};
+use cbdem::engine::{Engine, Event, EventKind};
+use cbdem::pipeline::{self, Backend, Precision};
+use cbdem::quasi_static::GpuQuasiStatic;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 use common::{gpu, Outcome};
@@ -78,17 +80,33 @@ fn agree(extra: &str, seeds: &str) -> Outcome {
 /// 20× first, then 80× and 40× — and there the GPU must give the same answer as CPU f32.
 fn agree_walls(extra: &str, seeds: &str, walls: &str) -> Outcome {
     let key = |ev: &[Event]| ev.iter().map(|e| (e.step, e.index)).collect::<Vec<_>>();
+    // The CPU engine the scene's readings ask for (the quasi-static host loop where it is on).
+    let cpu = |setup: &Setup, precision| {
+        pipeline::engine(
+            setup,
+            &Backend::Cpu {
+                precision,
+                threads: 2,
+            },
+        )
+        .unwrap()
+    };
     let Some(setup) = [20, 80, 40].into_iter().find_map(|speed| {
         let setup = fast(extra, seeds, walls, speed);
-        let c32 = first_compactions(&setup, &mut CpuEngine::<f32>::new(&setup, 2), 20);
-        let c64 = first_compactions(&setup, &mut CpuEngine::<f64>::new(&setup, 2), 20);
+        let c32 = first_compactions(&setup, cpu(&setup, Precision::F32).as_mut(), 20);
+        let c64 = first_compactions(&setup, cpu(&setup, Precision::F64).as_mut(), 20);
         (c32.len() == 20 && key(&c32) == key(&c64)).then_some(setup)
     }) else {
         panic!("{extra}: no loading rate where CPU f32 reproduces the f64 compactions");
     };
-    let mut g = gpu(&setup)?;
-    let on_gpu = first_compactions(&setup, &mut g, 20);
-    let cpu32 = first_compactions(&setup, &mut CpuEngine::<f32>::new(&setup, 2), 20);
+    let g = gpu(&setup)?;
+    let mut g: Box<dyn Engine> = if setup.switches.cap_quasi_static {
+        Box::new(GpuQuasiStatic::new(g, &setup))
+    } else {
+        Box::new(g)
+    };
+    let on_gpu = first_compactions(&setup, g.as_mut(), 20);
+    let cpu32 = first_compactions(&setup, cpu(&setup, Precision::F32).as_mut(), 20);
     assert_eq!(
         key(&on_gpu),
         key(&cpu32),
@@ -164,24 +182,5 @@ fn a_combination_of_readings_agrees() -> Outcome {
 /// The quasi-static cap check: the host step runs on the GPU's read-back float32 state, so the
 /// GPU must give the CPU f32 twin's compactions.
 fn the_quasi_static_reading_agrees() -> Outcome {
-    use cbdem::quasi_static::{GpuQuasiStatic, QuasiStatic};
-    let key = |ev: &[Event]| ev.iter().map(|e| (e.step, e.index)).collect::<Vec<_>>();
-    let extra = "[readings]\ncap_check = \"quasi_static\"";
-    let Some(setup) = [20, 80, 40].into_iter().find_map(|speed| {
-        let setup = fast(extra, DIAMOND, "", speed);
-        let c32 = first_compactions(&setup, &mut QuasiStatic::<f32>::new(&setup, 2), 20);
-        let c64 = first_compactions(&setup, &mut QuasiStatic::<f64>::new(&setup, 2), 20);
-        (c32.len() == 20 && key(&c32) == key(&c64)).then_some(setup)
-    }) else {
-        panic!("quasi_static: no loading rate where CPU f32 reproduces the f64 compactions");
-    };
-    let mut g = GpuQuasiStatic::new(gpu(&setup)?, &setup);
-    let on_gpu = first_compactions(&setup, &mut g, 20);
-    let cpu32 = first_compactions(&setup, &mut QuasiStatic::<f32>::new(&setup, 2), 20);
-    assert_eq!(
-        key(&on_gpu),
-        key(&cpu32),
-        "quasi_static: first 20 compactions (time step, element), GPU vs CPU f32"
-    );
-    Ok(())
+    agree("[readings]\ncap_check = \"quasi_static\"", DIAMOND)
 }

@@ -37,17 +37,7 @@ pub(crate) fn axis(points: &[[f64; 2]]) -> Option<Axis> {
         return None;
     }
     let n = points.len() as f64;
-    let c = [
-        points.iter().map(|p| p[0]).sum::<f64>() / n,
-        points.iter().map(|p| p[1]).sum::<f64>() / n,
-    ];
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for p in points {
-        let q = [p[0] - c[0], p[1] - c[1]];
-        sxx += q[0] * q[0];
-        sxy += q[0] * q[1];
-        syy += q[1] * q[1];
-    }
+    let (c, sxx, sxy, syy) = super::band::scatter(points);
     let (sxx, sxy, syy) = (sxx / n, sxy / n, syy / n);
     let half = 0.5 * (sxx + syy);
     let disc = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();

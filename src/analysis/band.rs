@@ -47,8 +47,8 @@ fn dot(a: [f64; 2], b: [f64; 2]) -> f64 {
     a[0] * b[0] + a[1] * b[1]
 }
 
-/// Centroid and principal direction (unit) of points.
-fn principal(points: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
+/// Centroid of points and the sums of their squared offsets from it: Σx², Σxy, Σy².
+pub(crate) fn scatter(points: &[[f64; 2]]) -> ([f64; 2], f64, f64, f64) {
     let n = points.len() as f64;
     let c = [
         points.iter().map(|p| p[0]).sum::<f64>() / n,
@@ -61,6 +61,12 @@ fn principal(points: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
         sxy += q[0] * q[1];
         syy += q[1] * q[1];
     }
+    (c, sxx, sxy, syy)
+}
+
+/// Centroid and principal direction (unit) of points.
+fn principal(points: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
+    let (c, sxx, sxy, syy) = scatter(points);
     let theta = 0.5 * (2.0 * sxy).atan2(sxx - syy);
     (c, [theta.cos(), theta.sin()])
 }

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::sweep_report::{facts, last_snapshot, read_events, RunFacts};
+use super::sweep_report::{facts, last_snapshot, RunFacts};
 use super::tip::{records, summarize, TipSummary};
 use crate::error::{Error, Result};
 use crate::render::{FrameStyle, Frames};
@@ -35,8 +35,7 @@ pub struct RunMeasure {
 }
 
 fn measure(f: &RunFacts, dir: &Path) -> Result<RunMeasure> {
-    let events = read_events(dir)?;
-    let tips = records(&f.setup, &events);
+    let tips = records(&f.setup, &f.events);
     let b = &f.band;
     Ok(RunMeasure {
         dir: dir.to_path_buf(),

@@ -138,6 +138,8 @@ pub struct RunFacts {
     pub summary: serde_json::Value,
     pub band: BandReport,
     pub final_frame: Option<PathBuf>,
+    /// events.csv, read once for the band analysis and kept for the tip records.
+    pub events: Vec<Event>,
 }
 
 pub fn facts(dir: &Path) -> Result<RunFacts> {
@@ -152,12 +154,14 @@ pub fn facts(dir: &Path) -> Result<RunFacts> {
         message: format!("not valid JSON: {e}"),
     })?;
     let (snap_path, snap) = last_snapshot(dir)?;
-    let band = analyze(&setup, &snap, &read_rows(dir)?, &read_events(dir)?);
+    let events = read_events(dir)?;
+    let band = analyze(&setup, &snap, &read_rows(dir)?, &events);
     let frame = dir
         .join("frames")
         .join(snap_path.file_name().unwrap())
         .with_extension("png");
     Ok(RunFacts {
+        events,
         name: setup.scene.name.clone(),
         final_frame: frame.exists().then_some(frame),
         setup,

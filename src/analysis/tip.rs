@@ -89,6 +89,11 @@ pub fn records(setup: &Setup, events: &[Event]) -> Vec<TipRecord> {
     for e in &compactions {
         *per_cs.entry(e.step.div_ceil(substeps)).or_default() += 1;
     }
+    // (time step, element, trigger contact) of every compaction, to find a bond's other end.
+    let through: std::collections::HashSet<(u64, usize, u32)> = compactions
+        .iter()
+        .map(|e| (e.step, e.index, e.trigger))
+        .collect();
     let mut first = vec![u64::MAX; setup.lattice.len()];
     for e in &compactions {
         first[e.index] = first[e.index].min(e.step);
@@ -107,20 +112,11 @@ pub fn records(setup: &Setup, events: &[Event]) -> Vec<TipRecord> {
         };
         let r = (e.fn_ * e.fn_ + (e.fs * inv_k).powi(2)) / (ff * ff);
         let trigger_bond = Event::bond_of(e.trigger);
-        let both_ends = trigger_bond.is_some_and(|b| {
-            let [p, q] = setup.lattice.bonds[b];
-            let other = if p as usize == i { q } else { p } as usize;
-            events.iter().any(|x| {
-                x.kind == EventKind::Compaction
-                    && x.step == e.step
-                    && x.index == other
-                    && x.trigger == e.trigger
-            })
-        });
         let other = trigger_bond.map(|b| {
             let [p, q] = setup.lattice.bonds[b];
             (if p as usize == i { q } else { p }) as usize
         });
+        let both_ends = other.is_some_and(|j| through.contains(&(e.step, j, e.trigger)));
         let from_band = other.is_some_and(|j| first[j] < e.step);
         let cs = e.step.div_ceil(substeps);
         out.push(TipRecord {

@@ -642,14 +642,7 @@ impl Engine for GpuEngine {
                 state.precision()
             )));
         };
-        let [elements, aux, flags, bonds, statuses] = state.lengths();
-        let n = self.n_elements as usize;
-        let nb = self.n_bonds as usize;
-        if [elements, aux, flags, bonds, statuses] != [n, n, n, nb, nb] {
-            return Err(Error::Checkpoint(format!(
-                "the state of compressive step {cs} has {elements} elements and {bonds} bonds, the scene {n} and {nb}"
-            )));
-        }
+        crate::engine::check_sizes(self.n_elements as usize, self.n_bonds as usize, state, cs)?;
         self.upload_state(st, time_steps);
         Ok(())
     }
