@@ -33,7 +33,8 @@ run_both() {
         fi
     done
 }
-run_both cpu-f64 --backend cpu --precision f64
+# One thread: results are the same on any number, and a spinning team on a busy machine crawls.
+run_both cpu-f64 --backend cpu --precision f64 --threads 1
 if [ -n "$gpu_steps" ]; then
     run_both gpu --backend gpu --steps "$gpu_steps"
 else

@@ -1,8 +1,13 @@
-//! Throughput of the backends in element-steps per second (`cbdem bench`, `benches/`).
+//! Throughput of the backends in element-steps per second (`cbdem bench`).
 
 use std::time::Instant;
 
+use crate::drive::{drive, Flow, Hooks, Plan, StepView};
 use crate::engine::{CpuEngine, Engine};
+use crate::error::Result;
+use crate::gpu::layout::GpuPath;
+use crate::gpu::GpuEngine;
+use crate::observe::Observer;
 use crate::real::Real;
 use crate::scene::Scene;
 use crate::setup::Setup;
@@ -27,25 +32,38 @@ pub fn reference_scene(rows: usize, columns: usize, compressive_steps: u64) -> S
         .expect("the reference scene is valid")
 }
 
-/// Times `engine` over `compressive_steps` compressive steps of the loaded elastic phase.
-pub fn time_engine(setup: &Setup, engine: &mut dyn Engine, compressive_steps: u64) -> BenchRow {
-    let mut events = Vec::new();
-    // One compressive step first, untimed, so allocation, pipeline compilation and thread
-    // start-up are not counted; then the horizon lets a GPU batch the timed steps.
-    engine.set_horizon(1);
-    engine
-        .compressive_step(setup, 1, &mut events)
-        .expect("benchmark step");
-    engine.set_horizon(compressive_steps + 1);
-    let start = Instant::now();
-    for cs in 2..compressive_steps + 2 {
-        engine
-            .compressive_step(setup, cs, &mut events)
-            .expect("benchmark step");
+/// Starts the clock at the end of the untimed first compressive step.
+struct Clock(Option<Instant>);
+
+impl Hooks for Clock {
+    fn on_step(&mut self, step: StepView<'_>, _engine: &mut dyn Engine) -> Result<Flow> {
+        if step.cs == 1 {
+            self.0 = Some(Instant::now());
+        }
+        Ok(Flow::Continue)
     }
-    let seconds = start.elapsed().as_secs_f64();
+}
+
+/// Times `engine` over `compressive_steps` compressive steps of the loaded elastic phase, as
+/// the loading driver runs them (each measured, as in a run; no guards).
+pub fn time_engine(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+) -> Result<BenchRow> {
+    // One compressive step first, untimed, so allocation, pipeline compilation and thread
+    // start-up are not counted; the batch ends there, and a GPU batches the timed steps.
+    let plan = Plan {
+        guards: false,
+        sync_at: Some(1),
+        interruptible: false,
+        ..Plan::new(compressive_steps + 1)
+    };
+    let mut clock = Clock(None);
+    drive(setup, engine, &plan, None, &mut clock)?;
+    let seconds = clock.0.map_or(0.0, |t| t.elapsed().as_secs_f64());
     let time_steps = setup.time_steps(compressive_steps);
-    BenchRow {
+    Ok(BenchRow {
         lattice: format!(
             "{}×{}",
             setup.scene.lattice.rows, setup.scene.lattice.columns
@@ -55,7 +73,7 @@ pub fn time_engine(setup: &Setup, engine: &mut dyn Engine, compressive_steps: u6
         time_steps,
         seconds,
         element_steps_per_s: setup.lattice.len() as f64 * time_steps as f64 / seconds,
-    }
+    })
 }
 
 /// Benchmarks the CPU reference in precision `T` with `threads` threads.
@@ -64,11 +82,67 @@ pub fn bench_cpu<T: Real>(
     columns: usize,
     threads: usize,
     compressive_steps: u64,
-) -> BenchRow {
-    let setup = Setup::new(reference_scene(rows, columns, compressive_steps + 1), false)
-        .expect("reference setup");
+) -> Result<BenchRow> {
+    let setup = Setup::new(reference_scene(rows, columns, compressive_steps + 1), false)?;
     let mut engine = CpuEngine::<T>::new(&setup, threads);
     time_engine(&setup, &mut engine, compressive_steps)
+}
+
+/// Which backends a benchmark grid times.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grid {
+    /// The CPU reference, f64 and f32, on 1 and 2 threads, at 618 and 2579 elements.
+    Cpu,
+    /// The GPU (every path that fits) against CPU f32 on 2 threads, from 618 to 1e6 elements.
+    Gpu,
+}
+
+/// Times the grid, telling `observer` each row as it is measured.
+pub fn grid(
+    grid: Grid,
+    steps: u64,
+    adapter: Option<&str>,
+    observer: &dyn Observer,
+) -> Result<Vec<BenchRow>> {
+    let mut rows = Vec::new();
+    let push = |rows: &mut Vec<BenchRow>, r: BenchRow| {
+        observer.note(&format!(
+            "{} {}: {:.3e} element-steps/s",
+            r.lattice, r.backend, r.element_steps_per_s
+        ));
+        rows.push(r);
+    };
+    match grid {
+        Grid::Cpu => {
+            for (r, c) in [(13, 48), (27, 96)] {
+                for threads in [1, 2] {
+                    let f64_row = bench_cpu::<f64>(r, c, threads, steps)?;
+                    push(&mut rows, f64_row);
+                    let f32_row = bench_cpu::<f32>(r, c, threads, steps)?;
+                    push(&mut rows, f32_row);
+                }
+            }
+        }
+        Grid::Gpu => {
+            for (r, c) in [(13, 48), (27, 96), (224, 448), (708, 1414)] {
+                let cs = if r * c > 100_000 { 2 } else { steps };
+                let setup = Setup::new(reference_scene(r, c, cs + 2), false)?;
+                let paths: &[GpuPath] = if r * c <= 8192 {
+                    &[GpuPath::Dispatches, GpuPath::Fused]
+                } else {
+                    &[GpuPath::Dispatches]
+                };
+                for &path in paths {
+                    let mut gpu = GpuEngine::with_path(&setup, adapter, Some(path))?;
+                    let row = time_engine(&setup, &mut gpu, cs)?;
+                    push(&mut rows, row);
+                }
+                let cpu_row = bench_cpu::<f32>(r, c, 2, cs)?;
+                push(&mut rows, cpu_row);
+            }
+        }
+    }
+    Ok(rows)
 }
 
 /// Formats rows as a markdown table.

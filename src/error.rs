@@ -85,6 +85,15 @@ pub enum Error {
     },
     #[error("GPU: {0}")]
     Gpu(String),
+    /// A frame's drawing (plotters) or encoding (PNG, GIF) failed.
+    #[error("picture: {0}")]
+    Picture(String),
+    /// The operating system refused the threads a command asked for.
+    #[error("threads: {0}")]
+    Threads(String),
+    /// A run of a study was stopped by a guard, so the study cannot use it.
+    #[error("stopped: {0}")]
+    Stopped(String),
     #[error("two scenes of the sweep are named {name:?}: {first} and {second}; each needs its own `name`")]
     DuplicateName {
         name: String,

@@ -1,31 +1,68 @@
 //! cbdem: a bonded close-packed lattice DEM with an elliptical yield cap, for compaction bands in porous sandstone.
 //!
-//! Follow a scene from [`scene`] (TOML → validated scene) through [`setup`]
-//! (lattice, derived parameters, switches) and [`step`] (one time step, the
-//! kernels of [`cpu`] in order) to [`run`] (the loading protocol) and
-//! [`report`] (the output folder).
+//! # Module map
+//!
+//! In the order a run meets them, from the scene file to the output folder (one line each;
+//! `tests/module_map.rs` checks that this list and the modules are the same):
+//!
+//! - [`scene`]: the TOML scene file → a validated [`scene::Scene`], every default filled in.
+//! - [`readings`]: the scene's readings, where the paper leaves a choice (docs/model.md §9).
+//! - [`material`]: rock properties → interelement stiffnesses and strengths.
+//! - [`lattice`]: the hexagonal close packing, its bonds and named elements.
+//! - [`params`]: everything derived before a run: mass, wall stiffness, critical dt.
+//! - [`switches`]: the one list of kernel features a scene compiles out.
+//! - [`setup`]: a scene made ready to run (lattice, derived values, switches, seeds).
+//! - [`real`]: the float type the kernels are generic over (f64 reference, f32 as the GPU).
+//! - [`state`]: the state arrays both backends hold, with their WGSL twins.
+//! - [`backend`]: which backend runs a scene, and the [`engine::Engine`] it opens.
+//! - [`engine`]: what a backend does each compressive step; the CPU reference engine.
+//! - [`drive`]: the one loading driver: move the walls, run the substeps, measure, guard.
+//! - [`step`]: one time step as its list of kernel calls, with the CPU thread team.
+//! - [`cpu`]: the CPU twins of the WGSL kernels, one function per kernel.
+//! - [`gpu`]: the WGSL kernels on wgpu: kernels, state buffers, recording, readback.
+//! - [`quasi_static`]: the `quasi_static` cap check, one failure at a time on a settled state.
+//! - [`measure`]: wall stresses, strains, energies and counts of a state.
+//! - [`guard`]: the energy guard that stops a run-away loading.
+//! - [`interrupt`]: Ctrl-C and SIGTERM end a run at its compressive step.
+//! - [`checkpoint`]: a run's state saved mid-run, and resumed from.
+//! - [`snapshot`]: what a picture needs of one moment, saved for re-rendering.
+//! - [`render`]: frames (wgpu discs and plotters overlays), the GIF, the plots.
+//! - [`analysis`]: what a finished run means: band, onset, tip, error check, lab, studies.
+//! - [`output`]: the run folder's files, each writer beside its reader.
+//! - [`run_folder`]: a scene run into its folder: the driver with the folder's hooks.
+//! - [`run_scene`]: the `run` command as one call, from a scene file or a checkpoint.
+//! - [`sweep`]: many scenes, one per core, into one folder with a report.
+//! - [`slurm`]: a sweep as a Slurm job array, one scene per task.
+//! - [`bench`]: element-steps per second of the backends.
+//! - [`observe`]: how the library reports progress and notes (it prints nothing).
+//! - [`error`]: the error type; every message names its field, step or limit.
 
 pub mod analysis;
+pub mod backend;
 pub mod bench;
 pub mod checkpoint;
 pub mod cpu;
+pub mod drive;
 pub mod engine;
 pub mod error;
 pub mod gpu;
+pub mod guard;
 pub mod interrupt;
 pub mod lattice;
 pub mod material;
 pub mod measure;
+pub mod observe;
+pub mod output;
 pub mod params;
-pub mod pipeline;
 pub mod quasi_static;
 pub mod readings;
 pub mod real;
 pub mod render;
-pub mod report;
-pub mod run;
+pub mod run_folder;
+pub mod run_scene;
 pub mod scene;
 pub mod setup;
+pub mod slurm;
 pub mod snapshot;
 pub mod state;
 pub mod step;

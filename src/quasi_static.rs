@@ -15,6 +15,7 @@
 use crate::checkpoint::AnyState;
 use crate::engine::{log_events, step_ctx, CpuEngine, Engine, Event};
 use crate::error::Result;
+use crate::gpu::GpuEngine;
 use crate::measure::Row;
 use crate::readings::Shrink;
 use crate::real::Real;
@@ -28,9 +29,26 @@ fn max_rounds(setup: &Setup) -> usize {
     setup.lattice.len() * setup.scene.cap.max_compactions as usize + 16
 }
 
+/// A backend with the quasi-static cap check.
+pub struct Quasi<B: Settles> {
+    pub inner: B,
+}
+
 /// The CPU engine with the quasi-static cap check.
-pub struct QuasiStatic<T: Real> {
-    pub inner: CpuEngine<T>,
+pub type QuasiStatic<T> = Quasi<CpuEngine<T>>;
+
+/// The GPU engine with the quasi-static cap check.
+pub type GpuQuasiStatic = Quasi<GpuHost>;
+
+/// What the quasi-static check needs of a backend besides being an [`Engine`]: one settling
+/// of a compressive step's time steps, the cap not checked and bond breaks logged, and one
+/// host round of [`compact_round`] on its state.
+pub trait Settles {
+    fn engine(&mut self) -> &mut dyn Engine;
+    fn engine_ref(&self) -> &dyn Engine;
+    fn settle(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()>;
+    /// Compacts the elements chosen this round; returns how many.
+    fn compact_round(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<usize>;
 }
 
 /// The best contact of element `i`: (r, contact code, Fn, |Fs|), contacts as in `yield_check`.
@@ -91,15 +109,36 @@ fn ranked_contacts<T: Real>(
 
 impl<T: Real> QuasiStatic<T> {
     pub fn new(setup: &Setup, threads: usize) -> QuasiStatic<T> {
-        QuasiStatic {
+        Quasi {
             inner: CpuEngine::new(setup, threads),
         }
     }
+}
 
-    /// Compacts the elements chosen this round; returns how many.
-    fn compact_round(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> usize {
-        let e = &mut self.inner;
-        compact_round(setup, &e.model, &mut e.state, e.steps, cs, events)
+/// On the CPU the host step works on the state in place.
+impl<T: Real> Settles for CpuEngine<T> {
+    fn engine(&mut self) -> &mut dyn Engine {
+        self
+    }
+
+    fn engine_ref(&self) -> &dyn Engine {
+        self
+    }
+
+    fn settle(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
+        self.advance(setup, cs, events);
+        Ok(())
+    }
+
+    fn compact_round(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<usize> {
+        Ok(compact_round(
+            setup,
+            &self.model,
+            &mut self.state,
+            self.steps,
+            cs,
+            events,
+        ))
     }
 }
 
@@ -192,106 +231,92 @@ pub fn compact_round<T: Real>(
     chosen.len()
 }
 
-impl<T: Real> Engine for QuasiStatic<T> {
+impl<B: Settles> Engine for Quasi<B> {
     fn describe(&self) -> String {
-        format!("{} (quasi-static cap)", self.inner.describe())
+        format!("{} (quasi-static cap)", self.inner.engine_ref().describe())
     }
 
     fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
         // The loading step itself: bond breaks are logged, the cap is not checked.
-        self.inner.advance(setup, cs, events);
+        self.inner.settle(setup, cs, events)?;
         for _ in 0..max_rounds(setup) {
-            if self.compact_round(setup, cs, events) == 0 {
+            if self.inner.compact_round(setup, cs, events)? == 0 {
                 break;
             }
             // Settle with the walls where they are: the compressive step's time steps again
             // (wall positions are absolute, so they do not move), bond breaks logged.
-            self.inner.advance(setup, cs, events);
+            self.inner.settle(setup, cs, events)?;
         }
         Ok(())
     }
 
     fn measure(&mut self, setup: &Setup, cs: u64) -> Row {
-        self.inner.measure(setup, cs)
+        self.inner.engine().measure(setup, cs)
     }
 
     fn state_f64(&mut self) -> State<f64> {
-        self.inner.state_f64()
+        self.inner.engine().state_f64()
     }
 
     fn bond_normal_forces(&mut self, bonds: &[usize]) -> Option<Vec<f64>> {
-        self.inner.bond_normal_forces(bonds)
+        self.inner.engine().bond_normal_forces(bonds)
     }
 
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
-        self.inner.guard(setup, cs)
+        self.inner.engine().guard(setup, cs)
     }
 
     fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
-        self.inner.saved_state()
+        self.inner.engine().saved_state()
     }
 
     fn restore(&mut self, setup: &Setup, cs: u64, time_steps: u64, state: &AnyState) -> Result<()> {
-        self.inner.restore(setup, cs, time_steps, state)
+        self.inner.engine().restore(setup, cs, time_steps, state)
     }
 }
 
-/// The GPU engine with the quasi-static cap check: each compressive step is its own
-/// submission, and between settlings the host reads the state back, runs [`compact_round`] on
-/// it — the same arithmetic on the same float32 state as the CPU f32 twin — and uploads it.
-pub struct GpuQuasiStatic {
-    pub inner: crate::gpu::GpuEngine,
+/// The GPU engine and the float32 model the host step reads: each compressive step is its
+/// own submission, and between settlings the host reads the state back, runs
+/// [`compact_round`] on it — the same arithmetic on the same float32 state as the CPU f32
+/// twin — and uploads it.
+pub struct GpuHost {
+    pub gpu: GpuEngine,
     model: Model<f32>,
 }
 
 impl GpuQuasiStatic {
-    pub fn new(inner: crate::gpu::GpuEngine, setup: &Setup) -> GpuQuasiStatic {
-        GpuQuasiStatic {
-            inner,
-            model: setup.model::<f32>(),
+    pub fn new(gpu: GpuEngine, setup: &Setup) -> GpuQuasiStatic {
+        Quasi {
+            inner: GpuHost {
+                gpu,
+                model: setup.model::<f32>(),
+            },
         }
     }
 }
 
-impl Engine for GpuQuasiStatic {
-    fn describe(&self) -> String {
-        format!("{} (quasi-static cap)", self.inner.describe())
+impl Settles for GpuHost {
+    fn engine(&mut self) -> &mut dyn Engine {
+        &mut self.gpu
     }
 
-    fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
+    fn engine_ref(&self) -> &dyn Engine {
+        &self.gpu
+    }
+
+    fn settle(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
         // One compressive step per batch: the host acts between settlings.
-        self.inner.set_horizon(cs);
-        self.inner.compressive_step(setup, cs, events)?;
-        for _ in 0..max_rounds(setup) {
-            let mut st = self.inner.state_f32()?;
-            let steps = self.inner.time_steps_done();
-            if compact_round(setup, &self.model, &mut st, steps, cs, events) == 0 {
-                break;
-            }
-            self.inner.upload_state(&st, steps);
-            // Settle: the compressive step's time steps again, the walls where they are.
-            self.inner.compressive_step(setup, cs, events)?;
+        self.gpu.set_horizon(cs);
+        self.gpu.compressive_step(setup, cs, events)
+    }
+
+    fn compact_round(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<usize> {
+        let mut st = self.gpu.state_f32()?;
+        let steps = self.gpu.time_steps_done();
+        let n = compact_round(setup, &self.model, &mut st, steps, cs, events);
+        if n > 0 {
+            self.gpu.upload_state(&st, steps);
         }
-        Ok(())
-    }
-
-    fn measure(&mut self, setup: &Setup, cs: u64) -> Row {
-        self.inner.measure(setup, cs)
-    }
-
-    fn state_f64(&mut self) -> State<f64> {
-        self.inner.state_f64()
-    }
-
-    fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
-        self.inner.guard(setup, cs)
-    }
-
-    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
-        self.inner.saved_state()
-    }
-
-    fn restore(&mut self, setup: &Setup, cs: u64, time_steps: u64, state: &AnyState) -> Result<()> {
-        self.inner.restore(setup, cs, time_steps, state)
+        Ok(n)
     }
 }

@@ -68,7 +68,7 @@ pub enum CapCheck {
     /// Every time step ("compacted immediately").
     EveryStep,
     /// Once per compressive step, after its settling time steps: the default, chosen by the
-    /// readings search (docs/paper/readings.md) together with `cap_on_walls`.
+    /// readings search (docs/results/paper/readings.md) together with `cap_on_walls`.
     #[default]
     PerCompressiveStep,
     /// After the settling time steps, only the contact with the largest cap ratio compacts (and

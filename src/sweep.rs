@@ -5,9 +5,11 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
+use crate::backend::Backend;
 use crate::error::{Error, Result};
-use crate::pipeline::{self, Backend};
-use crate::render::FrameStyle;
+use crate::observe::{Observer, Silent, Task};
+use crate::output::summary::Summary;
+use crate::run_folder::{run_to_folder, RunOptions};
 use crate::scene::Scene;
 use crate::setup::Setup;
 
@@ -37,8 +39,7 @@ pub fn scene_files(args: &[PathBuf]) -> Result<Vec<PathBuf>> {
 /// One scene's result in a sweep.
 pub struct Outcome {
     pub name: String,
-    pub dir: PathBuf,
-    pub result: std::result::Result<crate::run::Summary, String>,
+    pub result: std::result::Result<Summary, String>,
 }
 
 /// Amplitude of a replica's perturbation (fraction of d): the largest the scene format allows,
@@ -73,8 +74,9 @@ pub fn replica_base(name: &str) -> &str {
 }
 
 /// Runs every scene (each as `replicas` perturbed copies when > 0) into `out/<name>/` with
-/// `jobs` scenes at a time (the longest first), each on one thread; `done(name, k, n)` is
-/// called as each finishes.
+/// `jobs` scenes at a time (the longest first), each on one thread; `observer` is told each
+/// scene as it finishes (its progress: scenes done, labelled with the scene's name), and each
+/// failure.
 pub fn run_all(
     files: &[PathBuf],
     out: &Path,
@@ -82,7 +84,7 @@ pub fn run_all(
     jobs: usize,
     replicas: u32,
     force: bool,
-    done: &(dyn Fn(&str, usize, usize) + Sync),
+    observer: &dyn Observer,
 ) -> Result<Vec<Outcome>> {
     let mut setups = Vec::new();
     let mut names = std::collections::HashMap::<String, PathBuf>::new();
@@ -100,7 +102,7 @@ pub fn run_all(
         }
     }
     for s in &setups {
-        pipeline::claim_folder(&out.join(&s.scene.name), force)?;
+        crate::output::folder::claim(&out.join(&s.scene.name), force)?;
     }
     let mut order: Vec<usize> = (0..setups.len()).collect();
     let cost = |s: &Setup| s.lattice.len() as u64 * s.time_steps(s.scene.loading.compressive_steps);
@@ -108,9 +110,15 @@ pub fn run_all(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs.max(1))
         .build()
-        .map_err(|e| Error::Gpu(format!("cannot start {jobs} sweep threads: {e}")))?;
+        .map_err(|e| Error::Threads(format!("cannot start {jobs} sweep threads: {e}")))?;
     let finished = AtomicUsize::new(0);
-    let n = setups.len();
+    observer.begin(Task {
+        what: "scenes",
+        total: setups.len() as u64,
+        first: 0,
+        work_per_unit: 0.0,
+        work: "",
+    });
     let mut outcomes: Vec<(usize, Outcome)> = pool.install(|| {
         order
             .par_iter()
@@ -123,41 +131,102 @@ pub fn run_all(
                         i,
                         Outcome {
                             name: setup.scene.name.clone(),
-                            dir,
                             result: Err("not run: the sweep was interrupted".into()),
                         },
                     );
                 }
-                let result = pipeline::engine(setup, backend)
+                let result = crate::backend::engine(setup, backend, observer)
                     .and_then(|mut engine| {
-                        pipeline::run_to_folder(
+                        run_to_folder(
                             setup,
                             engine.as_mut(),
                             setup.scene.loading.compressive_steps,
-                            setup.scene.output.frames_every,
-                            FrameStyle::default(),
                             &dir,
-                            |_| {},
+                            RunOptions::frames(setup.scene.output.frames_every),
+                            &Silent,
                         )
                     })
                     .map(|(o, _)| o.summary)
                     .map_err(|e| e.to_string());
-                done(
-                    &setup.scene.name,
-                    finished.fetch_add(1, Ordering::Relaxed) + 1,
-                    n,
-                );
+                if let Err(e) = &result {
+                    observer.note(&format!("{}: {e}", setup.scene.name));
+                }
+                let k = finished.fetch_add(1, Ordering::Relaxed) + 1;
+                observer.progress(k as u64, &setup.scene.name);
                 (
                     i,
                     Outcome {
                         name: setup.scene.name.clone(),
-                        dir,
                         result,
                     },
                 )
             })
             .collect()
     });
+    observer.end();
     outcomes.sort_by_key(|(i, _)| *i);
     Ok(outcomes.into_iter().map(|(_, o)| o).collect())
+}
+
+/// How [`sweep`] runs.
+#[derive(Debug, Clone)]
+pub struct SweepOptions {
+    /// The folder of the run folders and the report.
+    pub out: PathBuf,
+    pub backend: Backend,
+    /// Scenes at a time (0: one per core).
+    pub jobs: usize,
+    pub replicas: u32,
+    pub force: bool,
+    /// Rebuild the report from the folders without running anything.
+    pub report_only: bool,
+}
+
+/// What the sweep's own wall time is kept in, beside its folders, for a later `--report-only`.
+pub const SECONDS_FILE: &str = "sweep_seconds.txt";
+
+/// Runs the scenes of `files` (unless `report_only`) and writes the sweep's report; returns
+/// the path of report.md.
+pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) -> Result<PathBuf> {
+    if files.is_empty() {
+        return Err(Error::Flag {
+            flag: "SCENES".into(),
+            value: String::new(),
+            allowed: "scene files, or folders holding *.toml scenes".into(),
+        });
+    }
+    let jobs = if opts.jobs == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        opts.jobs
+    };
+    let start = std::time::Instant::now();
+    let time_file = opts.out.join(SECONDS_FILE);
+    let seconds = if opts.report_only {
+        std::fs::read_to_string(&time_file)
+            .ok()
+            .and_then(|t| t.trim().parse::<f64>().ok())
+    } else {
+        run_all(
+            files,
+            &opts.out,
+            &opts.backend,
+            jobs,
+            opts.replicas,
+            opts.force,
+            observer,
+        )?;
+        let s = start.elapsed().as_secs_f64();
+        crate::output::write(&time_file, &format!("{s:.1}\n"))?;
+        Some(s)
+    };
+    let mut names: Vec<String> = Vec::new();
+    for f in files {
+        names.extend(
+            replicate(Scene::load(f)?, opts.replicas)
+                .into_iter()
+                .map(|s| s.name),
+        );
+    }
+    crate::analysis::sweep_report::write(&opts.out, &names, seconds)
 }

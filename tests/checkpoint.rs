@@ -14,10 +14,10 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use cbdem::checkpoint::{self, Checkpoint, Parts};
+use cbdem::drive::{drive, CheckpointEvery, Checkpointed, Hooks, Loaded, Plan, Resume};
 use cbdem::engine::{CpuEngine, Engine, Event, EventKind};
 use cbdem::measure::Row;
-use cbdem::report;
-use cbdem::run::{run_from, CheckpointEvery, Checkpointed, Observers, Resume, RunOutput};
+use cbdem::output::{events, stress_strain};
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 use common::{adapter, gpu, Outcome};
@@ -280,41 +280,43 @@ fn run_keeping(
     resume: Option<Resume>,
     every: CheckpointEvery,
     keep: &mut dyn FnMut(&Checkpointed<'_>) -> bool,
-) -> (RunOutput, Option<Vec<u8>>) {
-    let scene = toml::to_string(&setup.scene).unwrap();
-    let backend = engine.describe();
-    let mut kept = None;
-    let out = run_from(
-        setup,
-        engine,
-        TOTAL,
-        resume,
-        Observers {
-            progress: &mut |_| {},
-            frame_every: 0,
-            on_frame: &mut |_, _| Ok(()),
-            on_step: &mut |_, _| Ok(()),
-            checkpoint_every: every,
-            on_checkpoint: &mut |c| {
-                if kept.is_none() && keep(&c) {
-                    kept = Some(
-                        checkpoint::to_bytes(Parts {
-                            scene: &scene,
-                            backend: &backend,
-                            mark: c.mark,
-                            state: c.state,
-                            rows: c.rows,
-                            events: c.events,
-                        })
-                        .unwrap(),
-                    );
-                }
-                Ok(())
-            },
-        },
-    )
-    .unwrap();
-    (out, kept)
+) -> (Loaded, Option<Vec<u8>>) {
+    struct Keep<'a> {
+        scene: String,
+        backend: String,
+        keep: &'a mut dyn FnMut(&Checkpointed<'_>) -> bool,
+        kept: Option<Vec<u8>>,
+    }
+    impl Hooks for Keep<'_> {
+        fn on_checkpoint(&mut self, c: Checkpointed<'_>) -> cbdem::Result<()> {
+            if self.kept.is_none() && (self.keep)(&c) {
+                self.kept = Some(
+                    checkpoint::to_bytes(Parts {
+                        scene: &self.scene,
+                        backend: &self.backend,
+                        mark: c.mark,
+                        state: c.state,
+                        rows: c.rows,
+                        events: c.events,
+                    })
+                    .unwrap(),
+                );
+            }
+            Ok(())
+        }
+    }
+    let mut hooks = Keep {
+        scene: toml::to_string(&setup.scene).unwrap(),
+        backend: engine.describe(),
+        keep,
+        kept: None,
+    };
+    let plan = Plan {
+        checkpoint_every: every,
+        ..Plan::new(TOTAL)
+    };
+    let out = drive(setup, engine, &plan, resume, &mut hooks).unwrap();
+    (out, hooks.kept)
 }
 
 fn resume_of(c: &Checkpoint) -> Resume {
@@ -355,7 +357,7 @@ fn bits(rows: &[Row], events: &[Event]) -> Vec<u64> {
 fn a_checkpoint_with_events_awaiting_their_settled_fn_resumes_bit_identically() -> Outcome {
     let setup = setup();
     let plain =
-        cbdem::run::run(&setup, &mut CpuEngine::<f64>::new(&setup, 1), TOTAL, |_| {}).unwrap();
+        cbdem::run_folder::run(&setup, &mut CpuEngine::<f64>::new(&setup, 1), TOTAL).unwrap();
     // A checkpoint after every compressive step; kept: the first whose step compacted an
     // element through a bond, so the settled Fn of that event is still to be read.
     let (whole, kept) = run_keeping(
@@ -402,10 +404,10 @@ fn a_checkpoint_with_events_awaiting_their_settled_fn_resumes_bit_identically() 
     );
     let every = setup.scene.output.every;
     assert_eq!(
-        report::stress_strain_csv(&whole, every),
-        report::stress_strain_csv(&resumed, every)
+        stress_strain::csv(&whole.rows, every),
+        stress_strain::csv(&resumed.rows, every)
     );
-    assert_eq!(report::events_csv(&whole), report::events_csv(&resumed));
+    assert_eq!(events::csv(&whole.events), events::csv(&resumed.events));
     Ok(())
 }
 
@@ -484,7 +486,7 @@ fn a_damaged_or_mismatched_checkpoint_is_refused() -> Outcome {
     );
     std::fs::create_dir_all(dir.join("only")).unwrap();
     std::fs::write(dir.join("only").join(checkpoint::FILE), &bytes).unwrap();
-    let e = cbdem::pipeline::claim_folder(&dir.join("only"), false)
+    let e = cbdem::output::folder::claim(&dir.join("only"), false)
         .unwrap_err()
         .to_string();
     assert!(e.contains("checkpoint.bin"), "{e}");
@@ -532,7 +534,11 @@ fn an_f32_checkpoint_resumes_on_either_f32_backend() -> Outcome {
             CheckpointEvery::Never,
             &mut |_| false,
         );
-        assert_eq!(out.summary.status, "complete", "{}", engine.describe());
+        assert!(
+            out.stopped.is_none() && !out.interrupted,
+            "{}: not complete",
+            engine.describe()
+        );
         assert_eq!(out.rows.len() as u64, TOTAL);
         assert_eq!(bits(&out.rows[..200], &[]), bits(&writer.rows[..200], &[]));
         let (a, b) = (out.rows[200].sigma_yy, writer.rows[200].sigma_yy);

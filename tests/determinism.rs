@@ -99,7 +99,7 @@ fn sigma_yy_f64(setup: &Setup, factor: u32, steps: u64) -> Vec<f64> {
     scene.loading.substeps *= factor;
     let fine = Setup::new(scene, false).unwrap();
     let mut e = CpuEngine::<f64>::new(&fine, 2);
-    cbdem::run::run(&fine, &mut e, steps, |_| {})
+    cbdem::run_folder::run(&fine, &mut e, steps)
         .unwrap()
         .rows
         .iter()
@@ -128,7 +128,7 @@ fn the_error_check_separates_precision_from_time_step() {
         } else {
             Box::new(CpuEngine::<f64>::new(&setup, 2))
         };
-        cbdem::run::run(&setup, e.as_mut(), 300, |_| {})
+        cbdem::run_folder::run(&setup, e.as_mut(), 300)
             .unwrap()
             .rows
     };

@@ -8,7 +8,7 @@ mod common;
 
 use cbdem::engine::{CpuEngine, Engine, EventKind};
 use cbdem::gpu::GpuEngine;
-use cbdem::run::{run, RunOutput};
+use cbdem::run_folder::{run, RunOutput};
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 use cbdem::state::State;
@@ -120,7 +120,7 @@ fn one_time_step_and_1000_time_steps_agree_with_the_cpu_in_f32() -> Outcome {
 }
 
 fn full_run(setup: &Setup, engine: &mut dyn Engine) -> RunOutput {
-    run(setup, engine, setup.scene.loading.compressive_steps, |_| {}).unwrap()
+    run(setup, engine, setup.scene.loading.compressive_steps).unwrap()
 }
 
 fn first_compactions_match_and_the_whole_run_follows_the_f64_reference() -> Outcome {
@@ -207,7 +207,7 @@ fn the_fused_path_agrees_with_the_dispatch_path() -> Outcome {
 }
 
 fn full_run_n(setup: &Setup, engine: &mut dyn Engine, n: u64) -> (Vec<f64>, State<f64>) {
-    let out = run(setup, engine, n, |_| {}).unwrap();
+    let out = run(setup, engine, n).unwrap();
     let rows = out
         .rows
         .iter()

@@ -11,8 +11,8 @@
 #[macro_use]
 mod common;
 
+use cbdem::backend::{self as pipeline, Backend, Precision};
 use cbdem::engine::{Engine, Event, EventKind};
-use cbdem::pipeline::{self, Backend, Precision};
 use cbdem::quasi_static::GpuQuasiStatic;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
@@ -88,6 +88,7 @@ fn agree_walls(extra: &str, seeds: &str, walls: &str) -> Outcome {
                 precision,
                 threads: 2,
             },
+            &cbdem::observe::Silent,
         )
         .unwrap()
     };

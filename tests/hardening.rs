@@ -239,7 +239,7 @@ fn conv_run(label: &str, wall_s: f64, err: f64) -> convergence::ConvRun {
 
 #[test]
 fn convergence_refuses_zero_steps_by_flag() {
-    let e = convergence::study(&scene(13, 48, 10), 0, false, &mut |_| {}).unwrap_err();
+    let e = convergence::study(&scene(13, 48, 10), 0, false, &cbdem::observe::Silent).unwrap_err();
     assert!(matches!(e, Error::Flag { .. }), "{e}");
     assert!(e.to_string().contains("`--steps` = 0"), "{e}");
     let dir = folder("conv-steps");
@@ -487,18 +487,24 @@ fn run_folder_errors_name_a_run_folder_file() {
         "{msg}"
     );
     std::fs::write(empty.join("resolved.toml"), "[scene\n").unwrap();
-    let msg = sweep_report::setup_of(&empty).err().unwrap().to_string();
+    let msg = cbdem::output::resolved::setup_of(&empty)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(
         msg.starts_with("run folder file ") && msg.contains("not valid TOML"),
         "{msg}"
     );
     std::fs::write(empty.join("resolved.toml"), "[other]\nx = 1\n").unwrap();
-    let msg = sweep_report::setup_of(&empty).err().unwrap().to_string();
+    let msg = cbdem::output::resolved::setup_of(&empty)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(msg.contains("no [scene] table"), "{msg}");
     std::fs::remove_dir_all(&empty).ok();
 
     let dir = run_folder("run-json", &scene(5, 6, 2));
-    assert!(sweep_report::setup_of(&dir).is_ok());
+    assert!(cbdem::output::resolved::setup_of(&dir).is_ok());
     std::fs::write(dir.join("summary.json"), "{\"scene\": ").unwrap();
     let e = sweep_report::facts(&dir).err().unwrap();
     let msg = e.to_string();
@@ -516,7 +522,10 @@ fn run_folder_errors_name_a_run_folder_file() {
         "{msg}"
     );
     std::fs::create_dir_all(dir.join("snapshots")).unwrap();
-    let msg = sweep_report::last_snapshot(&dir).err().unwrap().to_string();
+    let msg = cbdem::output::snapshots::last(&dir)
+        .err()
+        .unwrap()
+        .to_string();
     assert!(
         msg.starts_with("run folder ") && msg.contains("holds no snapshots"),
         "{msg}"

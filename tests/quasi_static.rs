@@ -2,8 +2,8 @@
 //! cap, and compactions come one contact (and its mirror twin) at a time (the GPU's agreement
 //! with the CPU f32 twin is in tests/gpu_readings.rs).
 
+use cbdem::backend::{self as pipeline, Backend, Precision};
 use cbdem::engine::{Engine, EventKind};
-use cbdem::pipeline::{self, Backend, Precision};
 use cbdem::quasi_static::QuasiStatic;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
@@ -100,6 +100,7 @@ fn the_cpu_backends_run_the_quasi_static_host_loop() {
                 precision,
                 threads: 1,
             },
+            &cbdem::observe::Silent,
         )
         .unwrap();
         assert!(

@@ -243,7 +243,7 @@ fn stiff_walls_within_the_stability_limit_are_not_taken_for_a_run_away() {
     // run at compressive step 1).
     let s = setup("[seeds]\nshape = \"diamond\"\n[walls]\nkw_factor = 100");
     let mut engine = cbdem::engine::CpuEngine::<f64>::new(&s, 1);
-    let out = cbdem::run::run(&s, &mut engine, 10, |_| {}).unwrap();
+    let out = cbdem::run_folder::run(&s, &mut engine, 10).unwrap();
     assert_eq!(out.stopped, None);
     assert_eq!(out.rows.len(), 10);
     assert!(out

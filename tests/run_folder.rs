@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use cbdem::pipeline::{self, Backend, Precision};
+use cbdem::backend::{self as pipeline, Backend, Precision};
 use cbdem::render::FrameStyle;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
@@ -20,16 +20,18 @@ const TINY: &str = "[lattice]\nrows = 3\ncolumns = 4\n[loading]\ncompressive_ste
 #[test]
 fn a_folder_with_another_runs_outputs_is_refused_unless_forced() {
     let dir = temp("claim");
-    pipeline::claim_folder(&dir, false).expect("an empty folder is free");
+    cbdem::output::folder::claim(&dir, false).expect("an empty folder is free");
     std::fs::write(dir.join("summary.json"), "{}").unwrap();
     std::fs::create_dir_all(dir.join("snapshots")).unwrap();
     std::fs::write(dir.join("notes.txt"), "mine").unwrap();
-    let e = pipeline::claim_folder(&dir, false).unwrap_err().to_string();
+    let e = cbdem::output::folder::claim(&dir, false)
+        .unwrap_err()
+        .to_string();
     assert!(
         e.contains("summary.json") && e.contains("snapshots") && e.contains("--force"),
         "{e}"
     );
-    pipeline::claim_folder(&dir, true).unwrap();
+    cbdem::output::folder::claim(&dir, true).unwrap();
     assert!(!dir.join("summary.json").exists() && !dir.join("snapshots").exists());
     assert!(
         dir.join("notes.txt").exists(),
@@ -45,15 +47,18 @@ fn a_run_marks_itself_complete() {
         precision: Precision::F64,
         threads: 1,
     };
-    let mut engine = pipeline::engine(&setup, &backend).unwrap();
-    pipeline::run_to_folder(
+    let mut engine = pipeline::engine(&setup, &backend, &cbdem::observe::Silent).unwrap();
+    cbdem::run_folder::run_to_folder(
         &setup,
         engine.as_mut(),
         5,
-        0,
-        FrameStyle::default(),
         &dir,
-        |_| {},
+        cbdem::run_folder::RunOptions {
+            frames_every: 0,
+            style: FrameStyle::default(),
+            ..cbdem::run_folder::RunOptions::frames(0)
+        },
+        &cbdem::observe::Silent,
     )
     .unwrap();
     let s: serde_json::Value =
@@ -84,7 +89,7 @@ fn two_sweep_scenes_with_one_name_are_refused_naming_both_files() {
         1,
         0,
         false,
-        &|_, _, _| {},
+        &cbdem::observe::Silent,
     ) {
         Ok(_) => panic!("a sweep with two scenes named \"same\" ran"),
         Err(e) => e.to_string(),

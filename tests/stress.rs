@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use cbdem::engine::{CpuEngine, Engine};
-use cbdem::run::run;
+use cbdem::run_folder::run;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 use cbdem::Error;
@@ -30,12 +30,12 @@ fn shortened(mut s: Scene) -> Scene {
 }
 
 /// Runs the scene and checks that it stayed physical: no guard stop, finite and bounded energy, sensible stress.
-fn runs_stably(s: Scene) -> cbdem::run::RunOutput {
+fn runs_stably(s: Scene) -> cbdem::run_folder::RunOutput {
     let name = s.name.clone();
     let steps = s.loading.compressive_steps;
     let setup = Setup::new(s, false).unwrap_or_else(|e| panic!("{name} refused: {e}"));
     let mut engine = CpuEngine::<f64>::new(&setup, 2);
-    let out = run(&setup, &mut engine, steps, |_| {}).unwrap();
+    let out = run(&setup, &mut engine, steps).unwrap();
     assert!(out.stopped.is_none(), "{name}: {:?}", out.stopped);
     assert_eq!(out.rows.len() as u64, steps);
     // Bounded energy: the run's own energy guard (kinetic ≤ 10× the walls' work) did not stop
@@ -113,7 +113,7 @@ fn every_element_compacting_runs_and_stops_at_max_compactions() {
     // lattice loosens (most bonds break) and loses contact with the walls — but stays finite.
     let setup = Setup::new(shortened(scene("all_compact")), false).unwrap();
     let mut engine = CpuEngine::<f64>::new(&setup, 2);
-    let out = run(&setup, &mut engine, 900, |_| {}).unwrap();
+    let out = run(&setup, &mut engine, 900).unwrap();
     assert!(out.stopped.is_none(), "{:?}", out.stopped);
     let last = out.rows.last().unwrap();
     assert!(

@@ -6,7 +6,8 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::engine::{CpuEngine, Engine};
+use crate::drive::{drive, NoHooks, Plan};
+use crate::engine::CpuEngine;
 use crate::error::Result;
 use crate::measure::Row;
 use crate::setup::Setup;
@@ -33,13 +34,13 @@ fn reference(setup: &Setup, factor: u32, steps: u64) -> Result<Vec<f64>> {
     // One thread: a run in a sweep already has a core to itself, and a spinning team of two on
     // top of another job's team slows both down by two orders of magnitude.
     let mut engine = CpuEngine::<f64>::new(&reference, 1);
-    let mut events = Vec::new();
-    let mut out = Vec::new();
-    for cs in 1..=steps {
-        engine.compressive_step(&reference, cs, &mut events)?;
-        out.push(engine.measure(&reference, cs).sigma_yy);
-    }
-    Ok(out)
+    let plan = Plan {
+        guards: false,
+        interruptible: false,
+        ..Plan::new(steps)
+    };
+    let run = drive(&reference, &mut engine, &plan, None, &mut NoHooks)?;
+    Ok(run.rows.iter().map(|r| r.sigma_yy).collect())
 }
 
 fn rel_l2(rows: &[Row], reference: &[f64]) -> f64 {

@@ -1,8 +1,11 @@
 //! Virtual laboratory tests on a scene's lattice and parameters (docs/model.md §7): the model's own E, ν,
 //! tensile strength, uniaxial compressive strength and yield stress.
 
+use std::path::Path;
+
 use serde::Serialize;
 
+use crate::drive::{drive, Flow, Hooks, Plan, StepView};
 use crate::engine::{CpuEngine, Engine, EventKind};
 use crate::error::{Error, Result};
 use crate::material::hexagonal_layer_elastic;
@@ -68,44 +71,64 @@ fn lab_scene(base: &Scene, tension: bool, cap: bool, sides: bool) -> Scene {
     s
 }
 
-/// Loads until |σyy| has fallen below half its peak after the peak, or 200 compressive steps
-/// after the first compaction when `until_compaction`, or `max_steps`.
-fn load(scene: Scene, max_steps: u64, until_compaction: bool) -> Result<Curve> {
-    let setup = Setup::new(scene, false)?;
-    let mut engine = CpuEngine::<f64>::new(&setup, 0);
-    engine.set_horizon(max_steps);
-    let lat = &setup.lattice;
-    // Lateral strain from the outermost element of every row on each side; vertical strain
-    // from the bottom and top rows.
-    let (mut left, mut right) = (Vec::new(), Vec::new());
-    for row in 0..lat.rows {
-        left.push(lat.index(row, 0));
-        right.push(lat.index(row, lat.row_len(row) - 1));
+/// The element sets the lattice strains are measured on, and the curve being recorded.
+struct LabHooks {
+    /// The outermost element of every row on each side, and the bottom and top rows.
+    left: Vec<usize>,
+    right: Vec<usize>,
+    bottom: Vec<usize>,
+    top: Vec<usize>,
+    span_y: f64,
+    span_x: f64,
+    until_compaction: bool,
+    curve: Curve,
+    peak: f64,
+    compacted_for: u32,
+}
+
+impl LabHooks {
+    fn new(setup: &Setup, until_compaction: bool) -> LabHooks {
+        let lat = &setup.lattice;
+        let (mut left, mut right) = (Vec::new(), Vec::new());
+        for row in 0..lat.rows {
+            left.push(lat.index(row, 0));
+            right.push(lat.index(row, lat.row_len(row) - 1));
+        }
+        let bottom: Vec<usize> = (0..lat.row_len(0)).map(|c| lat.index(0, c)).collect();
+        let top_row = lat.rows - 1;
+        let top: Vec<usize> = (0..lat.row_len(top_row))
+            .map(|c| lat.index(top_row, c))
+            .collect();
+        LabHooks {
+            span_y: lat.pos[top[0]][1] - lat.pos[bottom[0]][1],
+            span_x: lat.width - lat.d,
+            left,
+            right,
+            bottom,
+            top,
+            until_compaction,
+            curve: Curve::default(),
+            peak: 0.0,
+            compacted_for: 0,
+        }
     }
-    let bottom: Vec<usize> = (0..lat.row_len(0)).map(|c| lat.index(0, c)).collect();
-    let top_row = lat.rows - 1;
-    let top: Vec<usize> = (0..lat.row_len(top_row))
-        .map(|c| lat.index(top_row, c))
-        .collect();
-    let span_y = lat.pos[top[0]][1] - lat.pos[bottom[0]][1];
-    let span_x = lat.width - lat.d;
-    let mut c = Curve::default();
-    let mut events = Vec::new();
-    let mut peak = 0.0f64;
-    let mut compacted_for = 0;
-    for cs in 1..=max_steps {
-        engine.compressive_step(&setup, cs, &mut events)?;
-        let row = engine.measure(&setup, cs);
-        let st = &engine.state;
+}
+
+impl Hooks for LabHooks {
+    fn on_step(&mut self, step: StepView<'_>, engine: &mut dyn Engine) -> Result<Flow> {
+        let st = engine.state_f64();
         let mean = |ids: &[usize], k: usize| {
             ids.iter().map(|&i| st.kin[i].u[k]).sum::<f64>() / ids.len() as f64
         };
-        let s = row.sigma_yy.abs();
-        c.eps_yy.push(row.eps_yy.abs());
+        let c = &mut self.curve;
+        let s = step.row.sigma_yy.abs();
+        c.eps_yy.push(step.row.eps_yy.abs());
         c.sigma_yy.push(s);
         c.lattice_eps_yy
-            .push(((mean(&bottom, 1) - mean(&top, 1)) / span_y).abs());
-        c.eps_xx.push((mean(&right, 0) - mean(&left, 0)) / span_x);
+            .push(((mean(&self.bottom, 1) - mean(&self.top, 1)) / self.span_y).abs());
+        c.eps_xx
+            .push((mean(&self.right, 0) - mean(&self.left, 0)) / self.span_x);
+        let events = step.events;
         if c.first_break.is_none() && events.iter().any(|e| e.kind != EventKind::Compaction) {
             c.first_break = Some(c.sigma_yy.len() - 1);
         }
@@ -114,18 +137,34 @@ fn load(scene: Scene, max_steps: u64, until_compaction: bool) -> Result<Curve> {
         {
             c.first_compaction_sigma = Some(s);
         }
-        peak = peak.max(s);
-        if peak > 0.0 && s < 0.5 * peak {
-            break;
+        self.peak = self.peak.max(s);
+        if self.peak > 0.0 && s < 0.5 * self.peak {
+            return Ok(Flow::Stop);
         }
-        if until_compaction && c.first_compaction_sigma.is_some() {
-            compacted_for += 1;
-            if compacted_for > 200 {
-                break;
+        if self.until_compaction && c.first_compaction_sigma.is_some() {
+            self.compacted_for += 1;
+            if self.compacted_for > 200 {
+                return Ok(Flow::Stop);
             }
         }
+        Ok(Flow::Continue)
     }
-    Ok(c)
+}
+
+/// Loads until |σyy| has fallen below half its peak after the peak, or 200 compressive steps
+/// after the first compaction when `until_compaction`, or `max_steps`. Lateral strain from the
+/// outermost element of every row on each side; vertical strain from the bottom and top rows.
+fn load(scene: Scene, max_steps: u64, until_compaction: bool) -> Result<Curve> {
+    let setup = Setup::new(scene, false)?;
+    let mut engine = CpuEngine::<f64>::new(&setup, 0);
+    let plan = Plan {
+        guards: false,
+        interruptible: false,
+        ..Plan::new(max_steps)
+    };
+    let mut hooks = LabHooks::new(&setup, until_compaction);
+    drive(&setup, &mut engine, &plan, None, &mut hooks)?;
+    Ok(hooks.curve)
 }
 
 /// Least-squares slope of y on x over the points where y lies in [lo, hi] (absolute bounds).
@@ -249,4 +288,51 @@ pub fn table(r: &LabResult) -> String {
         r.yield_stress * 1e-6
     );
     s
+}
+
+/// Runs the three tests and writes their folder: lab.json, lab.md (the [`table`]) and a
+/// loading-curve plot per test. Returns the results and the table.
+pub fn write_folder(scene: &Scene, dir: &Path) -> Result<(LabResult, String)> {
+    crate::output::create_dir(dir)?;
+    let r = run(scene)?;
+    crate::output::write(
+        &dir.join("lab.json"),
+        &serde_json::to_string_pretty(&r).expect("plain data"),
+    )?;
+    let pct = |c: &Curve| -> Vec<(f64, f64)> {
+        c.eps_yy
+            .iter()
+            .zip(&c.sigma_yy)
+            .map(|(e, s)| (e * 100.0, s * 1e-6))
+            .collect()
+    };
+    let curves = [
+        (
+            "lab_ucs.png",
+            "uniaxial compression, cap off, sides free",
+            &r.ucs_curve,
+        ),
+        (
+            "lab_tension.png",
+            "uniaxial tension, walls gripping the outer rows",
+            &r.tension_curve,
+        ),
+        (
+            "lab_yield.png",
+            "compression, cap on, side walls fixed",
+            &r.yield_curve,
+        ),
+    ];
+    for (file, title, c) in curves {
+        crate::render::plot::curves_png(
+            &dir.join(file),
+            &format!("{} — {title}", scene.name),
+            "|εyy| (%)",
+            "|σyy| (MPa)",
+            &[("σyy", pct(c))],
+        )?;
+    }
+    let md = table(&r);
+    crate::output::write(&dir.join("lab.md"), &md)?;
+    Ok((r, md))
 }

@@ -1,4 +1,4 @@
-//! docs/paper/readings.md: combinations of readings (docs/model.md §9) ranked by how many
+//! docs/results/paper/readings.md: combinations of readings (docs/model.md §9) ranked by how many
 //! observations of the paper's reference set each reproduces on the small model, with the arm
 //! and limb angles, the tip evidence, the replicas' spread and the final frames.
 //!
@@ -9,9 +9,10 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::sweep_report::{facts, last_snapshot, RunFacts};
+use super::sweep_report::{facts, RunFacts};
 use super::tip::{records, summarize, TipSummary};
 use crate::error::{Error, Result};
+use crate::output::snapshots::last as last_snapshot;
 use crate::render::{FrameStyle, Frames};
 
 pub const KS: [&str; 3] = ["0.5", "1", "2"];
@@ -216,7 +217,7 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
                 source,
             })?
             .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.join("summary.json").exists())
+            .filter(|p| p.join(crate::output::summary::FILE).exists())
             .collect();
         entries.sort();
         for dir in entries {
@@ -225,11 +226,7 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
                 continue;
             };
             // A run still going (or killed) has no final state to judge.
-            let status = std::fs::read_to_string(dir.join("summary.json"))
-                .ok()
-                .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-                .and_then(|v| v.get("status").and_then(|s| s.as_str()).map(str::to_string));
-            if status.as_deref() == Some("running") {
+            if crate::output::summary::status(&dir).as_deref() == Some("running") {
                 continue;
             }
             let f = facts(&dir)?;

@@ -6,130 +6,10 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::run_band::{analyze, BandReport};
-use crate::engine::{Event, EventKind};
+use crate::engine::Event;
 use crate::error::{Error, Result};
-use crate::measure::Row;
-use crate::scene::Scene;
+use crate::output;
 use crate::setup::Setup;
-use crate::snapshot::Snapshot;
-
-/// What a run folder's files are called in error messages.
-const RUN_FILE: &str = "run folder file";
-
-fn io(path: &Path) -> impl Fn(std::io::Error) -> Error + '_ {
-    move |source| Error::Read {
-        what: RUN_FILE,
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-/// The scene as it ran, from the `[scene]` table of resolved.toml.
-pub fn setup_of(dir: &Path) -> Result<Setup> {
-    let path = dir.join("resolved.toml");
-    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    let table: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| Error::Malformed {
-            what: RUN_FILE,
-            path: path.clone(),
-            message: format!("not valid TOML: {e}"),
-        })?;
-    let scene = table.get("scene").ok_or_else(|| Error::Malformed {
-        what: RUN_FILE,
-        path: path.clone(),
-        message: "no [scene] table".into(),
-    })?;
-    let scene_text = toml::to_string(scene).expect("a TOML value re-serialises");
-    let scene = Scene::parse(&scene_text, "scene").map_err(|e| match e {
-        Error::Toml { message, .. } => Error::Malformed {
-            what: RUN_FILE,
-            path: path.clone(),
-            message: format!("[scene]: {message}"),
-        },
-        other => other,
-    })?;
-    Setup::new(scene, true)
-}
-
-pub fn read_events(dir: &Path) -> Result<Vec<Event>> {
-    let path = dir.join("events.csv");
-    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    let mut out = Vec::new();
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() < 8 {
-            continue;
-        }
-        let kind = match f[1] {
-            "compaction" => EventKind::Compaction,
-            "break_tension" => EventKind::BreakTension,
-            _ => EventKind::BreakShear,
-        };
-        out.push(Event {
-            step: f[0].parse().unwrap_or(0),
-            kind,
-            index: f[2].parse().unwrap_or(0),
-            number: f[3].parse().unwrap_or(0),
-            fn_: f[4].parse().unwrap_or(f64::NAN),
-            fs: f[5].parse().unwrap_or(f64::NAN),
-            wall: crate::scene::WALL_NAMES
-                .iter()
-                .position(|w| *w == f[6])
-                .map(|w| w as u8),
-            sigma_yy: f[7].parse().unwrap_or(f64::NAN),
-            trigger: f.get(8).map_or(0, |x| crate::report::contact_code(x)),
-            runner: f.get(9).map_or(0, |x| crate::report::contact_code(x)),
-            runner_r: f.get(10).and_then(|x| x.parse().ok()).unwrap_or(0.0),
-            settled_fn: f.get(11).and_then(|x| x.parse().ok()).unwrap_or(f64::NAN),
-        });
-    }
-    Ok(out)
-}
-
-pub fn read_rows(dir: &Path) -> Result<Vec<Row>> {
-    let path = dir.join("stress_strain.csv");
-    let text = std::fs::read_to_string(&path).map_err(io(&path))?;
-    Ok(text
-        .lines()
-        .skip(1)
-        .filter_map(|line| {
-            let f: Vec<f64> = line
-                .split(',')
-                .map(|x| x.parse().unwrap_or(f64::NAN))
-                .collect();
-            (f.len() >= 9).then(|| Row {
-                compressive_step: f[0] as u64,
-                eps_yy: f[1],
-                eps_xx: f[2],
-                sigma_yy: f[3],
-                sigma_xx: f[4],
-                compacted: f[5] as usize,
-                compactions: f[6] as u64,
-                broken_bonds: f[7] as usize,
-                kinetic: f[8],
-            })
-        })
-        .collect())
-}
-
-/// The last snapshot of a run folder, with its path.
-pub fn last_snapshot(dir: &Path) -> Result<(PathBuf, Snapshot)> {
-    let snaps = dir.join("snapshots");
-    let mut files: Vec<PathBuf> = std::fs::read_dir(&snaps)
-        .map_err(io(&snaps))?
-        .filter_map(|e| e.ok().map(|e| e.path()))
-        .filter(|p| p.extension().is_some_and(|x| x == "json"))
-        .collect();
-    files.sort();
-    let last = files.pop().ok_or_else(|| Error::Malformed {
-        what: "run folder",
-        path: snaps.clone(),
-        message: "holds no snapshots (*.json)".into(),
-    })?;
-    let snap = Snapshot::load(&last)?;
-    Ok((last, snap))
-}
 
 /// Everything the report says about one run folder.
 pub struct RunFacts {
@@ -143,19 +23,11 @@ pub struct RunFacts {
 }
 
 pub fn facts(dir: &Path) -> Result<RunFacts> {
-    let setup = setup_of(dir)?;
-    let spath = dir.join("summary.json");
-    let summary: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(&spath).map_err(io(&spath))?,
-    )
-    .map_err(|e| Error::Json {
-        what: RUN_FILE,
-        path: spath.clone(),
-        message: format!("not valid JSON: {e}"),
-    })?;
-    let (snap_path, snap) = last_snapshot(dir)?;
-    let events = read_events(dir)?;
-    let band = analyze(&setup, &snap, &read_rows(dir)?, &events);
+    let setup = output::resolved::setup_of(dir)?;
+    let summary = output::summary::read(dir)?;
+    let (snap_path, snap) = output::snapshots::last(dir)?;
+    let events = output::events::read(dir)?;
+    let band = analyze(&setup, &snap, &output::stress_strain::read(dir)?, &events);
     let frame = dir
         .join("frames")
         .join(snap_path.file_name().unwrap())

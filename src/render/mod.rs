@@ -4,6 +4,7 @@ pub mod discs;
 pub mod frame;
 pub mod movie;
 pub mod plot;
+pub mod replay;
 
 pub use frame::{ColorBy, FrameStyle, Frames};
 

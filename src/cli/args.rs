@@ -1,0 +1,189 @@
+//! The command line's arguments (clap).
+
+use std::path::PathBuf;
+
+use clap::{Parser, Subcommand, ValueEnum};
+
+use cbdem::backend::Precision;
+use cbdem::gpu::layout::GpuPath;
+use cbdem::render::ColorBy;
+use cbdem::run_scene::BackendKind as Backend;
+
+#[derive(Parser)]
+#[command(
+    name = "cbdem",
+    version,
+    about = "Compaction bands in porous sandstone: a bonded lattice DEM with an elliptical yield cap"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PathArg {
+    /// Two dispatches per time step, many workgroups.
+    Dispatches,
+    /// One dispatch per compressive step in a single workgroup.
+    Fused,
+}
+
+impl From<PathArg> for GpuPath {
+    fn from(p: PathArg) -> GpuPath {
+        match p {
+            PathArg::Dispatches => GpuPath::Dispatches,
+            PathArg::Fused => GpuPath::Fused,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Simulate a scene and write its output folder.
+    Run {
+        /// The scene file (not with --resume, which reads the folder's resolved.toml).
+        #[arg(required_unless_present = "resume")]
+        scene: Option<PathBuf>,
+        /// Output folder (default: out/<scene name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: Backend,
+        /// GPU adapter whose name contains this (else WGPU_ADAPTER_NAME, else the default).
+        #[arg(long)]
+        adapter: Option<String>,
+        /// GPU path (default: fused for small scenes on a real GPU, dispatches otherwise).
+        #[arg(long, value_enum)]
+        gpu_path: Option<PathArg>,
+        /// Precision of the CPU backend (default f64, the reference); the GPU runs f32 only.
+        #[arg(long, value_enum)]
+        precision: Option<Precision>,
+        /// CPU threads (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Run only the first N compressive steps.
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Run a dt above the stability limit (the run is then watched and stopped when it blows up).
+        #[arg(long)]
+        allow_unstable: bool,
+        /// No progress bar and no summary.
+        #[arg(long)]
+        quiet: bool,
+        /// Clear another run's outputs from the output folder first (otherwise it is refused).
+        #[arg(long)]
+        force: bool,
+        /// Compressive steps between frames (default: the scene's output.frames_every; 0: none).
+        #[arg(long)]
+        frames_every: Option<u64>,
+        /// What the frames' colours show.
+        #[arg(long, value_enum, default_value = "state")]
+        color_by: ColorBy,
+        /// Leave broken bonds out of the frames.
+        #[arg(long)]
+        no_bonds: bool,
+        /// Write OUT/checkpoint.bin every N compressive steps (default: about every 2 minutes
+        /// of wall time; 0: never); a run that completes removes it.
+        #[arg(long)]
+        checkpoint_every: Option<u64>,
+        /// Continue the run in this output folder from its checkpoint.bin, with its scene, its
+        /// length and its frames; the backend comes from the flags (an f64 checkpoint resumes on
+        /// the CPU in f64, an f32 one on the CPU in f32 or the GPU).
+        #[arg(long, value_name = "OUT_DIR", conflicts_with_all = ["scene", "out", "steps", "force", "frames_every", "allow_unstable"])]
+        resume: Option<PathBuf>,
+    },
+    /// The band tip of a finished run: which bonds trigger, how close the runner-up is,
+    /// which ends shrink, the settled force and the avalanche sizes.
+    Tip {
+        /// A run's output folder.
+        dir: PathBuf,
+    },
+    /// Remake frames (and band.gif) from a finished run's snapshots.
+    Render {
+        /// The run's output folder.
+        dir: PathBuf,
+        /// Only the snapshot of this compressive step (no movie).
+        #[arg(long)]
+        step: Option<u64>,
+        #[arg(long, value_enum, default_value = "state")]
+        color_by: ColorBy,
+        #[arg(long)]
+        no_bonds: bool,
+        /// Frame width in pixels (200 to 8192).
+        #[arg(long, default_value_t = 1600, value_parser = clap::value_parser!(u32).range(200..=8192))]
+        width: u32,
+    },
+    /// Validate a scene and print its derived parameters.
+    Check { scene: PathBuf },
+    /// Element-steps per second of the backends on the small and large lattices (and larger with --backend gpu).
+    Bench {
+        /// Compressive steps (of 50 time steps) to time per configuration.
+        #[arg(long, default_value_t = 40)]
+        steps: u64,
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: Backend,
+        #[arg(long)]
+        adapter: Option<String>,
+    },
+    /// List the GPU adapters with the limits that matter here.
+    Info,
+    /// Error against run time across dt, substeps, backends and precisions, against the finest CPU f64 run.
+    Convergence {
+        scene: PathBuf,
+        /// Compressive steps of each run (default: the scene's).
+        #[arg(long)]
+        steps: Option<u64>,
+        #[arg(long)]
+        out: PathBuf,
+        /// Leave the GPU runs out.
+        #[arg(long)]
+        no_gpu: bool,
+        /// Only rebuild convergence.md and error_vs_time.png from DIR/convergence.csv.
+        #[arg(long)]
+        report_only: bool,
+    },
+    /// Rank combinations of readings by the observations of the paper they reproduce (docs/results/paper/readings.md).
+    Readings {
+        /// Sweep output folders holding `<combination>_k<k>[_r<seed>]` runs.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Markdown file to write (final frames go to a `readings/` folder beside it).
+        #[arg(long)]
+        doc: PathBuf,
+        /// Wall time of the sweep to state in the report (s).
+        #[arg(long)]
+        sweep_seconds: Option<f64>,
+    },
+    /// Virtual lab tests on the scene's lattice: E, ν, tensile strength, UCS, yield stress.
+    Lab {
+        scene: PathBuf,
+        /// Output folder (default: out/<scene name>_lab).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run many scenes (one per core on the CPU) and write report.md and contact_sheet.png.
+    Sweep {
+        /// Scene files and folders of scene files.
+        #[arg(required = true)]
+        scenes: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, value_enum, default_value = "cpu")]
+        backend: Backend,
+        #[arg(long, value_enum, default_value = "f64")]
+        precision: Precision,
+        /// Scenes at a time (0: one per core).
+        #[arg(long, default_value_t = 0)]
+        jobs: usize,
+        /// Only rebuild report.md and contact_sheet.png from the folders of an earlier sweep.
+        #[arg(long)]
+        report_only: bool,
+        /// Clear earlier outputs from the scenes' folders first (otherwise they are refused).
+        #[arg(long)]
+        force: bool,
+        /// Run each scene this many times, each with its own tiny reproducible perturbation
+        /// of the initial positions (folders `<name>_r1` …); 0: once, unperturbed.
+        #[arg(long, default_value_t = 0)]
+        replicas: u32,
+    },
+}

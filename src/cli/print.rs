@@ -1,0 +1,139 @@
+//! What the command line prints: the end-of-run summary, a scene's check, the adapters.
+
+use std::path::Path;
+
+use cbdem::run_folder::RunOutput;
+use cbdem::setup::Setup;
+
+pub fn summary(out: &RunOutput, dir: &Path) {
+    let s = &out.summary;
+    println!(
+        "{} on {}: {} compressive steps, {} time steps",
+        s.scene, s.backend, s.compressive_steps, s.time_steps
+    );
+    println!(
+        "  compactions {} ({} elements), bond breaks {} tension + {} shear",
+        s.compactions, s.compacted_elements, s.breaks_tension, s.breaks_shear
+    );
+    println!(
+        "  peak σyy {:.2} MPa at εyy {:.4} %",
+        s.peak_sigma_yy / 1e6,
+        s.peak_eps_yy * 100.0
+    );
+    match (s.onset_sigma_yy, s.onset_time_step) {
+        (Some(sig), Some(step)) => println!(
+            "  first non-seed compaction (boundary elements included) σyy {:.2} MPa at time step {step}",
+            sig / 1e6
+        ),
+        _ => println!("  no non-seed element compacted"),
+    }
+    if let Some(b) = &s.band {
+        if b.band.segments.is_empty() {
+            println!("  no band segment of 5 or more elements");
+        } else {
+            let segs: Vec<String> = b
+                .band
+                .segments
+                .iter()
+                .map(|g| format!("γ {:.0}° over {:.1} mm", g.gamma_deg, g.length_mm))
+                .collect();
+            println!(
+                "  band: {} elements, {} (mean thickness {:.1} elements), {} turn(s)",
+                b.band_elements,
+                segs.join("; "),
+                b.band.mean_thickness,
+                b.band.turns.len()
+            );
+        }
+        let deg = |g: Option<f64>| g.map_or("—".to_string(), |g| format!("{g:.0}°"));
+        let l = &b.limbs;
+        println!(
+            "  band angle γ (90° = perpendicular to σ1): arms of the first 48 compactions {}, limbs {} ({} limbs, {} turns, {} at a wall)",
+            deg(b.arms.first_48.arm_gamma_deg),
+            deg(l.mean_gamma_deg),
+            l.limbs.len(),
+            l.turns.len(),
+            l.turns.iter().filter(|t| t.at_wall).count()
+        );
+        let c = &b.central_onset;
+        if let Some(sig) = c.sigma_yy {
+            println!(
+                "  central onset (band leaves the seeds) σyy {:.2} MPa at εyy {:.4} %; {} boundary compactions before it{}",
+                sig * 1e-6,
+                c.eps_yy.unwrap_or(f64::NAN) * 100.0,
+                c.boundary_compactions,
+                if c.boundary_first { " (boundary first)" } else { "" }
+            );
+        }
+    }
+    if let Some(c) = &s.error_check {
+        println!(
+            "  error check, first {} compressive steps (start-up, where dt matters most): σyy {:.1e} from CPU f64 at this dt, {:.1e} at dt/2 ({:.2} s)",
+            c.compressive_steps, c.precision_rel_l2, c.sigma_yy_rel_l2, c.seconds
+        );
+    }
+    println!(
+        "  wall time {:.2} s, {:.3e} element-steps/s (simulation alone)",
+        s.wall_time_s, s.element_steps_per_s
+    );
+    println!("  outputs in {}", dir.display());
+}
+
+/// `cbdem check`: the scene's derived values and the kernel features it switches on.
+pub fn check(setup: &Setup) {
+    let d = &setup.derived;
+    println!(
+        "scene {} is valid: {} elements, {} bonds",
+        setup.scene.name, d.elements, d.bonds
+    );
+    println!(
+        "  Kn = {:.4e} N/m   Ks = {:.4e} N/m   Kw = {:.4e} N/m",
+        d.kn, d.ks, d.kw
+    );
+    println!(
+        "  Fb = {:.4} N   Fs0 = {:.4} N   mu_p = {:.4}   Ff = {:.4} N   Xb = {:.4e} m",
+        d.fb, d.fs0, d.mu_p, d.ff, d.xb
+    );
+    println!(
+        "  m = {:.4e} kg   R0 = {:.4e} m   shrink per compaction = {:.4e} m",
+        d.mass, d.radius, d.shrink
+    );
+    println!(
+        "  dt = {:.3e} s = {:.3} of the critical step {:.3e} s",
+        setup.scene.loading.dt, d.dt_fraction, d.dt_crit
+    );
+    let on: Vec<&str> = setup
+        .switches
+        .list()
+        .iter()
+        .filter(|s| s.1)
+        .map(|s| s.0)
+        .collect();
+    println!("  kernel features on: {}", on.join(", "));
+}
+
+/// `cbdem info`: every adapter wgpu finds, with the limits that bound a scene.
+pub fn adapters() {
+    let all = cbdem::gpu::context::adapters();
+    if all.is_empty() {
+        println!("no GPU adapters (install a Vulkan driver, e.g. mesa-vulkan-drivers)");
+    }
+    for (info, limits, features) in all {
+        println!(
+            "{} ({:?}, {:?}, driver {})",
+            info.name, info.backend, info.device_type, info.driver_info
+        );
+        println!(
+            "  max storage buffer binding {} B, max buffer {} B, {} storage buffers per stage, {} workgroups per dimension, {} invocations per workgroup",
+            limits.max_storage_buffer_binding_size,
+            limits.max_buffer_size,
+            limits.max_storage_buffers_per_shader_stage,
+            limits.max_compute_workgroups_per_dimension,
+            limits.max_compute_invocations_per_workgroup
+        );
+        println!(
+            "  f64 in shaders: {}",
+            features.contains(wgpu::Features::SHADER_F64)
+        );
+    }
+}

@@ -1,0 +1,80 @@
+//! The energy guard of a run: the walls' work, and the kinetic energy no correct run exceeds.
+//! (The per-state guard — non-finite values, runaway displacements and speeds — is
+//! [`crate::engine::check_state`].)
+
+use crate::engine::Engine;
+use crate::measure::Row;
+use crate::setup::Setup;
+
+/// Work done by the walls in one compressive step (J): wall forces times wall moves.
+pub fn wall_work(setup: &Setup, row: &Row) -> f64 {
+    let w = &setup.scene.walls;
+    let d = setup.lattice.d;
+    let disp = setup.wall_disp(row.compressive_step);
+    let width = setup.lattice.width - disp[0] - disp[1];
+    let height = setup.lattice.height - disp[2] - disp[3];
+    let moves = |k: usize| if setup.scene.wall_moves(k) { 1.0 } else { 0.0 };
+    row.sigma_yy * width * d * (moves(2) + moves(3)) * w.step_y
+        + row.sigma_xx * height * d * (moves(0) + moves(1)) * w.step_x
+}
+
+/// Energy one wall step can put into the elements touching the moving walls (J): ½·Kw·step²
+/// for each of them.
+fn wall_kick(setup: &Setup) -> f64 {
+    let w = &setup.scene.walls;
+    let step = [w.step_x, w.step_x, w.step_y, w.step_y];
+    let gaps = setup.lattice.wall_gaps();
+    (0..4)
+        .filter(|&k| setup.scene.wall_moves(k))
+        .map(|k| {
+            let touching = gaps.iter().filter(|g| g[k] == 0.0).count() as f64;
+            0.5 * setup.derived.kw * step[k] * step[k] * touching
+        })
+        .sum()
+}
+
+/// The energy guard: no correct run holds more kinetic energy than ten times what was put in —
+/// the walls' work, the energy of every element moving at the wall speed, and for each
+/// compaction at most the energy of its six bonds stretched by the radius lost (a shrink can
+/// put intact bonds into tension). Names the fastest element.
+pub fn energy_runaway(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    row: &Row,
+    work: f64,
+    cs: u64,
+) -> Option<String> {
+    let l = &setup.scene.loading;
+    let v_wall =
+        setup.scene.walls.step_y.max(setup.scene.walls.step_x) / (l.substeps as f64 * l.dt);
+    let floor = 0.5 * setup.derived.mass * setup.lattice.len() as f64 * v_wall * v_wall;
+    // A wall step is a sudden overlap: against a stiff wall it puts up to ½·Kw·step² into each
+    // touching element at once, before the wall's force (and so its measured work) has risen.
+    let kick = wall_kick(setup) * cs as f64;
+    let per_compaction = 3.0 * setup.derived.kn * setup.derived.shrink * setup.derived.shrink;
+    let limit = 10.0 * (work.abs() + floor + kick + row.compactions as f64 * per_compaction);
+    if row.kinetic.is_finite() && row.kinetic <= limit {
+        return None;
+    }
+    let st = engine.state_f64();
+    let (element, speed) = st
+        .kin
+        .iter()
+        .enumerate()
+        .map(|(i, k)| (i, (k.v[0] * k.v[0] + k.v[1] * k.v[1]).sqrt()))
+        .max_by(|a, b| a.1.total_cmp(&b.1))
+        .unwrap_or((0, f64::NAN));
+    Some(
+        crate::error::Error::Diverged {
+            step: setup.time_steps(cs),
+            compressive_step: cs,
+            element,
+            quantity: "speed".into(),
+            value: format!(
+                "{speed:.3e} m/s, with a kinetic energy of {:.3e} J, more than 10× the {:.3e} J the walls have put in: run-away",
+                row.kinetic, work
+            ),
+        }
+        .to_string(),
+    )
+}

@@ -1,0 +1,147 @@
+//! summary.json: what a run did, in numbers; `"status"` says whether it is still `running`,
+//! `complete`, `stopped` by a guard or `interrupted`.
+
+use std::path::Path;
+
+use serde::Serialize;
+
+use crate::analysis::error_check::ErrorCheck;
+use crate::analysis::run_band::BandReport;
+use crate::drive::Loaded;
+use crate::engine::EventKind;
+use crate::error::{Error, Result};
+use crate::setup::Setup;
+
+pub const FILE: &str = "summary.json";
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Summary {
+    pub scene: String,
+    pub backend: String,
+    pub elements: usize,
+    pub bonds: usize,
+    pub compressive_steps: u64,
+    pub time_steps: u64,
+    pub compactions: u64,
+    pub compacted_elements: usize,
+    pub breaks_tension: usize,
+    pub breaks_shear: usize,
+    pub peak_sigma_yy: f64,
+    pub peak_eps_yy: f64,
+    /// σyy at the first compaction of an element that is not a seed (Pa).
+    pub onset_sigma_yy: Option<f64>,
+    pub onset_time_step: Option<u64>,
+    pub onset_element: Option<usize>,
+    /// εyy at the end of the compressive step of that compaction.
+    pub onset_eps_yy: Option<f64>,
+    pub final_sigma_yy: f64,
+    pub final_eps_yy: f64,
+    /// Whole run, frames included (s).
+    pub wall_time_s: f64,
+    /// Part of the wall time spent on snapshots and frames (s).
+    pub frame_time_s: f64,
+    /// Element-steps per second of the simulation alone (frames excluded).
+    pub element_steps_per_s: f64,
+    pub stopped: Option<String>,
+    /// `complete`; `stopped` when the guard ended the run early; `interrupted` by a signal.
+    pub status: String,
+    /// Band geometry and onset of the final state.
+    pub band: Option<BandReport>,
+    /// The run's first compressive steps against CPU f64 at dt/2.
+    pub error_check: Option<ErrorCheck>,
+}
+
+impl Summary {
+    /// The numbers of a loading; the band and the error check are added by whoever computes them.
+    pub fn of(setup: &Setup, run: &Loaded) -> Summary {
+        let rows = &run.rows;
+        let events = &run.events;
+        let done = rows.len() as u64;
+        let time_steps = setup.time_steps(done);
+        let onset = events
+            .iter()
+            .find(|e| e.kind == EventKind::Compaction && !setup.seeds[e.index]);
+        let peak = rows
+            .iter()
+            .copied()
+            .max_by(|a, b| a.sigma_yy.total_cmp(&b.sigma_yy));
+        let last = rows.last().copied();
+        let breaks = |k: EventKind| events.iter().filter(|e| e.kind == k).count();
+        Summary {
+            scene: setup.scene.name.clone(),
+            backend: run.backend.clone(),
+            elements: setup.lattice.len(),
+            bonds: setup.lattice.bonds.len(),
+            compressive_steps: done,
+            time_steps,
+            compactions: last.map_or(0, |r| r.compactions),
+            compacted_elements: last.map_or(0, |r| r.compacted),
+            breaks_tension: breaks(EventKind::BreakTension),
+            breaks_shear: breaks(EventKind::BreakShear),
+            peak_sigma_yy: peak.map_or(0.0, |r| r.sigma_yy),
+            peak_eps_yy: peak.map_or(0.0, |r| r.eps_yy),
+            onset_sigma_yy: onset.map(|e| e.sigma_yy),
+            onset_time_step: onset.map(|e| e.step),
+            onset_element: onset.map(|e| e.index),
+            onset_eps_yy: onset.and_then(|e| {
+                let cs = e.step.div_ceil(setup.scene.loading.substeps as u64);
+                rows.iter()
+                    .find(|r| r.compressive_step == cs)
+                    .map(|r| r.eps_yy)
+            }),
+            final_sigma_yy: last.map_or(0.0, |r| r.sigma_yy),
+            final_eps_yy: last.map_or(0.0, |r| r.eps_yy),
+            wall_time_s: run.wall_s,
+            frame_time_s: run.frame_s,
+            element_steps_per_s: (setup.lattice.len() as f64 * time_steps as f64)
+                / run.sim_s().max(1e-9),
+            stopped: run.stopped.clone(),
+            status: if run.stopped.is_some() {
+                "stopped"
+            } else if run.interrupted {
+                "interrupted"
+            } else {
+                "complete"
+            }
+            .into(),
+            band: None,
+            error_check: None,
+        }
+    }
+}
+
+/// The file's text.
+pub fn json(s: &Summary) -> String {
+    serde_json::to_string_pretty(s).expect("the summary is plain data")
+}
+
+/// Writes the file into `dir`.
+pub fn write(dir: &Path, s: &Summary) -> Result<()> {
+    super::write(&dir.join(FILE), &json(s))
+}
+
+/// Before the first time step: the file says what is running.
+pub fn write_running(dir: &Path, scene: &str, backend: &str) -> Result<()> {
+    let running = serde_json::json!({ "scene": scene, "backend": backend, "status": "running" });
+    super::write(
+        &dir.join(FILE),
+        &serde_json::to_string_pretty(&running).expect("plain data"),
+    )
+}
+
+/// The file of a run folder, as JSON (its fields are [`Summary`]'s; a running run's are only
+/// `scene`, `backend` and `status`).
+pub fn read(dir: &Path) -> Result<serde_json::Value> {
+    let path = dir.join(FILE);
+    serde_json::from_str(&super::read(&path)?).map_err(|e| Error::Json {
+        what: super::RUN_FILE,
+        path: path.clone(),
+        message: format!("not valid JSON: {e}"),
+    })
+}
+
+/// A run folder's status (`running`, `complete`, `stopped`, `interrupted`), if it has a readable
+/// summary.json.
+pub fn status(dir: &Path) -> Option<String> {
+    read(dir).ok()?.get("status")?.as_str().map(str::to_string)
+}

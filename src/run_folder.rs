@@ -1,0 +1,358 @@
+//! A scene run into its output folder: the loading driver with hooks that stream the CSVs,
+//! save snapshots, render frames and write checkpoints; then the band analysis, the error
+//! check, and every file of the folder. Shared by `run` and `sweep`.
+
+use std::path::Path;
+
+use crate::analysis::{error_check, run_band, tip};
+use crate::checkpoint::{self, Checkpoint};
+use crate::drive::{
+    drive, CheckpointEvery, Checkpointed, Flow, Hooks, Loaded, NoHooks, Plan, Resume, StepView,
+};
+use crate::engine::{Engine, Event};
+use crate::error::{Error, Result};
+use crate::measure::Row;
+use crate::observe::{Observer, Task};
+use crate::output::{self, events, resolved, stream::Stream, stress_strain, summary::Summary};
+use crate::render::{plot, FrameStyle, Frames};
+use crate::setup::Setup;
+use crate::snapshot::Snapshot;
+use crate::state::State;
+
+/// Everything a run produced.
+#[derive(Debug, Clone)]
+pub struct RunOutput {
+    /// One row per compressive step.
+    pub rows: Vec<Row>,
+    pub events: Vec<Event>,
+    pub summary: Summary,
+    /// Set when the guard stopped the run early; the rows and events up to there are kept.
+    pub stopped: Option<String>,
+}
+
+impl RunOutput {
+    fn of(setup: &Setup, run: Loaded) -> RunOutput {
+        let summary = Summary::of(setup, &run);
+        RunOutput {
+            rows: run.rows,
+            events: run.events,
+            summary,
+            stopped: run.stopped,
+        }
+    }
+}
+
+/// The run without a folder: `compressive_steps` compressive steps with the guards on.
+pub fn run(setup: &Setup, engine: &mut dyn Engine, compressive_steps: u64) -> Result<RunOutput> {
+    let run = drive(
+        setup,
+        engine,
+        &Plan::new(compressive_steps),
+        None,
+        &mut NoHooks,
+    )?;
+    Ok(RunOutput::of(setup, run))
+}
+
+/// What [`run_to_folder`] did besides the run itself.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct FrameReport {
+    pub frames: usize,
+    /// Seconds to close band.gif after the run.
+    pub gif_seconds: f64,
+}
+
+/// How [`run_to_folder`] runs: frames, checkpoints, and the checkpoint it resumes from.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Compressive steps between frames (0: none); a resumed run takes its checkpoint's.
+    pub frames_every: u64,
+    pub style: FrameStyle,
+    /// How often `out_dir/checkpoint.bin` is written (see [`crate::checkpoint`]).
+    pub checkpoint_every: CheckpointEvery,
+    /// Continue from this checkpoint of `out_dir` (from [`open_resume`]).
+    pub resume: Option<Checkpoint>,
+}
+
+impl RunOptions {
+    /// Frames every `frames_every` compressive steps in the default style; no checkpoints.
+    pub fn frames(frames_every: u64) -> RunOptions {
+        RunOptions {
+            frames_every,
+            style: FrameStyle::default(),
+            checkpoint_every: CheckpointEvery::Never,
+            resume: None,
+        }
+    }
+}
+
+/// The scene of a run's folder (its resolved.toml) and the folder's checkpoint, refused where
+/// the two are not of the same scene.
+pub fn open_resume(dir: &Path) -> Result<(Setup, Checkpoint)> {
+    let setup = resolved::setup_of(dir)?;
+    if !checkpoint::path(dir).exists() {
+        return Err(Error::Checkpoint(format!(
+            "{} holds no {} (a run writes one with --checkpoint-every, and removes it once complete)",
+            dir.display(),
+            checkpoint::FILE
+        )));
+    }
+    let ck = checkpoint::load(dir)?;
+    if toml::to_string(&setup.scene).ok().as_deref() != Some(ck.scene.as_str()) {
+        return Err(Error::Checkpoint(format!(
+            "{} is not of the scene in {}",
+            checkpoint::path(dir).display(),
+            dir.join(resolved::FILE).display()
+        )));
+    }
+    Ok((setup, ck))
+}
+
+/// The driver's hooks of a folder run.
+struct FolderHooks<'a> {
+    setup: &'a Setup,
+    out_dir: &'a Path,
+    snap_dir: std::path::PathBuf,
+    frames: Option<Frames>,
+    stream: Stream,
+    scene_text: String,
+    backend: String,
+    observer: &'a dyn Observer,
+}
+
+impl Hooks for FolderHooks<'_> {
+    fn on_step(&mut self, step: StepView<'_>, _engine: &mut dyn Engine) -> Result<Flow> {
+        self.stream.step(step.row, &step.events[step.settled])?;
+        if step.cs.is_multiple_of(20) {
+            self.observer.progress(step.cs, "");
+        }
+        Ok(Flow::Continue)
+    }
+
+    fn on_frame(&mut self, row: &Row, st: &State<f64>) -> Result<()> {
+        let snap = Snapshot::new(self.setup, st, row);
+        snap.save(
+            &self
+                .snap_dir
+                .join(format!("{:06}.json", row.compressive_step)),
+        )?;
+        if let Some(f) = self.frames.as_mut() {
+            f.frame(&snap)?;
+        }
+        Ok(())
+    }
+
+    fn on_checkpoint(&mut self, c: Checkpointed<'_>) -> Result<()> {
+        checkpoint::save(
+            self.out_dir,
+            checkpoint::Parts {
+                scene: &self.scene_text,
+                backend: &self.backend,
+                mark: c.mark,
+                state: c.state,
+                rows: c.rows,
+                events: c.events,
+            },
+        )
+    }
+}
+
+/// Runs `compressive_steps` of the scene on `engine` and writes every output into `out_dir`,
+/// with checkpoints, or resumed from one: the resumed run rewrites the streamed
+/// stress_strain.csv and events.csv as they stood at the checkpoint, continues them, and ends
+/// with the files the run uninterrupted would have written (wall times aside). A run that
+/// completes removes its checkpoint.
+pub fn run_to_folder(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    out_dir: &Path,
+    opts: RunOptions,
+    observer: &dyn Observer,
+) -> Result<(RunOutput, FrameReport)> {
+    let RunOptions {
+        frames_every,
+        style,
+        checkpoint_every,
+        resume,
+    } = opts;
+    if let Some(c) = &resume {
+        if c.mark.total != compressive_steps {
+            return Err(Error::Checkpoint(format!(
+                "the checkpoint is of a run of {} compressive steps, not {compressive_steps}",
+                c.mark.total
+            )));
+        }
+        engine.restore(setup, c.mark.cs, c.mark.time_steps, &c.state)?;
+    }
+    let backend = engine.describe();
+    output::create_dir(out_dir)?;
+    resolved::write(out_dir, setup, &backend, compressive_steps)?;
+    output::summary::write_running(out_dir, &setup.scene.name, &backend)?;
+    let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
+    let mut frames = if frames_every > 0 {
+        match Frames::new(out_dir, extent, style, true) {
+            Ok(f) => Some(f),
+            Err(e) => {
+                observer.note(&format!("{}: frames skipped: {e}", setup.scene.name));
+                None
+            }
+        }
+    } else {
+        None
+    };
+    let snap_dir = out_dir.join("snapshots");
+    if frames_every > 0 {
+        output::create_dir(&snap_dir)?;
+        if let Some(c) = &resume {
+            refeed_frames(
+                out_dir,
+                &snap_dir,
+                frames_every,
+                c.mark.cs,
+                style,
+                &mut frames,
+            )?;
+        }
+    }
+    let mut stream = Stream::open(out_dir, setup.scene.output.every)?;
+    if let Some(c) = &resume {
+        stream.replay(&c.rows, &c.events[..c.mark.pending_from])?;
+    }
+    let mut hooks = FolderHooks {
+        setup,
+        out_dir,
+        snap_dir,
+        frames,
+        stream,
+        scene_text: toml::to_string(&setup.scene).expect("the scene is plain data"),
+        backend,
+        observer,
+    };
+    let plan = Plan {
+        total: compressive_steps,
+        guards: true,
+        frame_every: frames_every,
+        checkpoint_every,
+        sync_at: None,
+        interruptible: true,
+    };
+    let first = resume.as_ref().map_or(0, |c| c.mark.cs);
+    observer.begin(Task {
+        what: "compressive steps",
+        total: compressive_steps,
+        first,
+        work_per_unit: setup.lattice.len() as f64 * setup.scene.loading.substeps as f64,
+        work: "element-steps",
+    });
+    let resume = resume.map(|c| Resume {
+        mark: c.mark,
+        rows: c.rows,
+        events: c.events,
+    });
+    let run = drive(setup, engine, &plan, resume, &mut hooks);
+    observer.end();
+    let frames = hooks.frames.take();
+    // The movie gets its trailer on every exit path.
+    let run = match run {
+        Ok(o) => o,
+        Err(e) => {
+            if let Some(f) = frames {
+                let _ = f.finish();
+            }
+            return Err(e);
+        }
+    };
+    let mut output = RunOutput::of(setup, run);
+    if let Some(last) = output.rows.last() {
+        let snap = Snapshot::new(setup, &engine.state_f64(), last);
+        output.summary.band = Some(run_band::analyze(
+            setup,
+            &snap,
+            &output.rows,
+            &output.events,
+        ));
+    }
+    // What the run cost is in the summary; how far it is from float64 at a finer dt is this.
+    output.summary.error_check = error_check::check(setup, &output.rows, 0.05)?;
+    let mut rep = FrameReport {
+        frames: frames.as_ref().map_or(0, |f| f.count),
+        gif_seconds: 0.0,
+    };
+    let gif_start = std::time::Instant::now();
+    if let Some(f) = frames {
+        f.finish()?;
+    }
+    rep.gif_seconds = gif_start.elapsed().as_secs_f64();
+    write_outputs(out_dir, setup, &output)?;
+    if output.summary.status == "complete" {
+        let path = checkpoint::path(out_dir);
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(Error::Output { path, source: e })
+            }
+            _ => {}
+        }
+    }
+    Ok((output, rep))
+}
+
+/// The files of a finished run: resolved.toml, the two CSVs whole, summary.json, tip.csv and
+/// the stress–strain plot.
+pub fn write_outputs(dir: &Path, setup: &Setup, out: &RunOutput) -> Result<()> {
+    output::create_dir(dir)?;
+    let s = &out.summary;
+    resolved::write(dir, setup, &s.backend, s.compressive_steps)?;
+    output::write(
+        &dir.join(stress_strain::FILE),
+        &stress_strain::csv(&out.rows, setup.scene.output.every),
+    )?;
+    output::write(&dir.join(events::FILE), &events::csv(&out.events))?;
+    output::summary::write(dir, s)?;
+    let tips = tip::records(setup, &out.events);
+    output::write(&dir.join("tip.csv"), &tip::csv(&tips))?;
+    plot::stress_strain_png(
+        &dir.join("stress_strain.png"),
+        &format!("{} — {}", setup.scene.name, s.backend),
+        &out.rows,
+        s.onset_eps_yy.zip(s.onset_sigma_yy),
+    )
+}
+
+/// Before a resumed run's first step: drops the snapshots and frames that the run resumed
+/// would not have (those after the checkpoint, and those of an earlier interruption off the
+/// `frames_every` schedule) and renders the checkpoint's frames into the new movie again.
+fn refeed_frames(
+    out_dir: &Path,
+    snap_dir: &Path,
+    frames_every: u64,
+    cs: u64,
+    style: FrameStyle,
+    frames: &mut Option<Frames>,
+) -> Result<()> {
+    let frame_dir = out_dir.join(Frames::names(style.color_by).0);
+    for dir in [snap_dir, frame_dir.as_path()] {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            continue;
+        };
+        for e in entries.flatten() {
+            let p = e.path();
+            let step = p
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .and_then(|s| s.parse::<u64>().ok());
+            if step.is_some_and(|s| s > cs || !s.is_multiple_of(frames_every)) {
+                std::fs::remove_file(&p).map_err(|source| Error::Output { path: p, source })?;
+            }
+        }
+    }
+    if let Some(f) = frames.as_mut() {
+        for step in (frames_every..=cs).step_by(frames_every as usize) {
+            let p = snap_dir.join(format!("{step:06}.json"));
+            if p.exists() {
+                f.frame(&Snapshot::load(&p)?)?;
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,185 @@
+//! The `run` command as one library call: a scene file (or a folder to resume) through its
+//! checks, its backend and the loading driver to a finished output folder.
+
+use std::path::{Path, PathBuf};
+
+use crate::backend::{self, Backend, Precision};
+use crate::drive::CheckpointEvery;
+use crate::error::{Error, Result};
+use crate::gpu::layout::GpuPath;
+use crate::observe::Observer;
+use crate::render::FrameStyle;
+use crate::run_folder::{open_resume, run_to_folder, FrameReport, RunOptions, RunOutput};
+use crate::scene::Scene;
+use crate::setup::Setup;
+
+/// Which kind of backend a run asks for; its precision and threads come with [`Request`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum BackendKind {
+    /// The CPU reference (f64 or f32)
+    Cpu,
+    /// WGSL kernels on a wgpu adapter (f32)
+    Gpu,
+    /// The GPU when an adapter is found, else the CPU
+    Auto,
+}
+
+impl BackendKind {
+    /// The backend of this kind; `precision` and `threads` serve the CPU, `adapter` and `path`
+    /// the GPU.
+    pub fn backend(
+        self,
+        precision: Precision,
+        threads: usize,
+        adapter: Option<String>,
+        path: Option<GpuPath>,
+    ) -> Backend {
+        match self {
+            BackendKind::Cpu => Backend::Cpu { precision, threads },
+            BackendKind::Gpu => Backend::Gpu { adapter, path },
+            BackendKind::Auto => Backend::Auto {
+                precision,
+                threads,
+                adapter,
+                path,
+            },
+        }
+    }
+}
+
+/// What a `run` asks for.
+#[derive(Debug, Clone)]
+pub struct Request {
+    /// The scene file; `None` with `resume`, which reads the folder's resolved.toml.
+    pub scene: Option<PathBuf>,
+    /// Continue the interrupted run in this folder from its checkpoint.
+    pub resume: Option<PathBuf>,
+    /// The output folder (default `out/<scene name>`).
+    pub out: Option<PathBuf>,
+    pub backend: BackendKind,
+    /// CPU precision (default f64, or a resumed checkpoint's).
+    pub precision: Option<Precision>,
+    pub threads: usize,
+    pub adapter: Option<String>,
+    pub gpu_path: Option<GpuPath>,
+    /// Run only the first N compressive steps.
+    pub steps: Option<u64>,
+    pub allow_unstable: bool,
+    pub force: bool,
+    /// Compressive steps between frames (default the scene's `output.frames_every`).
+    pub frames_every: Option<u64>,
+    pub style: FrameStyle,
+    /// Compressive steps between checkpoints (default every 120 s of wall time; 0: never).
+    pub checkpoint_every: Option<u64>,
+}
+
+/// A finished (or guard-stopped, or interrupted) run.
+#[derive(Debug, Clone)]
+pub struct Finished {
+    pub output: RunOutput,
+    pub frames: FrameReport,
+    pub frames_every: u64,
+    pub dir: PathBuf,
+}
+
+/// More threads than this many elements each only wait at the barriers.
+const ELEMENTS_PER_THREAD: usize = 256;
+
+/// Runs the request into its folder.
+pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
+    let (setup, checkpoint) = match (&req.resume, &req.scene) {
+        (Some(dir), _) => {
+            let (setup, c) = open_resume(dir)?;
+            (setup, Some(c))
+        }
+        (None, Some(scene)) => (Setup::new(Scene::load(scene)?, req.allow_unstable)?, None),
+        (None, None) => {
+            return Err(Error::Flag {
+                flag: "SCENE".into(),
+                value: String::new(),
+                allowed: "a scene file, or --resume with a run folder".into(),
+            })
+        }
+    };
+    let scene_steps = setup.scene.loading.compressive_steps;
+    let total = match &checkpoint {
+        Some(c) => c.mark.total,
+        None => req.steps.unwrap_or(scene_steps),
+    };
+    let steps_flag = |allowed: String| Error::Flag {
+        flag: "--steps".into(),
+        value: total.to_string(),
+        allowed,
+    };
+    if total == 0 {
+        return Err(steps_flag(
+            "a run needs at least one compressive step".into(),
+        ));
+    }
+    if total > scene_steps {
+        return Err(steps_flag(format!(
+            "longer than the scene's {scene_steps} compressive steps (loading.compressive_steps); lengthen the scene instead"
+        )));
+    }
+    if req.backend == BackendKind::Gpu && req.precision == Some(Precision::F64) {
+        return Err(Error::Flag {
+            flag: "--precision".into(),
+            value: "f64".into(),
+            allowed: "f32 with --backend gpu: the GPU backend runs float32 only (f64 transcendentals are wrong on lavapipe and many GPUs lack f64); use --backend cpu for f64".into(),
+        });
+    }
+    // A resumed run keeps its checkpoint's precision unless told otherwise.
+    let precision =
+        req.precision
+            .unwrap_or(match checkpoint.as_ref().map(|c| c.state.precision()) {
+                Some("f32") => Precision::F32,
+                _ => Precision::F64,
+            });
+    let cap = (setup.lattice.len() / ELEMENTS_PER_THREAD).max(1);
+    let threads = if req.threads > cap {
+        observer.note(&format!(
+            "--threads {}: capped at {cap} for {} elements (at least {ELEMENTS_PER_THREAD} elements a thread)",
+            req.threads,
+            setup.lattice.len()
+        ));
+        cap
+    } else {
+        req.threads
+    };
+    let dir = match &req.resume {
+        Some(dir) => dir.clone(),
+        None => req
+            .out
+            .clone()
+            .unwrap_or_else(|| Path::new("out").join(&setup.scene.name)),
+    };
+    if checkpoint.is_none() {
+        crate::output::folder::claim(&dir, req.force)?;
+    }
+    let backend = req
+        .backend
+        .backend(precision, threads, req.adapter.clone(), req.gpu_path);
+    let mut engine = backend::engine(&setup, &backend, observer)?;
+    let frames_every = match &checkpoint {
+        Some(c) => c.mark.frames_every,
+        None => req.frames_every.unwrap_or(setup.scene.output.frames_every),
+    };
+    let opts = RunOptions {
+        frames_every,
+        style: req.style,
+        checkpoint_every: match req.checkpoint_every {
+            None => CheckpointEvery::Seconds(120.0),
+            Some(0) => CheckpointEvery::Never,
+            Some(n) => CheckpointEvery::Steps(n),
+        },
+        resume: checkpoint,
+    };
+    let (output, frames) = run_to_folder(&setup, engine.as_mut(), total, &dir, opts, observer)?;
+    Ok(Finished {
+        output,
+        frames,
+        frames_every,
+        dir,
+    })
+}

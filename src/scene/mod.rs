@@ -1,0 +1,163 @@
+//! TOML scene files → a validated [`Scene`] with every default filled in; every error names its field.
+//!
+//! A scene states only what differs from the reference model of docs/model.md §2–§5;
+//! the defaults below are that model. Two things have no sensible default and
+//! are required: the lattice size (`lattice.rows`, `lattice.columns`) and the
+//! length of the run (`loading.compressive_steps`).
+//!
+//! [`file`] is the file as written; [`validate`] checks every field and fills the defaults.
+
+mod file;
+mod validate;
+
+pub use file::*;
+
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::material::Conversion;
+use crate::readings::Readings;
+use validate::check;
+
+/// A validated scene: every value in force, defaults filled in.
+#[derive(Debug, Clone, Serialize)]
+pub struct Scene {
+    pub name: String,
+    pub description: String,
+    pub material: Material,
+    pub interelement: InterelementOverrides,
+    pub cap: Cap,
+    pub lattice: LatticeSize,
+    pub seeds: Seeds,
+    pub walls: Walls,
+    pub loading: Loading,
+    pub readings: Readings,
+    pub output: Output,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub perturbation: Option<Perturbation>,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Perturbation {
+    pub seed: u64,
+    /// Largest jitter of an initial position, as a fraction of d (≤ 1e-6).
+    pub amplitude: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Material {
+    #[serde(rename = "E")]
+    pub young: f64,
+    pub nu: f64,
+    #[serde(rename = "Tu")]
+    pub tensile: f64,
+    #[serde(rename = "Cu")]
+    pub compressive: f64,
+    pub mu_i: f64,
+    pub rho: f64,
+    pub d: f64,
+    pub conversion: Conversion,
+    pub tested_nu: f64,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct InterelementOverrides {
+    #[serde(rename = "Kn", skip_serializing_if = "Option::is_none")]
+    pub kn: Option<f64>,
+    #[serde(rename = "Ks", skip_serializing_if = "Option::is_none")]
+    pub ks: Option<f64>,
+    #[serde(rename = "Fb", skip_serializing_if = "Option::is_none")]
+    pub fb: Option<f64>,
+    #[serde(rename = "Fs0", skip_serializing_if = "Option::is_none")]
+    pub fs0: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mu_p: Option<f64>,
+    #[serde(rename = "Ff", skip_serializing_if = "Option::is_none")]
+    pub ff: Option<f64>,
+    pub fb_factor: f64,
+    pub shear: bool,
+    pub breakable: bool,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Cap {
+    pub enabled: bool,
+    pub c: f64,
+    /// Cap aspect ratio; infinity is written as `inf`.
+    pub k: f64,
+    pub k_strips: Vec<f64>,
+    pub epsilon: f64,
+    pub max_compactions: u32,
+}
+
+/// The lattice's size (the lattice itself is [`crate::lattice::Lattice`]).
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct LatticeSize {
+    pub rows: usize,
+    pub columns: usize,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Seeds {
+    pub factor: f64,
+    pub elements: Vec<[usize; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape: Option<SeedShape>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct Walls {
+    #[serde(rename = "Kw", skip_serializing_if = "Option::is_none")]
+    pub kw: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kw_factor: Option<f64>,
+    pub step_y: f64,
+    pub step_x: f64,
+    pub moving: Vec<String>,
+    pub sides: bool,
+}
+
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Loading {
+    pub compressive_steps: u64,
+    pub substeps: u32,
+    pub dt: f64,
+    pub eta: f64,
+    pub gravity: f64,
+}
+
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Output {
+    pub every: u64,
+    pub frames_every: u64,
+}
+
+/// Most time steps (compressive steps × substeps) a scene may ask for: far beyond any run of
+/// the paper (≈ 1e6), and at 1e10 element-steps/s still a day of a one-element lattice.
+pub const MAX_TIME_STEPS: u64 = 10_000_000_000;
+
+impl Loading {
+    /// Time steps of the whole run, compressive steps × substeps (saturating).
+    pub fn time_steps(&self) -> u64 {
+        self.compressive_steps.saturating_mul(self.substeps as u64)
+    }
+
+    /// Refuses a run longer than [`MAX_TIME_STEPS`] time steps, naming `loading.compressive_steps`.
+    pub fn check_time_steps(&self) -> Result<()> {
+        check(
+            self.time_steps() <= MAX_TIME_STEPS,
+            "loading.compressive_steps",
+            self.compressive_steps,
+            &format!(
+                "compressive_steps × loading.substeps ({} × {} = {:.3e} time steps) must be at most {:e} time steps",
+                self.compressive_steps,
+                self.substeps,
+                self.time_steps() as f64,
+                MAX_TIME_STEPS as f64
+            ),
+        )
+    }
+}
+
+/// Wall order used everywhere (state arrays, kernels, CSV): left, right, bottom, top.
+pub const WALL_NAMES: [&str; 4] = ["left", "right", "bottom", "top"];
