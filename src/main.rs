@@ -143,7 +143,14 @@ fn real_main() -> Result<()> {
             report_only,
             replicas,
             force,
+            task,
+            emit,
+            max_running,
         } => {
+            let files = sweep::scene_files(&scenes)?;
+            if let [kind, dir] = emit.as_slice() {
+                return emit_job(kind, Path::new(dir), &files, replicas, max_running, &out);
+            }
             let opts = sweep::SweepOptions {
                 out,
                 // One thread a scene: the sweep runs one scene per core.
@@ -153,7 +160,15 @@ fn real_main() -> Result<()> {
                 force,
                 report_only,
             };
-            let files = sweep::scene_files(&scenes)?;
+            if let Some(task) = task {
+                match sweep::run_task(&files, &opts, task, &Bar::new(false))? {
+                    sweep::TaskOutcome::Ran { name, status } => println!("{name}: {status}"),
+                    sweep::TaskOutcome::Skipped { name } => {
+                        println!("{name}: already complete, skipped")
+                    }
+                }
+                return Ok(());
+            }
             let report = sweep::sweep(&files, &opts, &Bar::new(false))?;
             println!("{}", report.display());
             Ok(())
@@ -213,4 +228,46 @@ fn real_main() -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// `cbdem sweep … --emit slurm DIR`: the job array of this very sweep, its arguments as given.
+fn emit_job(
+    kind: &str,
+    dir: &Path,
+    files: &[std::path::PathBuf],
+    replicas: u32,
+    max_running: usize,
+    out: &Path,
+) -> Result<()> {
+    if kind != "slurm" {
+        bail!("--emit {kind}: the one scheduler cbdem writes jobs for is slurm");
+    }
+    // The sweep's own arguments, without --emit and --max-running and their values.
+    let mut args: Vec<String> = Vec::new();
+    let mut raw = std::env::args().skip_while(|a| a != "sweep").skip(1);
+    while let Some(a) = raw.next() {
+        match a.as_str() {
+            "--emit" => drop((raw.next(), raw.next())),
+            "--max-running" => drop(raw.next()),
+            _ => args.push(a),
+        }
+    }
+    let workdir = std::env::current_dir()?;
+    let job = cbdem::slurm::Job {
+        binary: std::env::current_exe()?,
+        out: workdir.join(out),
+        workdir,
+        sweep_args: args,
+        tasks: sweep::task_scenes(files, replicas)?.len(),
+        max_running,
+    };
+    let e = cbdem::slurm::emit(&job, dir)?;
+    println!(
+        "{} tasks: submit with {} (or sbatch {} and then {})",
+        job.tasks,
+        e.submit.display(),
+        e.array.display(),
+        e.report.display()
+    );
+    Ok(())
 }

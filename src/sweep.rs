@@ -230,3 +230,65 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
     }
     crate::analysis::sweep_report::write(&opts.out, &names, seconds)
 }
+
+/// The sweep's scenes in task order: the scene files in order, each file's replicas after it.
+pub fn task_scenes(files: &[PathBuf], replicas: u32) -> Result<Vec<Scene>> {
+    let mut out = Vec::new();
+    for f in files {
+        out.extend(replicate(Scene::load(f)?, replicas));
+    }
+    Ok(out)
+}
+
+/// What one task of a job array did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum TaskOutcome {
+    /// The scene ran to the end (or resumed from its checkpoint and ran to the end).
+    Ran { name: String, status: String },
+    /// Its folder was already complete.
+    Skipped { name: String },
+}
+
+/// Runs scene `task` of the sweep into its folder, unless that folder is already `complete`;
+/// a folder an earlier task left interrupted with a checkpoint resumes from it, any other
+/// earlier attempt is cleared and run again.
+pub fn run_task(
+    files: &[PathBuf],
+    opts: &SweepOptions,
+    task: usize,
+    observer: &dyn Observer,
+) -> Result<TaskOutcome> {
+    let scenes = task_scenes(files, opts.replicas)?;
+    let n = scenes.len();
+    let scene = scenes.into_iter().nth(task).ok_or_else(|| Error::Flag {
+        flag: "--task".into(),
+        value: task.to_string(),
+        allowed: format!("a scene of the sweep: 0 to {}", n.saturating_sub(1)),
+    })?;
+    let dir = opts.out.join(&scene.name);
+    let name = scene.name.clone();
+    if crate::output::summary::status(&dir).as_deref() == Some("complete") {
+        return Ok(TaskOutcome::Skipped { name });
+    }
+    let (setup, resume) = match crate::run_folder::open_resume(&dir) {
+        Ok((setup, c)) if toml::to_string(&setup.scene).ok() == toml::to_string(&scene).ok() => {
+            (setup, Some(c))
+        }
+        _ => {
+            crate::output::folder::claim(&dir, true)?;
+            (Setup::new(scene, false)?, None)
+        }
+    };
+    let mut engine = crate::backend::engine(&setup, &opts.backend, observer)?;
+    let opts = RunOptions {
+        resume,
+        checkpoint_every: crate::drive::CheckpointEvery::Seconds(120.0),
+        ..RunOptions::frames(setup.scene.output.frames_every)
+    };
+    let total = setup.scene.loading.compressive_steps;
+    let (out, _) = run_to_folder(&setup, engine.as_mut(), total, &dir, opts, observer)?;
+    Ok(TaskOutcome::Ran {
+        name,
+        status: out.summary.status,
+    })
+}

@@ -185,5 +185,16 @@ pub enum Command {
         /// of the initial positions (folders `<name>_r1` …); 0: once, unperturbed.
         #[arg(long, default_value_t = 0)]
         replicas: u32,
+        /// Run only scene N of the sweep (scene files in order, replicas expanded; from 0),
+        /// skipping it when its folder is already complete: one task of a job array.
+        #[arg(long, value_name = "N", conflicts_with = "report_only")]
+        task: Option<usize>,
+        /// Write a job array for a scheduler instead of running: `--emit slurm DIR` writes
+        /// DIR/array.sbatch (one scene per task), DIR/report.sbatch and DIR/submit.sh.
+        #[arg(long, num_args = 2, value_names = ["KIND", "DIR"], conflicts_with_all = ["task", "report_only"])]
+        emit: Vec<String>,
+        /// With --emit: at most this many array tasks at once (Slurm's %K; 0: no limit).
+        #[arg(long, default_value_t = 0, requires = "emit")]
+        max_running: usize,
     },
 }

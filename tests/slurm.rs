@@ -1,0 +1,102 @@
+//! `cbdem sweep … --emit slurm DIR`: the scripts are valid bash, two of the array's tasks run
+//! locally (SLURM_ARRAY_TASK_ID set by hand), a resubmitted task skips its complete scene, and
+//! the report job gathers the report.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const TINY: &str = "[lattice]\nrows = 3\ncolumns = 4\n[loading]\ncompressive_steps = 5\n[output]\nframes_every = 0\n";
+
+fn temp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("cbdem-slurm-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn bash(args: &[&str], dir: &Path, task: Option<&str>) -> (bool, String) {
+    let mut c = Command::new("bash");
+    c.args(args)
+        .current_dir(dir)
+        .env_remove("SLURM_ARRAY_TASK_ID");
+    if let Some(t) = task {
+        c.env("SLURM_ARRAY_TASK_ID", t);
+    }
+    let o = c.output().unwrap();
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    (o.status.success(), text)
+}
+
+#[test]
+fn an_emitted_job_array_runs_task_by_task_and_resubmits_safely() {
+    let dir = temp("array");
+    std::fs::create_dir_all(dir.join("scenes")).unwrap();
+    for name in ["a", "b", "c"] {
+        std::fs::write(
+            dir.join("scenes").join(format!("{name}.toml")),
+            format!("name = \"{name}\"\n{TINY}"),
+        )
+        .unwrap();
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_cbdem"))
+        .args(["sweep", "scenes", "--out", "out", "--jobs", "1"])
+        .args(["--emit", "slurm", "jobs", "--max-running", "2"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("3 tasks"));
+    let jobs = dir.join("jobs");
+    for f in ["array.sbatch", "report.sbatch", "submit.sh"] {
+        let (ok, text) = bash(&["-n", jobs.join(f).to_str().unwrap()], &dir, None);
+        assert!(ok, "{f} is not valid bash: {text}");
+    }
+    let array = std::fs::read_to_string(jobs.join("array.sbatch")).unwrap();
+    assert!(array.contains("#SBATCH --array=0-2%2"), "{array}");
+    assert!(
+        !array.contains("--emit") && !array.contains("--max-running"),
+        "{array}"
+    );
+    // Without a task id the array script refuses to guess one.
+    let script = jobs.join("array.sbatch");
+    let script = script.to_str().unwrap();
+    let (ok, text) = bash(&[script], &dir, None);
+    assert!(!ok && text.contains("SLURM_ARRAY_TASK_ID"), "{text}");
+    // Two tasks, run by hand from another folder (the script changes to the sweep's).
+    let elsewhere = temp("elsewhere");
+    for (task, name) in [("0", "a"), ("2", "c")] {
+        let (ok, text) = bash(&[script], &elsewhere, Some(task));
+        assert!(ok, "task {task}: {text}");
+        assert!(text.contains(&format!("{name}: complete")), "{text}");
+        let summary = std::fs::read_to_string(dir.join("out").join(name).join("summary.json"));
+        assert!(summary.unwrap().contains("\"complete\""));
+    }
+    assert!(!dir.join("out").join("b").exists(), "task 1 did not run");
+    // Resubmitted, a complete task leaves its folder as it was.
+    let summary = dir.join("out").join("a").join("summary.json");
+    let before = std::fs::read(&summary).unwrap();
+    let (ok, text) = bash(&[script], &dir, Some("0"));
+    assert!(
+        ok && text.contains("a: already complete, skipped"),
+        "{text}"
+    );
+    assert_eq!(std::fs::read(&summary).unwrap(), before);
+    // A task past the end is refused by name.
+    let (ok, text) = bash(&[script], &dir, Some("3"));
+    assert!(!ok && text.contains("--task"), "{text}");
+    // The report job, with one scene not yet run, reports the two that did.
+    let (ok, text) = bash(&[jobs.join("report.sbatch").to_str().unwrap()], &dir, None);
+    assert!(dir.join("out").join("report.md").exists(), "{ok} {text}");
+}
+
+#[test]
+fn words_are_quoted_for_bash() {
+    assert_eq!(cbdem::slurm::quote("scenes/a.toml"), "scenes/a.toml");
+    assert_eq!(cbdem::slurm::quote("my scenes"), "'my scenes'");
+    assert_eq!(cbdem::slurm::quote("it's"), r"'it'\''s'");
+    assert_eq!(cbdem::slurm::quote(""), "''");
+}
