@@ -31,5 +31,6 @@ pub mod state;
 pub mod step;
 pub mod sweep;
 pub mod switches;
+pub mod vtk;
 
 pub use error::{Error, Result};

@@ -31,6 +31,11 @@ struct RunInfo<'a> {
 /// Writes `text` to `path` through a temporary file and a rename, so a reader (or an
 /// interrupted run) never sees half a file.
 pub fn write(path: &Path, text: &str) -> Result<()> {
+    write_bytes(path, text.as_bytes())
+}
+
+/// [`write`] for bytes (the binary VTK files).
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
     let name = path
         .file_name()
         .map_or("out".into(), |n| n.to_string_lossy().into_owned());
@@ -39,7 +44,7 @@ pub fn write(path: &Path, text: &str) -> Result<()> {
         path: path.to_path_buf(),
         source,
     };
-    std::fs::write(&tmp, text).map_err(err)?;
+    std::fs::write(&tmp, bytes).map_err(err)?;
     std::fs::rename(&tmp, path).map_err(err)
 }
 

@@ -213,6 +213,10 @@ pub struct OutputFile {
     pub every: Option<i64>,
     /// Compressive steps between frames (0: none).
     pub frames_every: Option<i64>,
+    /// Write the VTK series (crate::vtk) at every frame.
+    pub vtk: Option<bool>,
+    /// zlib-compress the VTK files.
+    pub vtk_compress: Option<bool>,
 }
 
 /// A validated scene: every value in force, defaults filled in.
@@ -325,6 +329,10 @@ pub struct Loading {
 pub struct Output {
     pub every: u64,
     pub frames_every: u64,
+    /// Write the VTK series (`vtu/`, `run.pvd`; crate::vtk) at every frame (default false).
+    pub vtk: bool,
+    /// zlib-compress the VTK files (default true).
+    pub vtk_compress: bool,
 }
 
 /// Most time steps (compressive steps × substeps) a scene may ask for: far beyond any run of
@@ -738,6 +746,8 @@ impl Scene {
                 "output.frames_every",
                 "an integer ≥ 0 (compressive steps per frame; 0 for none)",
             )? as u64,
+            vtk: f.output.vtk.unwrap_or(false),
+            vtk_compress: f.output.vtk_compress.unwrap_or(true),
         };
         check(
             !(f.readings.cap_check == crate::readings::CapCheck::QuasiStatic

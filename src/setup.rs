@@ -95,16 +95,21 @@ pub const STATE_COPIES: u64 = 3;
 
 /// Bytes per element and per bond of what a run keeps besides the evolving state: the
 /// lattice (positions, rows and columns, bonds), the model (bond geometry, adjacency,
-/// strengths, wall gaps) and the outputs (a snapshot and its JSON text, element stresses),
+/// strengths, wall gaps) and the outputs (a snapshot and its JSON text, element stresses, a
+/// VTK frame),
 /// and the events, estimated at one per element.
 const ELEMENT_FIXED: u64 = 16 + 8 + 1 // lattice: pos, row_col; seed mark
     + 4 + 56 // adjacency: start, and the per-element lists it is built from
     + 8 + 8 + 32 + 4 // model: Ff, 1/k, wall gaps, fixed walls (float64)
     + 4 + 32 // ω bound: degree, wall gaps
-    + 21 + 64 + 16; // snapshot: x, y, r, σyy, compactions, seed; its JSON; element stress
+    + 21 + 64 + 16 // snapshot: x, y, r, σyy, compactions, seed; its JSON; element stress
+    + 28 + 64 // snapshot: u, v, σxx, first compaction; their JSON
+    + 90; // VTK frame: both files' points, the point data, vertex cells
 const BOND_FIXED: u64 = 8 // lattice bond
     + 8 + 16 + 16 + 8 // model: ends, r0, initial length and overlap, adjacency entries
-    + 8; // snapshot: a broken bond's element pair
+    + 8 // snapshot: a broken bond's element pair
+    + 9 + 26 // snapshot: status, Fn, Fs; their JSON
+    + 34; // VTK frame: line cells, cell data
 
 /// Memory a run of a scene needs, estimated before anything is allocated from the lattice
 /// size and the run length alone: per element and per bond from the sizes of the state's

@@ -4,12 +4,13 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::engine::{Event, EventKind};
 use crate::error::{Error, Result};
 use crate::measure::{element_stress, Row};
 use crate::setup::Setup;
 use crate::state::{status, State};
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
 pub struct Snapshot {
     pub scene: String,
     /// Cap aspect ratio as text ("2", "inf", "strips 0.5/1/2/1/0.5").
@@ -31,6 +32,74 @@ pub struct Snapshot {
     pub stress_yy: Vec<f32>,
     /// Element pairs of the broken bonds.
     pub broken: Vec<[u32; 2]>,
+    // The fields below came with the VTK output (crate::vtk); a snapshot saved before them
+    // loads with them empty, and `cbdem render --vtk` fills in what it can (crate::vtk::legacy).
+    /// Displacement of each element from its initial lattice site (mm).
+    #[serde(default)]
+    pub ux: Vec<f32>,
+    #[serde(default)]
+    pub uy: Vec<f32>,
+    /// Velocity of each element (mm/s).
+    #[serde(default)]
+    pub vx: Vec<f32>,
+    #[serde(default)]
+    pub vy: Vec<f32>,
+    /// Love–Weber σxx of each element (MPa, compression positive), like `stress_yy`.
+    #[serde(default)]
+    pub stress_xx: Vec<f32>,
+    /// Compressive step of each element's first compaction, 0 for an element not compacted;
+    /// empty unless set by [`Snapshot::with_first_compaction`] (the state does not hold it).
+    #[serde(default)]
+    pub first_compaction: Vec<u64>,
+    /// Status of every bond, in the lattice's bond order: 0 intact, 1 broken in tension,
+    /// 2 broken in shear ([`crate::state::status`]).
+    #[serde(default)]
+    pub bond_status: Vec<u8>,
+    /// Normal force of every bond, compression positive (N).
+    #[serde(default)]
+    pub bond_fn: Vec<f32>,
+    /// Signed shear force of every bond along the tangent t = (−n_y, n_x), n from the bond's
+    /// first element to its second (N).
+    #[serde(default)]
+    pub bond_fs: Vec<f32>,
+}
+
+/// The compressive step of each element's first compaction, kept from the events as a run
+/// goes (the state holds only the count). Feed it every batch of events (`record`), then
+/// [`Snapshot::with_first_compaction`] before a snapshot is saved.
+#[derive(Debug, Clone, Default)]
+pub struct FirstCompaction {
+    step: Vec<u64>,
+    substeps: u64,
+}
+
+impl FirstCompaction {
+    pub fn new(setup: &Setup) -> FirstCompaction {
+        FirstCompaction {
+            step: vec![0; setup.lattice.len()],
+            substeps: setup.scene.loading.substeps.max(1) as u64,
+        }
+    }
+
+    /// Takes the compactions among `events` (any order, any batches; repeats are harmless).
+    pub fn record(&mut self, events: &[Event]) {
+        for e in events {
+            if e.kind != EventKind::Compaction || e.index >= self.step.len() {
+                continue;
+            }
+            // Time steps (from 1) (cs − 1)·substeps + 1 ..= cs·substeps are compressive step cs.
+            let cs = e.step.max(1).div_ceil(self.substeps);
+            let s = &mut self.step[e.index];
+            if *s == 0 || cs < *s {
+                *s = cs;
+            }
+        }
+    }
+
+    /// The compressive step of element `i`'s first compaction recorded so far (0: none).
+    pub fn of(&self, i: usize) -> u64 {
+        self.step.get(i).copied().unwrap_or(0)
+    }
 }
 
 impl Snapshot {
@@ -84,15 +153,43 @@ impl Snapshot {
                 .filter(|(_, s)| *s & status::STATE_MASK != status::INTACT)
                 .map(|(b, _)| lat.bonds[b])
                 .collect(),
+            ux: st.kin.iter().map(|k| (k.u[0] * 1e3) as f32).collect(),
+            uy: st.kin.iter().map(|k| (k.u[1] * 1e3) as f32).collect(),
+            vx: st.kin.iter().map(|k| (k.v[0] * 1e3) as f32).collect(),
+            vy: st.kin.iter().map(|k| (k.v[1] * 1e3) as f32).collect(),
+            stress_xx: stress.iter().map(|s| (s[0] * 1e-6) as f32).collect(),
+            first_compaction: Vec::new(),
+            bond_status: st
+                .bond_status
+                .iter()
+                .map(|s| (s & status::STATE_MASK) as u8)
+                .collect(),
+            bond_fn: st.bond.iter().map(|b| b.fn_ as f32).collect(),
+            bond_fs: st.bond.iter().map(|b| b.fs as f32).collect(),
         }
+    }
+
+    /// Sets [`Snapshot::first_compaction`] from the events recorded so far. A compacted
+    /// element without a recorded compaction gets this snapshot's own compressive step: the
+    /// run loop hands a compressive step's events on one step late, so those of the step a
+    /// frame is taken at are the only ones `first` can lack.
+    pub fn with_first_compaction(&mut self, first: &FirstCompaction) {
+        let cs = self.compressive_step;
+        self.first_compaction = self
+            .compactions
+            .iter()
+            .enumerate()
+            .map(|(i, &c)| match (c, first.of(i)) {
+                (0, _) => 0,
+                (_, 0) => cs,
+                (_, s) => s.min(cs),
+            })
+            .collect();
     }
 
     pub fn save(&self, path: &Path) -> Result<()> {
         let text = serde_json::to_string(self).expect("a snapshot is plain data");
-        std::fs::write(path, text).map_err(|source| Error::Output {
-            path: path.to_path_buf(),
-            source,
-        })
+        crate::report::write(path, &text)
     }
 
     pub fn load(path: &Path) -> Result<Snapshot> {

@@ -150,6 +150,7 @@ fn snapshot(s: &Setup, events: &[Event]) -> Snapshot {
         seed: s.seeds.clone(),
         stress_yy: vec![0.0; lat.len()],
         broken: Vec::new(),
+        ..Snapshot::default()
     }
 }
 

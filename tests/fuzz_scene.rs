@@ -65,7 +65,7 @@ const KEYS: &[(&str, &[&str])] = &[
             "wall_stiffness",
         ],
     ),
-    ("output", &["every", "frames_every"]),
+    ("output", &["every", "frames_every", "vtk", "vtk_compress"]),
 ];
 
 fn value() -> impl Strategy<Value = String> {
