@@ -27,6 +27,7 @@
 //! - [`checkpoint`]: a run's state saved mid-run, and resumed from.
 //! - [`snapshot`]: what a picture needs of one moment, saved for re-rendering.
 //! - [`render`]: frames (wgpu discs and plotters overlays), the GIF, the plots.
+//! - [`vtk`]: the VTK series of a run (`vtu/`, `run.pvd`) for ParaView.
 //! - [`analysis`]: what a finished run means: band, onset, tip, error check, lab, studies.
 //! - [`output`]: the run folder's files, each writer beside its reader.
 //! - [`run_folder`]: a scene run into its folder: the driver with the folder's hooks.
@@ -68,5 +69,6 @@ pub mod state;
 pub mod step;
 pub mod sweep;
 pub mod switches;
+pub mod vtk;
 
 pub use error::{Error, Result};

@@ -51,6 +51,7 @@ fn real_main() -> Result<()> {
             no_bonds,
             checkpoint_every,
             resume,
+            vtk,
         } => {
             let what = resume.clone().or(scene.clone()).unwrap_or_default();
             let req = run_scene::Request {
@@ -72,6 +73,7 @@ fn real_main() -> Result<()> {
                     ..Default::default()
                 },
                 checkpoint_every,
+                vtk,
             };
             let done = run_scene::run(&req, &Bar::new(quiet))
                 .with_context(|| format!("running {}", what.display()))?;
@@ -116,7 +118,15 @@ fn real_main() -> Result<()> {
             color_by,
             no_bonds,
             width,
+            vtk,
+            no_compress,
         } => {
+            if vtk {
+                let n = cbdem::vtk::render_folder(&dir, !no_compress)?;
+                let pvd = dir.join(cbdem::vtk::PVD);
+                println!("{n} VTK frame(s); open with: paraview {}", pvd.display());
+                return Ok(());
+            }
             let style = FrameStyle {
                 width,
                 color_by,

@@ -16,8 +16,9 @@ use crate::observe::{Observer, Task};
 use crate::output::{self, events, resolved, stream::Stream, stress_strain, summary::Summary};
 use crate::render::{plot, FrameStyle, Frames};
 use crate::setup::Setup;
-use crate::snapshot::Snapshot;
+use crate::snapshot::{FirstCompaction, Snapshot};
 use crate::state::State;
+use crate::vtk::VtkSeries;
 
 /// Everything a run produced.
 #[derive(Debug, Clone)]
@@ -72,6 +73,8 @@ pub struct RunOptions {
     pub checkpoint_every: CheckpointEvery,
     /// Continue from this checkpoint of `out_dir` (from [`open_resume`]).
     pub resume: Option<Checkpoint>,
+    /// Write the VTK series at every frame (also when the scene's `output.vtk` says so).
+    pub vtk: bool,
 }
 
 impl RunOptions {
@@ -82,6 +85,7 @@ impl RunOptions {
             style: FrameStyle::default(),
             checkpoint_every: CheckpointEvery::Never,
             resume: None,
+            vtk: false,
         }
     }
 }
@@ -112,8 +116,10 @@ pub fn open_resume(dir: &Path) -> Result<(Setup, Checkpoint)> {
 struct FolderHooks<'a> {
     setup: &'a Setup,
     out_dir: &'a Path,
-    snap_dir: std::path::PathBuf,
     frames: Option<Frames>,
+    vtk: Option<VtkSeries>,
+    /// Each element's first compaction, for the snapshots.
+    first: FirstCompaction,
     stream: Stream,
     scene_text: String,
     backend: String,
@@ -122,7 +128,9 @@ struct FolderHooks<'a> {
 
 impl Hooks for FolderHooks<'_> {
     fn on_step(&mut self, step: StepView<'_>, _engine: &mut dyn Engine) -> Result<Flow> {
-        self.stream.step(step.row, &step.events[step.settled])?;
+        self.stream
+            .step(step.row, &step.events[step.settled.clone()])?;
+        self.first.record(&step.events[step.settled]);
         if step.cs.is_multiple_of(20) {
             self.observer.progress(step.cs, "");
         }
@@ -130,14 +138,15 @@ impl Hooks for FolderHooks<'_> {
     }
 
     fn on_frame(&mut self, row: &Row, st: &State<f64>) -> Result<()> {
-        let snap = Snapshot::new(self.setup, st, row);
-        snap.save(
-            &self
-                .snap_dir
-                .join(format!("{:06}.json", row.compressive_step)),
-        )?;
+        let mut snap = Snapshot::new(self.setup, st, row);
+        snap.with_first_compaction(&self.first);
+        let path = crate::output::snapshots::file(self.out_dir, row.compressive_step);
+        snap.save(&path)?;
         if let Some(f) = self.frames.as_mut() {
             f.frame(&snap)?;
+        }
+        if let Some(v) = self.vtk.as_mut() {
+            v.frame(&snap, &self.setup.lattice.bonds)?;
         }
         Ok(())
     }
@@ -175,6 +184,7 @@ pub fn run_to_folder(
         style,
         checkpoint_every,
         resume,
+        vtk,
     } = opts;
     if let Some(c) = &resume {
         if c.mark.total != compressive_steps {
@@ -201,17 +211,29 @@ pub fn run_to_folder(
     } else {
         None
     };
+    let mut vtk = if frames_every > 0 && (vtk || setup.scene.output.vtk) {
+        Some(VtkSeries::new(out_dir, setup.scene.output.vtk_compress)?)
+    } else {
+        None
+    };
+    let mut first = FirstCompaction::new(setup);
     let snap_dir = out_dir.join("snapshots");
     if frames_every > 0 {
         output::create_dir(&snap_dir)?;
         if let Some(c) = &resume {
+            first.record(&c.events[..c.mark.pending_from]);
+            let mut again = Refeed {
+                frames: &mut frames,
+                vtk: &mut vtk,
+                bonds: &setup.lattice.bonds,
+            };
             refeed_frames(
                 out_dir,
                 &snap_dir,
                 frames_every,
                 c.mark.cs,
                 style,
-                &mut frames,
+                &mut again,
             )?;
         }
     }
@@ -222,8 +244,9 @@ pub fn run_to_folder(
     let mut hooks = FolderHooks {
         setup,
         out_dir,
-        snap_dir,
         frames,
+        vtk,
+        first,
         stream,
         scene_text: toml::to_string(&setup.scene).expect("the scene is plain data"),
         backend,
@@ -253,7 +276,8 @@ pub fn run_to_folder(
     let run = drive(setup, engine, &plan, resume, &mut hooks);
     observer.end();
     let frames = hooks.frames.take();
-    // The movie gets its trailer on every exit path.
+    // The movie gets its trailer, and the VTK series its run.pvd, on every exit path.
+    let vtk = hooks.vtk.take().map(VtkSeries::finish).transpose();
     let run = match run {
         Ok(o) => o,
         Err(e) => {
@@ -263,6 +287,7 @@ pub fn run_to_folder(
             return Err(e);
         }
     };
+    vtk?;
     let mut output = RunOutput::of(setup, run);
     if let Some(last) = output.rows.last() {
         let snap = Snapshot::new(setup, &engine.state_f64(), last);
@@ -319,16 +344,24 @@ pub fn write_outputs(dir: &Path, setup: &Setup, out: &RunOutput) -> Result<()> {
     )
 }
 
+/// What a resumed run draws its kept snapshots into again.
+struct Refeed<'a> {
+    frames: &'a mut Option<Frames>,
+    vtk: &'a mut Option<VtkSeries>,
+    bonds: &'a [[u32; 2]],
+}
+
 /// Before a resumed run's first step: drops the snapshots and frames that the run resumed
 /// would not have (those after the checkpoint, and those of an earlier interruption off the
-/// `frames_every` schedule) and renders the checkpoint's frames into the new movie again.
+/// `frames_every` schedule) and renders the checkpoint's frames into the new movie (and VTK
+/// series) again.
 fn refeed_frames(
     out_dir: &Path,
     snap_dir: &Path,
     frames_every: u64,
     cs: u64,
     style: FrameStyle,
-    frames: &mut Option<Frames>,
+    again: &mut Refeed<'_>,
 ) -> Result<()> {
     let frame_dir = out_dir.join(Frames::names(style.color_by).0);
     for dir in [snap_dir, frame_dir.as_path()] {
@@ -346,12 +379,17 @@ fn refeed_frames(
             }
         }
     }
-    if let Some(f) = frames.as_mut() {
-        for step in (frames_every..=cs).step_by(frames_every as usize) {
-            let p = snap_dir.join(format!("{step:06}.json"));
-            if p.exists() {
-                f.frame(&Snapshot::load(&p)?)?;
-            }
+    for step in (frames_every..=cs).step_by(frames_every as usize) {
+        let p = snap_dir.join(format!("{step:06}.json"));
+        if !p.exists() {
+            continue;
+        }
+        let snap = Snapshot::load(&p)?;
+        if let Some(f) = again.frames.as_mut() {
+            f.frame(&snap)?;
+        }
+        if let Some(v) = again.vtk.as_mut() {
+            v.frame(&snap, again.bonds)?;
         }
     }
     Ok(())

@@ -72,6 +72,8 @@ pub struct Request {
     pub style: FrameStyle,
     /// Compressive steps between checkpoints (default every 120 s of wall time; 0: never).
     pub checkpoint_every: Option<u64>,
+    /// Write the VTK series at every frame (as the scene's `output.vtk`).
+    pub vtk: bool,
 }
 
 /// A finished (or guard-stopped, or interrupted) run.
@@ -174,6 +176,7 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
             Some(n) => CheckpointEvery::Steps(n),
         },
         resume: checkpoint,
+        vtk: req.vtk,
     };
     let (output, frames) = run_to_folder(&setup, engine.as_mut(), total, &dir, opts, observer)?;
     Ok(Finished {

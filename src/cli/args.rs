@@ -86,6 +86,9 @@ pub enum Command {
         /// of wall time; 0: never); a run that completes removes it.
         #[arg(long)]
         checkpoint_every: Option<u64>,
+        /// Write the VTK series (vtu/NNNNNN.vtu, run.pvd) at every frame, for ParaView.
+        #[arg(long)]
+        vtk: bool,
         /// Continue the run in this output folder from its checkpoint.bin, with its scene, its
         /// length and its frames; the backend comes from the flags (an f64 checkpoint resumes on
         /// the CPU in f64, an f32 one on the CPU in f32 or the GPU).
@@ -112,6 +115,12 @@ pub enum Command {
         /// Frame width in pixels (200 to 8192).
         #[arg(long, default_value_t = 1600, value_parser = clap::value_parser!(u32).range(200..=8192))]
         width: u32,
+        /// Write the VTK series (vtu/, run.pvd) from the snapshots instead of frames.
+        #[arg(long, conflicts_with_all = ["step", "color_by", "no_bonds", "width"])]
+        vtk: bool,
+        /// With --vtk: raw (uncompressed) VTK files.
+        #[arg(long, requires = "vtk")]
+        no_compress: bool,
     },
     /// Validate a scene and print its derived parameters.
     Check { scene: PathBuf },

@@ -206,4 +206,8 @@ pub struct OutputFile {
     pub every: Option<i64>,
     /// Compressive steps between frames (0: none).
     pub frames_every: Option<i64>,
+    /// Write the VTK series (crate::vtk) at every frame.
+    pub vtk: Option<bool>,
+    /// zlib-compress the VTK files.
+    pub vtk_compress: Option<bool>,
 }

@@ -130,6 +130,10 @@ pub struct Loading {
 pub struct Output {
     pub every: u64,
     pub frames_every: u64,
+    /// Write the VTK series (`vtu/`, `run.pvd`; crate::vtk) at every frame (default false).
+    pub vtk: bool,
+    /// zlib-compress the VTK files (default true).
+    pub vtk_compress: bool,
 }
 
 /// Most time steps (compressive steps × substeps) a scene may ask for: far beyond any run of

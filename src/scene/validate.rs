@@ -391,6 +391,8 @@ impl Scene {
                 "output.frames_every",
                 "an integer ≥ 0 (compressive steps per frame; 0 for none)",
             )? as u64,
+            vtk: f.output.vtk.unwrap_or(false),
+            vtk_compress: f.output.vtk_compress.unwrap_or(true),
         };
         check(
             !(f.readings.cap_check == crate::readings::CapCheck::QuasiStatic
