@@ -9,6 +9,7 @@ pub mod lab;
 pub mod limbs;
 pub mod onset;
 pub mod readings_report;
+pub mod report_html;
 pub mod run_band;
 pub mod sweep_report;
 pub mod tip;

@@ -205,59 +205,119 @@ fn mpa(v: Option<f64>) -> String {
     v.map_or("—".into(), |x| format!("{:.1}", x * 1e-6))
 }
 
-/// Writes `out/report.md` and `out/contact_sheet.png` for the runs `names` under `out`.
+/// Columns of the sweep table (report.md and report.html).
+pub const COLUMNS: [&str; 16] = [
+    "scene",
+    "k",
+    "Ff/Fs0",
+    "Fb factor",
+    "arms γ",
+    "limbs γ (limbs, turns at wall)",
+    "γ of each segment",
+    "thickness",
+    "band elements (share compacted twice)",
+    "central onset σyy (MPa)",
+    "boundary first",
+    "σxx at propagation (MPa)",
+    "compactions",
+    "breaks",
+    "wall time (s)",
+    "element-steps/s",
+];
+
+/// What the report says above its table.
+pub const LEGEND: &str = "γ: angle of each band segment to σ1 (90° = perpendicular to σ1), longest first, with its length. \
+    Band elements: compacted elements connected to the seeds, none at a wall; in brackets the share \
+    compacted twice. Arms: γ of the first 48 non-seed compactions about the seeds. Limbs: length-weighted \
+    γ of the band skeleton's straight limbs, with their count and the turns at a wall. Central onset: σyy when \
+    the band first grows past the seeds (boundary compactions apart); σxx: confinement just before the first \
+    regular interior compaction.";
+
+/// The table row of a run, one text per column of [`COLUMNS`].
+pub fn row_cells(f: &RunFacts) -> Vec<String> {
+    let s = &f.summary;
+    let num = |k: &str| s.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
+    vec![
+        f.name.clone(),
+        k_label(&f.setup),
+        f.setup
+            .scene
+            .interelement
+            .ff
+            .map_or(format!("{}", f.setup.scene.cap.c), |ff| {
+                format!("{:.2}", ff / f.setup.derived.fs0)
+            }),
+        format!("{}", f.setup.scene.interelement.fb_factor),
+        deg(f.band.arms.first_48.arm_gamma_deg),
+        format!(
+            "{} ({}, {})",
+            deg(f.band.limbs.mean_gamma_deg),
+            f.band.limbs.limbs.len(),
+            f.band.limbs.turns.iter().filter(|t| t.at_wall).count()
+        ),
+        gamma_label(&f.band),
+        format!("{:.1}", f.band.band.mean_thickness),
+        format!("{} ({:.2})", f.band.band_elements, f.band.twice_share),
+        mpa(f.band.central_onset.sigma_yy),
+        if f.band.central_onset.boundary_first {
+            "yes"
+        } else {
+            "no"
+        }
+        .into(),
+        mpa(f.band.propagation_sigma_xx),
+        format!("{}", num("compactions")),
+        format!("{}", num("breaks_tension") + num("breaks_shear")),
+        format!("{:.0}", num("wall_time_s")),
+        format!("{:.2e}", num("element_steps_per_s")),
+    ]
+}
+
+/// One scene of a sweep report: its table row, or why its folder could not be read.
+pub struct ReportRow {
+    pub name: String,
+    pub cells: std::result::Result<Vec<String>, String>,
+}
+
+/// Writes `out/report.md`, `out/contact_sheet.png` (final frames, with the order frame beside
+/// each state frame where the run wrote final_order.png) and `out/report.html` (see
+/// [`super::report_html`]) for the runs `names` under `out`.
 pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result<PathBuf> {
     let mut md = String::from("# Sweep report\n\n");
     if let Some(s) = sweep_seconds {
         let _ = writeln!(md, "Sweep wall time: {s:.0} s ({} scenes).\n", names.len());
     }
-    md += "γ: angle of each band segment to σ1 (90° = perpendicular to σ1), longest first, with its length. \
-           Band elements: compacted elements connected to the seeds, none at a wall; in brackets the share \
-           compacted twice. Arms: γ of the first 48 non-seed compactions about the seeds. Limbs: length-weighted \
-           γ of the band skeleton's straight limbs, with their count and the turns at a wall. Central onset: σyy when \
-           the band first grows past the seeds (boundary compactions apart); σxx: confinement just before the first \
-           regular interior compaction.\n\n";
-    md += "| scene | k | Ff/Fs0 | Fb factor | arms γ | limbs γ (limbs, turns at wall) | γ of each segment | thickness | band elements (share compacted twice) | central onset σyy (MPa) | boundary first | σxx at propagation (MPa) | compactions | breaks | wall time (s) | element-steps/s |\n";
-    md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    md += LEGEND;
+    md += "\n\n";
+    let _ = writeln!(md, "| {} |", COLUMNS.join(" | "));
+    let _ = writeln!(md, "|{}", "---|".repeat(COLUMNS.len()));
     let mut tiles = Vec::new();
+    let mut rows = Vec::new();
     for name in names {
         let dir = out.join(name);
         match facts(&dir) {
             Ok(f) => {
-                let s = &f.summary;
-                let num = |k: &str| s.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
-                let _ = writeln!(
-                    md,
-                    "| {} | {} | {} | {} | {} | {} ({}, {}) | {} | {:.1} | {} ({:.2}) | {} | {} | {} | {} | {} | {:.0} | {:.2e} |",
-                    f.name,
-                    k_label(&f.setup),
-                    f.setup.scene.interelement.ff.map_or(
-                        format!("{}", f.setup.scene.cap.c),
-                        |ff| format!("{:.2}", ff / f.setup.derived.fs0)
-                    ),
-                    f.setup.scene.interelement.fb_factor,
-                    deg(f.band.arms.first_48.arm_gamma_deg),
-                    deg(f.band.limbs.mean_gamma_deg),
-                    f.band.limbs.limbs.len(),
-                    f.band.limbs.turns.iter().filter(|t| t.at_wall).count(),
-                    gamma_label(&f.band),
-                    f.band.band.mean_thickness,
-                    f.band.band_elements,
-                    f.band.twice_share,
-                    mpa(f.band.central_onset.sigma_yy),
-                    if f.band.central_onset.boundary_first { "yes" } else { "no" },
-                    mpa(f.band.propagation_sigma_xx),
-                    num("compactions"),
-                    num("breaks_tension") + num("breaks_shear"),
-                    num("wall_time_s"),
-                    num("element_steps_per_s"),
-                );
+                let cells = row_cells(&f);
+                let _ = writeln!(md, "| {} |", cells.join(" | "));
                 if let Some(p) = f.final_frame {
-                    tiles.push((f.name.clone(), p));
+                    let order = dir.join(crate::render::order::FINAL_ORDER);
+                    tiles.push((f.name.clone(), p, order.exists().then_some(order)));
                 }
+                rows.push(ReportRow {
+                    name: name.clone(),
+                    cells: Ok(cells),
+                });
             }
             Err(e) => {
-                let _ = writeln!(md, "| {name} | run folder unreadable: {e} ||||||||||||||");
+                let _ = writeln!(
+                    md,
+                    "| {name} | run folder unreadable: {e} |{}",
+                    "|".repeat(COLUMNS.len() - 2)
+                );
+                rows.push(ReportRow {
+                    name: name.clone(),
+                    cells: Err(format!("run folder unreadable: {e}")),
+                });
             }
         }
     }
@@ -270,6 +330,7 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
     if !tiles.is_empty() {
         contact_sheet(&out.join("contact_sheet.png"), &tiles)?;
     }
+    super::report_html::write(out, &rows, sweep_seconds)?;
     Ok(report)
 }
 
@@ -307,27 +368,45 @@ fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {
 /// A decoded frame: scene name, width, height, RGB rows.
 type Tile = (String, u32, u32, Vec<u8>);
 
-/// Final frames at half size, two per row, each under its scene name.
-fn contact_sheet(path: &Path, tiles: &[(String, PathBuf)]) -> Result<()> {
+/// Final frames at half size, two per row, each under its scene name; where any run wrote
+/// final_order.png, one scene per row instead: its final frame, then its order frame (a blank
+/// where that run has none).
+fn contact_sheet(path: &Path, tiles: &[(String, PathBuf, Option<PathBuf>)]) -> Result<()> {
     crate::render::fonts();
-    let images: Vec<Tile> = tiles
-        .iter()
-        .map(|(n, p)| decode(p).map(|(w, h, rgb)| (n.clone(), w, h, rgb)))
-        .collect::<Result<_>>()?;
+    let load = |n: String, p: &Path| decode(p).map(|(w, h, rgb)| (n, w, h, rgb));
+    let with_order = tiles.iter().any(|t| t.2.is_some());
+    let mut images: Vec<Option<Tile>> = Vec::new();
+    for (name, state, order) in tiles {
+        images.push(Some(load(name.clone(), state)?));
+        if with_order {
+            images.push(match order {
+                Some(p) => Some(load(format!("{name}: order of compaction"), p)?),
+                None => None,
+            });
+        }
+    }
     let cols = 2usize;
-    let tile_w = images.iter().map(|i| i.1 / 2).max().unwrap_or(800);
+    let tile_w = images
+        .iter()
+        .flatten()
+        .map(|i| i.1 / 2)
+        .max()
+        .unwrap_or(800);
     let label = 34u32;
-    let rows: Vec<&[Tile]> = images.chunks(cols).collect();
+    let rows: Vec<&[Option<Tile>]> = images.chunks(cols).collect();
     let row_h: Vec<u32> = rows
         .iter()
-        .map(|r| r.iter().map(|i| i.2 / 2).max().unwrap_or(0) + label)
+        .map(|r| r.iter().flatten().map(|i| i.2 / 2).max().unwrap_or(0) + label)
         .collect();
     let (w, h) = (tile_w * cols as u32, row_h.iter().sum::<u32>());
     let mut sheet = vec![255u8; (w * h * 3) as usize];
     let mut y0 = 0;
     let mut labels = Vec::new();
     for (r, row) in rows.iter().enumerate() {
-        for (c, (name, iw, ih, rgb)) in row.iter().enumerate() {
+        for (c, cell) in row.iter().enumerate() {
+            let Some((name, iw, ih, rgb)) = cell else {
+                continue;
+            };
             let x0 = c as u32 * tile_w;
             labels.push((name.clone(), x0 + 10, y0 + 4));
             for y in 0..ih / 2 {

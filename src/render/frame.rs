@@ -7,6 +7,7 @@ use plotters::prelude::*;
 
 use super::discs::{Disc, DiscRenderer};
 use super::movie::Movie;
+use super::order::{OrderColors, ORDER_INTACT};
 use crate::error::{Error, Result};
 use crate::snapshot::Snapshot;
 
@@ -17,6 +18,9 @@ pub enum ColorBy {
     State,
     /// Element σyy (Love–Weber), MPa.
     Stress,
+    /// Compressive step of each element's first compaction (viridis); intact grey, seeds
+    /// ringed. Needs the first-compaction steps: [`Frames::set_order`].
+    Order,
 }
 
 #[derive(Debug, Clone, Copy)]
@@ -128,8 +132,11 @@ pub struct Frames {
     renderer: DiscRenderer,
     layout: Layout,
     style: FrameStyle,
-    dir: PathBuf,
+    /// Where `frame` writes; `None` for a still renderer ([`Frames::still`]).
+    dir: Option<PathBuf>,
     movie: Option<Movie>,
+    /// First-compaction steps for [`ColorBy::Order`].
+    order: Option<OrderColors>,
     /// Seconds spent rendering and writing frames.
     pub seconds: f64,
     pub count: usize,
@@ -137,7 +144,8 @@ pub struct Frames {
 
 impl Frames {
     /// Frames of a model of `extent_mm` into `dir/frames/` and, when `movie`, `dir/band.gif`
-    /// (`frames_stress/` and `band_stress.gif` when coloured by stress).
+    /// (`frames_stress/` and `band_stress.gif` when coloured by stress, `frames_order/` and
+    /// `band_order.gif` by order: give those frames their first compactions, [`Frames::set_order`]).
     pub fn new(dir: &Path, extent_mm: [f64; 2], style: FrameStyle, movie: bool) -> Result<Frames> {
         super::fonts();
         let layout = Layout::new(style.width, extent_mm);
@@ -156,19 +164,62 @@ impl Frames {
             renderer: DiscRenderer::new(layout.width, layout.height)?,
             layout,
             style,
-            dir: dir.to_path_buf(),
+            dir: Some(dir.to_path_buf()),
             movie,
+            order: None,
             seconds: 0.0,
             count: 0,
         })
     }
 
+    /// A renderer of single pictures (no frame folder, no movie): `image`, `image_as`, the
+    /// final order and analysis frames; `frame` refuses.
+    pub fn still(extent_mm: [f64; 2], style: FrameStyle) -> Result<Frames> {
+        super::fonts();
+        let layout = Layout::new(style.width, extent_mm);
+        Ok(Frames {
+            renderer: DiscRenderer::new(layout.width, layout.height)?,
+            layout,
+            style,
+            dir: None,
+            movie: None,
+            order: None,
+            seconds: 0.0,
+            count: 0,
+        })
+    }
+
+    /// The first-compaction steps that [`ColorBy::Order`] frames colour by; during a run keep
+    /// them current through [`Frames::order_mut`] and [`OrderColors::record`].
+    pub fn set_order(&mut self, order: OrderColors) {
+        self.order = Some(order);
+    }
+
+    pub fn order_mut(&mut self) -> Option<&mut OrderColors> {
+        self.order.as_mut()
+    }
+
+    /// Width and height of the frames in pixels.
+    pub fn size(&self) -> (u32, u32) {
+        (self.layout.width, self.layout.height)
+    }
+
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    pub fn style(&self) -> FrameStyle {
+        self.style
+    }
+
     /// Renders, writes `frames/NNNNNN.png` (NNNNNN = compressive step) and adds it to the movie.
     pub fn frame(&mut self, snap: &Snapshot) -> Result<PathBuf> {
         let start = Instant::now();
+        let dir = self.dir.as_ref().ok_or_else(|| {
+            Error::Gpu("a still renderer (Frames::still) writes no frame series".into())
+        })?;
         let rgb = self.image(snap)?;
-        let path = self
-            .dir
+        let path = dir
             .join(Self::names(self.style.color_by).0)
             .join(format!("{:06}.png", snap.compressive_step));
         write_png(
@@ -191,6 +242,7 @@ impl Frames {
         match color_by {
             ColorBy::State => ("frames", "band.gif"),
             ColorBy::Stress => ("frames_stress", "band_stress.gif"),
+            ColorBy::Order => ("frames_order", "band_order.gif"),
         }
     }
 
@@ -204,12 +256,43 @@ impl Frames {
 
     /// The frame as tightly packed RGB rows.
     pub fn image(&self, snap: &Snapshot) -> Result<Vec<u8>> {
+        self.image_as(snap, self.style.color_by, self.order.as_ref())
+    }
+
+    /// The frame in another colouring than the style's (same size and bonds); `order` is
+    /// needed for [`ColorBy::Order`] (`None` there is refused).
+    pub fn image_as(
+        &self,
+        snap: &Snapshot,
+        color_by: ColorBy,
+        order: Option<&OrderColors>,
+    ) -> Result<Vec<u8>> {
+        self.image_with(snap, color_by, order, self.style.bonds)
+    }
+
+    pub(crate) fn image_with(
+        &self,
+        snap: &Snapshot,
+        color_by: ColorBy,
+        order: Option<&OrderColors>,
+        bonds: bool,
+    ) -> Result<Vec<u8>> {
         let l = self.layout;
         let range = stress_range(snap);
+        if color_by == ColorBy::Order && order.is_none() {
+            return Err(Error::Gpu(
+                "frames coloured by order need each element's first-compaction step \
+                 (Frames::set_order), and none were given"
+                    .into(),
+            ));
+        }
         let discs: Vec<Disc> = (0..snap.x.len())
             .map(|i| {
                 let (px, py) = l.px(snap.x[i] as f64, snap.y[i] as f64);
-                let color = match self.style.color_by {
+                let color = match color_by {
+                    ColorBy::Order => {
+                        rgb(order.map_or(ORDER_INTACT, |o| o.color(i, snap.compressive_step)))
+                    }
                     ColorBy::State => rgb(state_color(snap.compactions[i], snap.seed[i])),
                     ColorBy::Stress => {
                         let c = ViridisRGB.get_color_normalized(
@@ -229,7 +312,8 @@ impl Frames {
             .collect();
         let rgba = self.renderer.render(&discs)?;
         let mut rgb: Vec<u8> = rgba.chunks(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-        self.overlay(&mut rgb, snap, range)
+        let order_range = order.map_or((1, 1), |o| (o.lo, o.hi));
+        self.overlay(&mut rgb, snap, color_by, bonds, range, order_range)
             .map_err(|e| Error::Gpu(format!("drawing the frame overlay: {e}")))?;
         Ok(rgb)
     }
@@ -238,7 +322,10 @@ impl Frames {
         &self,
         rgb: &mut [u8],
         s: &Snapshot,
+        color_by: ColorBy,
+        bonds: bool,
         range: (f32, f32),
+        order_range: (u64, u64),
     ) -> std::result::Result<(), Box<dyn std::error::Error>> {
         let l = self.layout;
         let root = BitMapBackend::with_buffer(rgb, (l.width, l.height)).into_drawing_area();
@@ -258,7 +345,7 @@ impl Frames {
         ] {
             root.draw(&PathElement::new(pts.map(|(x, y)| px(x, y)).to_vec(), wall))?;
         }
-        if self.style.bonds {
+        if bonds {
             let bond = ShapeStyle::from(&BLACK).stroke_width(sz(2.0) as u32);
             for &[i, j] in &s.broken {
                 let (i, j) = (i as usize, j as usize);
@@ -284,7 +371,7 @@ impl Frames {
         )?;
         let text = TextStyle::from(("sans-serif", sz(24.0) as u32).into_font()).color(&BLACK);
         let y0 = (l.height as f64 - l.bottom()) as i32 + sz(45.0);
-        match self.style.color_by {
+        match color_by {
             ColorBy::State => {
                 let mut x = sz(MARGIN);
                 let r = sz(12.0);
@@ -322,6 +409,58 @@ impl Frames {
                     (x0 + w - sz(40.0), y0 + sz(28.0)),
                 )?;
                 root.draw_text("element σyy (Love–Weber)", &text, (x0 + w + sz(20.0), y0))?;
+            }
+            ColorBy::Order => {
+                let (lo, hi) = order_range;
+                let (x0, w) = (sz(MARGIN), sz(400.0));
+                for i in 0..w {
+                    let cs = lo as f64 + (hi.saturating_sub(lo)) as f64 * i as f64 / w as f64;
+                    let c = super::order::order_color(cs.round() as u64, lo, hi);
+                    root.draw(&Rectangle::new(
+                        [(x0 + i, y0), (x0 + i + 1, y0 + sz(24.0))],
+                        RGBColor(c[0], c[1], c[2]).filled(),
+                    ))?;
+                }
+                root.draw_text(&format!("{lo}"), &text, (x0, y0 + sz(28.0)))?;
+                let hi_label = format!("{hi}");
+                let (hw, _) = root.estimate_text_size(&hi_label, &text)?;
+                root.draw_text(&hi_label, &text, (x0 + w - hw as i32, y0 + sz(28.0)))?;
+                let label = "compressive step of first compaction";
+                root.draw_text(label, &text, (x0 + w + sz(20.0), y0))?;
+                let (lw, _) = root.estimate_text_size(label, &text)?;
+                let mut x = x0 + w + sz(20.0) + lw as i32 + sz(40.0);
+                let r = sz(12.0);
+                let grey = ORDER_INTACT;
+                root.draw(&Circle::new(
+                    (x + r, y0 + r),
+                    r as u32,
+                    RGBColor(grey[0], grey[1], grey[2]).filled(),
+                ))?;
+                root.draw(&Circle::new(
+                    (x + r, y0 + r),
+                    r as u32,
+                    ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1),
+                ))?;
+                root.draw_text("intact", &text, (x + sz(32.0), y0))?;
+                x += sz(60.0) + sz(14.0) * 6;
+                root.draw(&Circle::new(
+                    (x + r, y0 + r),
+                    r as u32,
+                    ShapeStyle::from(&RGBColor(SEED[0], SEED[1], SEED[2]))
+                        .stroke_width(sz(4.0) as u32),
+                ))?;
+                root.draw_text("seed", &text, (x + sz(32.0), y0))?;
+                // Seeds: a ring inside the disc's edge, the order colour left in its middle.
+                let ring = ShapeStyle::from(&RGBColor(SEED[0], SEED[1], SEED[2]))
+                    .stroke_width(sz(4.0) as u32);
+                for i in (0..s.x.len()).filter(|&i| s.seed[i]) {
+                    let rpx = s.r[i] as f64 * l.px_per_mm - sz(4.0) as f64;
+                    root.draw(&Circle::new(
+                        px(s.x[i] as f64, s.y[i] as f64),
+                        rpx.max(1.0).round() as u32,
+                        ring,
+                    ))?;
+                }
             }
         }
         // Scale bar: 5 mm.

@@ -1,8 +1,11 @@
-//! Pictures of a run: GPU-rendered frames with overlays, the GIF movie, the stress–strain plot.
+//! Pictures of a run: GPU-rendered frames with overlays, the GIF movie, the stress–strain plot,
+//! the compaction-order view ([`order`]) and the band analysis drawn over the final frame ([`overlay`]).
 
 pub mod discs;
 pub mod frame;
 pub mod movie;
+pub mod order;
+pub mod overlay;
 pub mod plot;
 
 pub use frame::{ColorBy, FrameStyle, Frames};

@@ -1,0 +1,123 @@
+//! The compaction-order view: each compacted element coloured by the compressive step of its
+//! first compaction (viridis, early dark purple to late yellow), intact elements grey, seeds
+//! ringed in the seed blue; `final_order.png` of a run.
+//!
+//! The snapshot does not carry the first-compaction step: it comes from the run's events
+//! ([`first_compaction_steps`]) or, during a run, from [`OrderColors::record`] fed with each
+//! compressive step's events. An element whose first compaction lies after the snapshot's
+//! compressive step is drawn intact, so a frame remade from a finished run's events shows the
+//! order as it stood then.
+
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::{ColorMap, ViridisRGB};
+
+use super::frame::{write_png, ColorBy, FrameStyle, Frames};
+use crate::engine::{Event, EventKind};
+use crate::error::Result;
+use crate::setup::Setup;
+use crate::snapshot::Snapshot;
+
+/// Intact elements in the order view: a neutral grey, off the viridis map's hues.
+pub const ORDER_INTACT: [u8; 3] = [205, 205, 205];
+
+/// File name of the final order frame in a run folder.
+pub const FINAL_ORDER: &str = "final_order.png";
+
+/// Colour of a first compaction at compressive step `cs` on a map from `lo` (dark purple) to
+/// `hi` (yellow); steps outside are clamped, and a map of one step (`hi <= lo`) is all `lo`.
+pub fn order_color(cs: u64, lo: u64, hi: u64) -> [u8; 3] {
+    let t = if hi <= lo {
+        0.0
+    } else {
+        (cs.clamp(lo, hi) - lo) as f64 / (hi - lo) as f64
+    };
+    let c = ViridisRGB.get_color_normalized(t as f32, 0.0, 1.0);
+    [c.0, c.1, c.2]
+}
+
+/// Compressive step of each element's first compaction (`None`: never compacted): events of
+/// kind Compaction with number 1, compressive step = time step ÷ substeps, rounded up.
+pub fn first_compaction_steps(setup: &Setup, events: &[Event]) -> Vec<Option<u64>> {
+    let mut o = OrderColors::with_range(vec![None; setup.lattice.len()], 1, 1);
+    o.record(events, setup.scene.loading.substeps as u64);
+    o.first_cs
+}
+
+/// What the order view colours by: first-compaction steps and the range of the colour map.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OrderColors {
+    /// Compressive step of each element's first compaction.
+    pub first_cs: Vec<Option<u64>>,
+    /// Steps at the bottom and at the top of the colour map.
+    pub lo: u64,
+    pub hi: u64,
+}
+
+impl OrderColors {
+    /// The map spans the first and the last first compaction (1 to 1 when none compacted): the
+    /// most contrast for one picture, such as final_order.png.
+    pub fn new(first_cs: Vec<Option<u64>>) -> OrderColors {
+        let lo = first_cs.iter().flatten().min().copied().unwrap_or(1);
+        let hi = first_cs.iter().flatten().max().copied().unwrap_or(lo);
+        OrderColors { first_cs, lo, hi }
+    }
+
+    /// A fixed map, e.g. 1 to the run's last compressive step, so that frames of a movie
+    /// colour an element alike from frame to frame.
+    pub fn with_range(first_cs: Vec<Option<u64>>, lo: u64, hi: u64) -> OrderColors {
+        OrderColors { first_cs, lo, hi }
+    }
+
+    /// Notes the first compactions among `events` (the range is left as it is).
+    pub fn record(&mut self, events: &[Event], substeps: u64) {
+        for e in events {
+            if e.kind != EventKind::Compaction || e.number != 1 {
+                continue;
+            }
+            let cs = e.step.div_ceil(substeps.max(1));
+            if let Some(slot) = self.first_cs.get_mut(e.index) {
+                *slot = Some(slot.map_or(cs, |old| old.min(cs)));
+            }
+        }
+    }
+
+    /// Colour of element `i` in a snapshot at compressive step `now` (seeds as any element:
+    /// their ring is drawn over the disc).
+    pub fn color(&self, i: usize, now: u64) -> [u8; 3] {
+        match self.first_cs.get(i).copied().flatten() {
+            Some(cs) if cs <= now => order_color(cs, self.lo, self.hi),
+            _ => ORDER_INTACT,
+        }
+    }
+}
+
+/// Writes `out_dir/final_order.png`: the snapshot in the order view at `style.width` (its
+/// `color_by` and `bonds` are ignored: no broken bonds, the colours are the point), the colour map from the first to the last first compaction. Opens
+/// its own renderer; [`final_order_png_with`] reuses a run's.
+pub fn final_order_png(
+    out_dir: &Path,
+    setup: &Setup,
+    snap: &Snapshot,
+    first_cs: &[Option<u64>],
+    style: FrameStyle,
+) -> Result<PathBuf> {
+    debug_assert_eq!(first_cs.len(), setup.lattice.len(), "one step per element");
+    let frames = Frames::still(snap.extent_mm, style)?;
+    final_order_png_with(&frames, out_dir, snap, first_cs)
+}
+
+/// [`final_order_png`] with the renderer of a run's frames (any colouring, same width).
+pub fn final_order_png_with(
+    frames: &Frames,
+    out_dir: &Path,
+    snap: &Snapshot,
+    first_cs: &[Option<u64>],
+) -> Result<PathBuf> {
+    let order = OrderColors::new(first_cs.to_vec());
+    let rgb = frames.image_with(snap, ColorBy::Order, Some(&order), false)?;
+    let (w, h) = frames.size();
+    let path = out_dir.join(FINAL_ORDER);
+    write_png(&path, w, h, &rgb, png::Compression::Fast)?;
+    Ok(path)
+}
