@@ -14,7 +14,8 @@ use crate::error::{Error, Result};
 use crate::measure::Row;
 use crate::observe::{Observer, Task};
 use crate::output::{self, events, resolved, stream::Stream, stress_strain, summary::Summary};
-use crate::render::{plot, FrameStyle, Frames};
+use crate::render::order::{self, OrderColors};
+use crate::render::{overlay, plot, ColorBy, FrameStyle, Frames};
 use crate::setup::Setup;
 use crate::snapshot::{FirstCompaction, Snapshot};
 use crate::state::State;
@@ -131,6 +132,12 @@ impl Hooks for FolderHooks<'_> {
         self.stream
             .step(step.row, &step.events[step.settled.clone()])?;
         self.first.record(&step.events[step.settled]);
+        if let Some(order) = self.frames.as_mut().and_then(Frames::order_mut) {
+            order.record(
+                &step.events[step.new],
+                self.setup.scene.loading.substeps as u64,
+            );
+        }
         if step.cs.is_multiple_of(20) {
             self.observer.progress(step.cs, "");
         }
@@ -211,6 +218,18 @@ pub fn run_to_folder(
     } else {
         None
     };
+    if let Some(f) = frames
+        .as_mut()
+        .filter(|f| f.style().color_by == ColorBy::Order)
+    {
+        // One colour map across the movie: from the first compressive step to the last.
+        let mut order =
+            OrderColors::with_range(vec![None; setup.lattice.len()], 1, compressive_steps);
+        if let Some(c) = &resume {
+            order.record(&c.events, setup.scene.loading.substeps as u64);
+        }
+        f.set_order(order);
+    }
     let mut vtk = if frames_every > 0 && (vtk || setup.scene.output.vtk) {
         Some(VtkSeries::new(out_dir, setup.scene.output.vtk_compress)?)
     } else {
@@ -291,12 +310,23 @@ pub fn run_to_folder(
     let mut output = RunOutput::of(setup, run);
     if let Some(last) = output.rows.last() {
         let snap = Snapshot::new(setup, &engine.state_f64(), last);
-        output.summary.band = Some(run_band::analyze(
+        let band = run_band::analyze(setup, &snap, &output.rows, &output.events);
+        final_pictures(
             setup,
+            out_dir,
             &snap,
-            &output.rows,
             &output.events,
-        ));
+            &band,
+            frames.as_ref(),
+            style,
+        )
+        .unwrap_or_else(|e| {
+            observer.note(&format!(
+                "{}: final_order.png and final_analysis.png skipped: {e}",
+                setup.scene.name
+            ))
+        });
+        output.summary.band = Some(band);
     }
     // What the run cost is in the summary; how far it is from float64 at a finer dt is this.
     output.summary.error_check = error_check::check(setup, &output.rows, 0.05)?;
@@ -320,6 +350,31 @@ pub fn run_to_folder(
         }
     }
     Ok((output, rep))
+}
+
+/// final_order.png (the compaction-order view of the final state) and final_analysis.png (the
+/// band analysis drawn over it), with the run's renderer where it has one.
+fn final_pictures(
+    setup: &Setup,
+    out_dir: &Path,
+    snap: &Snapshot,
+    events: &[Event],
+    band: &run_band::BandReport,
+    frames: Option<&Frames>,
+    style: FrameStyle,
+) -> Result<()> {
+    let still;
+    let frames = match frames {
+        Some(f) => f,
+        None => {
+            still = Frames::still(snap.extent_mm, style)?;
+            &still
+        }
+    };
+    let first = order::first_compaction_steps(setup, events);
+    order::final_order_png_with(frames, out_dir, snap, &first)?;
+    overlay::final_analysis_png_with(frames, out_dir, snap, band)?;
+    Ok(())
 }
 
 /// The files of a finished run: resolved.toml, the two CSVs whole, summary.json, tip.csv and

@@ -5,7 +5,7 @@ use std::path::Path;
 use crate::error::{Error, Result};
 
 /// What a run writes into its folder; another run's copies of these make the folder taken.
-pub const RUN_OUTPUTS: [&str; 14] = [
+pub const RUN_OUTPUTS: [&str; 18] = [
     "resolved.toml",
     "checkpoint.bin",
     "summary.json",
@@ -15,8 +15,12 @@ pub const RUN_OUTPUTS: [&str; 14] = [
     "stress_strain.png",
     "band.gif",
     "band_stress.gif",
+    "band_order.gif",
     "frames",
     "frames_stress",
+    "frames_order",
+    "final_order.png",
+    "final_analysis.png",
     "snapshots",
     "vtu",
     "run.pvd",

@@ -26,6 +26,13 @@ pub fn render_folder(dir: &Path, step: Option<u64>, style: FrameStyle) -> Result
     };
     let first = Snapshot::load(&paths[0])?;
     let mut frames = Frames::new(dir, first.extent_mm, style, step.is_none())?;
+    if style.color_by == super::ColorBy::Order {
+        let setup = crate::output::resolved::setup_of(dir)?;
+        let events = crate::output::events::read(dir)?;
+        frames.set_order(super::order::OrderColors::new(
+            super::order::first_compaction_steps(&setup, &events),
+        ));
+    }
     let mut written = Vec::new();
     for p in &paths {
         written.push(frames.frame(&Snapshot::load(p)?)?);
