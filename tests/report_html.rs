@@ -53,7 +53,7 @@ fn run(out: &Path, name: &str, k: f64) -> bool {
         &dir,
         cbdem::run_folder::RunOptions {
             frames_every: 10,
-            style: style,
+            style,
             ..cbdem::run_folder::RunOptions::frames(0)
         },
         &cbdem::observe::Silent,
