@@ -26,7 +26,7 @@
 //! - [`interrupt`]: Ctrl-C and SIGTERM end a run at its compressive step.
 //! - [`checkpoint`]: a run's state saved mid-run, and resumed from.
 //! - [`snapshot`]: what a picture needs of one moment, saved for re-rendering.
-//! - [`render`]: frames (wgpu discs and plotters overlays), the GIF, the plots.
+//! - [`render`]: frames (wgpu discs and plotters overlays), the GIF, the plots, the final order and analysis pictures.
 //! - [`vtk`]: the VTK series of a run (`vtu/`, `run.pvd`) for ParaView.
 //! - [`analysis`]: what a finished run means: band, onset, tip, error check, lab, studies.
 //! - [`output`]: the run folder's files, each writer beside its reader.

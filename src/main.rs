@@ -120,6 +120,7 @@ fn real_main() -> Result<()> {
             width,
             vtk,
             no_compress,
+            finals,
         } => {
             if vtk {
                 let n = cbdem::vtk::render_folder(&dir, !no_compress)?;
@@ -132,6 +133,11 @@ fn real_main() -> Result<()> {
                 color_by,
                 bonds: !no_bonds,
             };
+            if finals {
+                cbdem::render::finals::write_for_folder(&dir, style)?;
+                println!("{}", dir.join("final_order.png").display());
+                return Ok(());
+            }
             let r = cbdem::render::replay::render_folder(&dir, step, style)?;
             if step.is_some() {
                 r.frames.iter().for_each(|f| println!("{}", f.display()));

@@ -14,8 +14,8 @@ use crate::error::{Error, Result};
 use crate::measure::Row;
 use crate::observe::{Observer, Task};
 use crate::output::{self, events, resolved, stream::Stream, stress_strain, summary::Summary};
-use crate::render::order::{self, OrderColors};
-use crate::render::{overlay, plot, ColorBy, FrameStyle, Frames};
+use crate::render::order::OrderColors;
+use crate::render::{plot, ColorBy, FrameStyle, Frames};
 use crate::setup::Setup;
 use crate::snapshot::{FirstCompaction, Snapshot};
 use crate::state::State;
@@ -311,7 +311,7 @@ pub fn run_to_folder(
     if let Some(last) = output.rows.last() {
         let snap = Snapshot::new(setup, &engine.state_f64(), last);
         let band = run_band::analyze(setup, &snap, &output.rows, &output.events);
-        final_pictures(
+        crate::render::finals::write(
             setup,
             out_dir,
             &snap,
@@ -350,31 +350,6 @@ pub fn run_to_folder(
         }
     }
     Ok((output, rep))
-}
-
-/// final_order.png (the compaction-order view of the final state) and final_analysis.png (the
-/// band analysis drawn over it), with the run's renderer where it has one.
-fn final_pictures(
-    setup: &Setup,
-    out_dir: &Path,
-    snap: &Snapshot,
-    events: &[Event],
-    band: &run_band::BandReport,
-    frames: Option<&Frames>,
-    style: FrameStyle,
-) -> Result<()> {
-    let still;
-    let frames = match frames {
-        Some(f) => f,
-        None => {
-            still = Frames::still(snap.extent_mm, style)?;
-            &still
-        }
-    };
-    let first = order::first_compaction_steps(setup, events);
-    order::final_order_png_with(frames, out_dir, snap, &first)?;
-    overlay::final_analysis_png_with(frames, out_dir, snap, band)?;
-    Ok(())
 }
 
 /// The files of a finished run: resolved.toml, the two CSVs whole, summary.json, tip.csv and

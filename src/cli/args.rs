@@ -121,6 +121,10 @@ pub enum Command {
         /// With --vtk: raw (uncompressed) VTK files.
         #[arg(long, requires = "vtk")]
         no_compress: bool,
+        /// Only final_order.png and final_analysis.png, from the last snapshot and the events
+        /// (for a folder of a run from before these pictures).
+        #[arg(long, conflicts_with_all = ["step", "color_by", "vtk"])]
+        finals: bool,
     },
     /// Validate a scene and print its derived parameters.
     Check { scene: PathBuf },
