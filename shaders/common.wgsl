@@ -1,7 +1,9 @@
 // Structs, bindings and feature switches shared by every cbdem kernel.
 //
 // Each struct is the twin of a #[repr(C)] Pod struct in src/state.rs or
-// src/gpu/layout.rs; tests/shaders.rs checks sizes and offsets with naga.
+// src/gpu/layout.rs, of the same name except Params (Rust GpuParams), StepCtx (GpuStepCtx)
+// and Event (GpuEvent); tests/shaders.rs checks sizes and offsets with naga, the constants
+// below against their Rust twins, and the bindings against src/gpu/kernels.rs BINDINGS.
 // The override constants are the switches of src/switches.rs, same names.
 
 override SHEAR: bool = true;
@@ -126,7 +128,7 @@ struct Event {
     number: u32,
     fn_: f32,
     fs: f32,
-    wall: u32,
+    code: u32,
     runner: u32,
     runner_r: f32,
     pad: u32,

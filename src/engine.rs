@@ -105,6 +105,10 @@ pub trait Engine {
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
         check_state(setup, &self.state_f64(), cs)
     }
+    /// The GPU device the backend runs on, for the frame renderer to share (None: the CPU).
+    fn gpu_context(&self) -> Option<std::sync::Arc<crate::gpu::GpuContext>> {
+        None
+    }
 }
 
 /// The CPU reference backend in precision `T`.

@@ -302,7 +302,7 @@ pub fn run_to_folder_with(
     report::write_start(out_dir, setup, &engine.describe(), compressive_steps)?;
     let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
     let mut frames = if frames_every > 0 {
-        match Frames::new(out_dir, extent, style, true) {
+        match Frames::sharing(engine.gpu_context(), out_dir, extent, style, true) {
             Ok(f) => Some(f),
             Err(e) => {
                 eprintln!("{}: frames skipped: {e}", setup.scene.name);

@@ -294,4 +294,8 @@ impl Engine for GpuQuasiStatic {
     fn restore(&mut self, setup: &Setup, cs: u64, time_steps: u64, state: &AnyState) -> Result<()> {
         self.inner.restore(setup, cs, time_steps, state)
     }
+
+    fn gpu_context(&self) -> Option<std::sync::Arc<crate::gpu::GpuContext>> {
+        self.inner.gpu_context()
+    }
 }

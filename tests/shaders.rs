@@ -3,6 +3,7 @@
 
 use std::mem::{offset_of, size_of};
 
+use cbdem::gpu::kernels::{self, Access, Binding, BINDINGS};
 use cbdem::gpu::{layout, shaders};
 use cbdem::state::{Aux, BondForce, ElemFlags, Kin};
 
@@ -144,10 +145,183 @@ fn rust_structs_match_the_wgsl_layout() {
     check_layout!(m, "BondForce", BondForce<f32>, [fn_ => "fn_", fs => "fs", n => "n", xn => "xn", ut => "ut", slip => "slip", _pad => "pad"]);
     check_layout!(m, "BondStatic", layout::BondStatic, [i => "i", j => "j", r0 => "r0", l0 => "l0", overlap0 => "overlap0"]);
     check_layout!(m, "ElemStatic", layout::ElemStatic, [gap => "gap", ff => "ff", inv_k => "inv_k", adj_start => "adj_start", adj_end => "adj_end", fixed => "fixed", pad0 => "pad0", pad1 => "pad1", pad2 => "pad2"]);
-    check_layout!(m, "Params", layout::Params, [kn => "kn", ks => "ks", fb => "fb", fs0 => "fs0", mu_p => "mu_p", kw => "kw", eta => "eta", mass => "mass", dt => "dt", shrink => "shrink", gravity => "gravity", inv_k => "inv_k", max_compactions => "max_compactions", n_elements => "n_elements", n_bonds => "n_bonds", event_capacity => "event_capacity"]);
-    check_layout!(m, "StepCtx", layout::StepCtx, [wall_disp => "wall_disp", wall_disp_next => "wall_disp_next", check_cap => "check_cap", step => "step", row => "row", slot => "slot"]);
+    check_layout!(m, "Params", layout::GpuParams, [kn => "kn", ks => "ks", fb => "fb", fs0 => "fs0", mu_p => "mu_p", kw => "kw", eta => "eta", mass => "mass", dt => "dt", shrink => "shrink", gravity => "gravity", inv_k => "inv_k", max_compactions => "max_compactions", n_elements => "n_elements", n_bonds => "n_bonds", event_capacity => "event_capacity"]);
+    check_layout!(m, "StepCtx", layout::GpuStepCtx, [wall_disp => "wall_disp", wall_disp_next => "wall_disp_next", check_cap => "check_cap", step => "step", row => "row", slot => "slot"]);
     assert_eq!(wgsl_layout(&m, "StepSlot").0 as u64, layout::CTX_STRIDE);
-    check_layout!(m, "Event", layout::Event, [step => "step", kind => "kind", index => "index", number => "number", fn_ => "fn_", fs => "fs", wall => "wall", runner => "runner", runner_r => "runner_r", pad => "pad"]);
+    check_layout!(m, "Event", layout::GpuEvent, [step => "step", kind => "kind", index => "index", number => "number", fn_ => "fn_", fs => "fs", code => "code", runner => "runner", runner_r => "runner_r", pad => "pad"]);
     check_layout!(m, "Measure", layout::Measure, [wall => "wall", kinetic => "kinetic", max_u => "max_u", max_v => "max_v", bad => "bad"]);
-    assert!(size_of::<layout::StepCtx>() as u64 <= layout::CTX_STRIDE);
+    assert!(size_of::<layout::GpuStepCtx>() as u64 <= layout::CTX_STRIDE);
+}
+
+fn bindings_of(module: &naga::Module) -> Vec<(&naga::GlobalVariable, naga::ResourceBinding)> {
+    module
+        .global_variables
+        .iter()
+        .filter_map(|(_, g)| g.binding.map(|b| (g, b)))
+        .collect()
+}
+
+/// The table's access of a WGSL global: `Uniform` for `var<uniform>`, `ReadOnly` or `ReadWrite` for storage.
+fn declared_access(g: &naga::GlobalVariable) -> Access {
+    match g.space {
+        naga::AddressSpace::Uniform => Access::Uniform,
+        naga::AddressSpace::Storage { access } if access.contains(naga::StorageAccess::STORE) => {
+            Access::ReadWrite
+        }
+        naga::AddressSpace::Storage { .. } => Access::ReadOnly,
+        other => panic!("{:?} is bound in address space {other:?}", g.name),
+    }
+}
+
+fn table_entry(group: u32, binding: u32) -> Option<&'static Binding> {
+    BINDINGS
+        .iter()
+        .find(|b| b.group == group && b.binding == binding)
+}
+
+#[test]
+fn the_binding_table_is_what_the_shaders_declare() {
+    let (module, _) = module();
+    let declared = bindings_of(&module);
+    for (g, rb) in &declared {
+        let name = g.name.as_deref().unwrap();
+        let entry = table_entry(rb.group, rb.binding).unwrap_or_else(|| {
+            panic!(
+                "WGSL {name} (group {} binding {}) is not in kernels::BINDINGS",
+                rb.group, rb.binding
+            )
+        });
+        assert_eq!(
+            entry.name, name,
+            "group {} binding {}",
+            rb.group, rb.binding
+        );
+        let table = match entry.access {
+            Access::DynamicUniform => Access::Uniform,
+            a => a,
+        };
+        assert_eq!(table, declared_access(g), "access of {name}");
+    }
+    assert_eq!(
+        declared.len(),
+        BINDINGS.len(),
+        "BINDINGS lists a binding the WGSL lacks"
+    );
+    let mut keys: Vec<(u32, u32)> = BINDINGS.iter().map(|b| (b.group, b.binding)).collect();
+    keys.sort();
+    keys.dedup();
+    assert_eq!(keys.len(), BINDINGS.len(), "a binding listed twice");
+    // The one binding at a dynamic offset is the step context, the only one of its group.
+    for b in BINDINGS {
+        assert_eq!(
+            b.access == Access::DynamicUniform,
+            b.group == kernels::STEP_CTX_GROUP,
+            "{}",
+            b.name
+        );
+    }
+}
+
+#[test]
+fn every_entry_point_uses_the_bindings_as_the_table_says() {
+    let (module, info) = module();
+    let names: Vec<&str> = module
+        .entry_points
+        .iter()
+        .map(|e| e.name.as_str())
+        .collect();
+    assert_eq!(names, shaders::ENTRY_POINTS, "entry points of the module");
+    let mut written = std::collections::BTreeSet::new();
+    for (k, ep) in module.entry_points.iter().enumerate() {
+        let uses = info.get_entry_point(k);
+        for (h, g) in module.global_variables.iter() {
+            let Some(rb) = g.binding else { continue };
+            let used = uses[h];
+            if used.is_empty() {
+                continue;
+            }
+            let name = g.name.as_deref().unwrap();
+            let entry = table_entry(rb.group, rb.binding)
+                .unwrap_or_else(|| panic!("{}: {name} is not in kernels::BINDINGS", ep.name));
+            assert_eq!(entry.name, name, "{}", ep.name);
+            let writes =
+                used.intersects(naga::valid::GlobalUse::WRITE | naga::valid::GlobalUse::ATOMIC);
+            if writes {
+                assert_eq!(
+                    entry.access,
+                    Access::ReadWrite,
+                    "{} writes {name}, which BINDINGS binds read-only",
+                    ep.name
+                );
+                written.insert(name);
+            }
+        }
+    }
+    // And what the table binds read_write, some entry point writes.
+    for b in BINDINGS.iter().filter(|b| b.access == Access::ReadWrite) {
+        assert!(
+            written.contains(b.name),
+            "{} is bound read_write but no entry point writes it",
+            b.name
+        );
+    }
+}
+
+/// The value of a WGSL `const` or an `override`'s default.
+fn wgsl_value(module: &naga::Module, name: &str) -> naga::Literal {
+    let init = module
+        .constants
+        .iter()
+        .find(|(_, c)| c.name.as_deref() == Some(name))
+        .map(|(_, c)| c.init)
+        .or_else(|| {
+            module
+                .overrides
+                .iter()
+                .find(|(_, o)| o.name.as_deref() == Some(name))
+                .and_then(|(_, o)| o.init)
+        })
+        .unwrap_or_else(|| panic!("no WGSL const or override {name} with a value"));
+    match module.global_expressions[init] {
+        naga::Expression::Literal(l) => l,
+        ref e => panic!("{name} is not a literal: {e:?}"),
+    }
+}
+
+#[test]
+fn shared_constants_match_the_wgsl() {
+    use cbdem::state::{status, WALL_EVENT};
+    let (m, _) = module();
+    let u32s = [
+        ("INTACT", status::INTACT),
+        ("BROKEN_TENSION", status::BROKEN_TENSION),
+        ("BROKEN_SHEAR", status::BROKEN_SHEAR),
+        ("STATE_MASK", status::STATE_MASK),
+        ("BROKE_NOW", status::BROKE_NOW),
+        ("FRONT_I", status::FRONT_I),
+        ("FRONT_J", status::FRONT_J),
+        ("WALL_EVENT", WALL_EVENT),
+        ("EVENT_COMPACTION", layout::EVENT_COMPACTION),
+        ("EVENT_BREAK_TENSION", layout::EVENT_BREAK_TENSION),
+        ("EVENT_BREAK_SHEAR", layout::EVENT_BREAK_SHEAR),
+        // Override defaults: what a pipeline gets unless shaders::constants says otherwise.
+        ("WORKGROUP", shaders::WORKGROUP),
+        ("FUSED_WORKGROUP", shaders::FUSED_WORKGROUP),
+    ];
+    for (name, rust) in u32s {
+        assert_eq!(wgsl_value(&m, name), naga::Literal::U32(rust), "{name}");
+    }
+    let tie = cbdem::cpu::yield_check::TIE as f32;
+    assert_eq!(wgsl_value(&m, "TIE"), naga::Literal::F32(tie), "TIE");
+    // Every WGSL const is checked above or has no Rust twin; a new shared one must be added here.
+    let wgsl_only = ["MEASURE_THREADS"];
+    for (_, c) in m.constants.iter() {
+        let Some(name) = c.name.as_deref() else {
+            continue;
+        };
+        assert!(
+            u32s.iter().any(|(n, _)| *n == name) || name == "TIE" || wgsl_only.contains(&name),
+            "WGSL const {name} is neither checked against Rust nor listed as WGSL-only"
+        );
+    }
 }

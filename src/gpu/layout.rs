@@ -1,13 +1,16 @@
-//! Pod structs that exist only on the GPU side; each has a WGSL twin of the same name in `shaders/common.wgsl`.
+//! Pod structs and constants that exist only on the GPU side; each struct has a WGSL twin in
+//! `shaders/common.wgsl`: [`GpuParams`] is WGSL `Params`, [`GpuStepCtx`] is `StepCtx`,
+//! [`GpuEvent`] is `Event`, the others share their WGSL name.
 //!
-//! `tests/shaders.rs` checks every size and member offset against naga's layout.
+//! `tests/shaders.rs` checks every size and member offset against naga's layout, and every
+//! constant here against the WGSL `const` of the same name.
 
 use bytemuck::{Pod, Zeroable};
 
-/// Uniform parameters (WGSL `Params`).
+/// Uniform parameters (WGSL `Params`), the f32 copy of [`crate::state::Params`] with the buffer sizes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct Params {
+pub struct GpuParams {
     /// Normal stiffness Kn (N/m).
     pub kn: f32,
     /// Shear stiffness Ks (N/m).
@@ -82,10 +85,11 @@ pub struct ElemStatic {
     pub pad2: u32,
 }
 
-/// Context of one time step, at a 256-byte stride in a dynamic uniform buffer (WGSL `StepCtx`).
+/// Context of one time step, at a 256-byte stride in a dynamic uniform buffer (WGSL `StepCtx`):
+/// [`crate::state::StepCtx`] with the step number and where it lives in the buffers.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
-pub struct StepCtx {
+pub struct GpuStepCtx {
     /// Inward displacement of each wall in this step (m).
     pub wall_disp: [f32; 4],
     /// The same in the next step (m).
@@ -100,13 +104,14 @@ pub struct StepCtx {
     pub slot: u32,
 }
 
-/// One event in the append buffer (WGSL `Event`).
+/// One event in the append buffer (WGSL `Event`); [`super::readback`] decodes it into a
+/// [`crate::engine::Event`].
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
-pub struct Event {
+pub struct GpuEvent {
     /// Time step (from 1).
     pub step: u32,
-    /// 0 compaction, 1 tension break, 2 shear break.
+    /// [`EVENT_COMPACTION`], [`EVENT_BREAK_TENSION`] or [`EVENT_BREAK_SHEAR`].
     pub kind: u32,
     /// Element or bond.
     pub index: u32,
@@ -116,8 +121,9 @@ pub struct Event {
     pub fn_: f32,
     /// |Fs| of the contact (N).
     pub fs: f32,
-    /// The element's `event` code (bond + 1, or WALL_EVENT | wall).
-    pub wall: u32,
+    /// For a compaction, the element's `event` code: the triggering contact, `1 + bond` or
+    /// `WALL_EVENT | wall` (0 for breaks).
+    pub code: u32,
     /// The runner-up contact, coded the same way (0: none).
     pub runner: u32,
     /// Its cap ratio r.
@@ -142,7 +148,14 @@ pub struct Measure {
     pub bad: u32,
 }
 
-/// Byte stride of [`StepCtx`] entries (the minimum uniform dynamic-offset alignment); WGSL `StepSlot` is one.
+/// [`GpuEvent::kind`] of a compaction (WGSL `EVENT_COMPACTION`).
+pub const EVENT_COMPACTION: u32 = 0;
+/// [`GpuEvent::kind`] of a tension break (WGSL `EVENT_BREAK_TENSION`).
+pub const EVENT_BREAK_TENSION: u32 = 1;
+/// [`GpuEvent::kind`] of a shear break (WGSL `EVENT_BREAK_SHEAR`).
+pub const EVENT_BREAK_SHEAR: u32 = 2;
+
+/// Byte stride of [`GpuStepCtx`] entries (the minimum uniform dynamic-offset alignment); WGSL `StepSlot` is one.
 pub const CTX_STRIDE: u64 = 256;
 
 /// How the time steps of a compressive step are dispatched.

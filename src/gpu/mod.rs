@@ -1,9 +1,17 @@
 //! The GPU backend: WGSL kernels over storage buffers (wgpu), the twin of [`crate::cpu`].
+//!
+//! [`context`] opens the device (shared with the frame renderer), [`kernels`] builds the
+//! pipelines from the binding table, [`state`] holds the buffers, [`record`] records compressive
+//! steps, [`readback`] decodes what comes back, and [`engine`] runs them as an [`crate::engine::Engine`].
 
 pub mod context;
 pub mod engine;
+pub mod kernels;
 pub mod layout;
+pub mod readback;
+pub mod record;
 pub mod shaders;
+pub mod state;
 
 pub use context::GpuContext;
 pub use engine::GpuEngine;

@@ -1,5 +1,7 @@
 //! Headless wgpu render pass: instanced discs into an offscreen RGBA texture, read back without row padding.
 
+use std::sync::Arc;
+
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
@@ -18,8 +20,9 @@ pub struct Disc {
     pub color: [f32; 4],
 }
 
+/// Draws discs into an offscreen frame on a device of its own or one shared with the engine.
 pub struct DiscRenderer {
-    gpu: GpuContext,
+    gpu: Arc<GpuContext>,
     pipeline: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     texture: wgpu::Texture,
@@ -30,12 +33,23 @@ pub struct DiscRenderer {
 }
 
 impl DiscRenderer {
+    /// Opens the default adapter (WGPU_ADAPTER_NAME's, if set) for frames of `width`×`height`.
     pub fn new(width: u32, height: u32) -> Result<DiscRenderer> {
-        let gpu = GpuContext::new(None).map_err(|e| {
+        Self::open(None, width, height)
+    }
+
+    /// Opens the adapter `adapter` names ([`GpuContext::new`]), for runs without a GPU engine.
+    pub fn open(adapter: Option<&str>, width: u32, height: u32) -> Result<DiscRenderer> {
+        let gpu = GpuContext::new(adapter).map_err(|e| {
             Error::Gpu(format!(
                 "frames are rendered with wgpu and need an adapter (lavapipe will do): {e}"
             ))
         })?;
+        Self::on(Arc::new(gpu), width, height)
+    }
+
+    /// Renders on an open device, the GPU engine's say, so a run opens one device only.
+    pub fn on(gpu: Arc<GpuContext>, width: u32, height: u32) -> Result<DiscRenderer> {
         let device = &gpu.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("render"),

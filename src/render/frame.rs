@@ -1,6 +1,7 @@
 //! One frame of band growth: discs from the GPU, then title, legend, scale bar, walls and bonds drawn over them.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Instant;
 
 use plotters::prelude::*;
@@ -8,6 +9,7 @@ use plotters::prelude::*;
 use super::discs::{Disc, DiscRenderer};
 use super::movie::Movie;
 use crate::error::{Error, Result};
+use crate::gpu::GpuContext;
 use crate::snapshot::Snapshot;
 
 /// What the disc colours show.
@@ -138,7 +140,59 @@ pub struct Frames {
 impl Frames {
     /// Frames of a model of `extent_mm` into `dir/frames/` and, when `movie`, `dir/band.gif`
     /// (`frames_stress/` and `band_stress.gif` when coloured by stress).
+    /// The renderer opens the default adapter (WGPU_ADAPTER_NAME's, if set).
     pub fn new(dir: &Path, extent_mm: [f64; 2], style: FrameStyle, movie: bool) -> Result<Frames> {
+        Self::build(dir, extent_mm, style, movie, DiscRenderer::new)
+    }
+
+    /// [`Frames::new`] on the adapter `adapter` names, for runs without a GPU engine.
+    pub fn open(
+        adapter: Option<&str>,
+        dir: &Path,
+        extent_mm: [f64; 2],
+        style: FrameStyle,
+        movie: bool,
+    ) -> Result<Frames> {
+        Self::build(dir, extent_mm, style, movie, |w, h| {
+            DiscRenderer::open(adapter, w, h)
+        })
+    }
+
+    /// [`Frames::new`] rendering on an open device: the GPU engine's, so a run opens one device.
+    pub fn on(
+        gpu: Arc<GpuContext>,
+        dir: &Path,
+        extent_mm: [f64; 2],
+        style: FrameStyle,
+        movie: bool,
+    ) -> Result<Frames> {
+        Self::build(dir, extent_mm, style, movie, |w, h| {
+            DiscRenderer::on(gpu, w, h)
+        })
+    }
+
+    /// [`Frames::on`] where `gpu` is given (the engine's, [`crate::engine::Engine::gpu_context`]),
+    /// else [`Frames::new`].
+    pub fn sharing(
+        gpu: Option<Arc<GpuContext>>,
+        dir: &Path,
+        extent_mm: [f64; 2],
+        style: FrameStyle,
+        movie: bool,
+    ) -> Result<Frames> {
+        match gpu {
+            Some(gpu) => Self::on(gpu, dir, extent_mm, style, movie),
+            None => Self::new(dir, extent_mm, style, movie),
+        }
+    }
+
+    fn build(
+        dir: &Path,
+        extent_mm: [f64; 2],
+        style: FrameStyle,
+        movie: bool,
+        renderer: impl FnOnce(u32, u32) -> Result<DiscRenderer>,
+    ) -> Result<Frames> {
         super::fonts();
         let layout = Layout::new(style.width, extent_mm);
         let (folder, gif) = Self::names(style.color_by);
@@ -153,7 +207,7 @@ impl Frames {
             None
         };
         Ok(Frames {
-            renderer: DiscRenderer::new(layout.width, layout.height)?,
+            renderer: renderer(layout.width, layout.height)?,
             layout,
             style,
             dir: dir.to_path_buf(),

@@ -1,0 +1,199 @@
+//! From GPU buffers to the host: buffer copies, and the decoding of a batch's events and
+//! measure rows into [`crate::engine::Event`]s and [`Row`]s.
+
+use super::context::GpuContext;
+use super::layout::{GpuEvent, Measure, EVENT_BREAK_TENSION, EVENT_COMPACTION};
+use super::state::GpuState;
+use crate::engine::{Event, EventKind};
+use crate::error::{Error, Result};
+use crate::measure::Row;
+use crate::setup::Setup;
+use crate::state::{status, Aux, BondForce, ElemFlags, Kin, State, WALL_EVENT};
+
+/// Copies the first `bytes` bytes of `src` to the host (waits for the queue).
+pub fn read_bytes(gpu: &GpuContext, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
+    let device = &gpu.device;
+    let staging = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: bytes.max(4),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut enc = device.create_command_encoder(&Default::default());
+    enc.copy_buffer_to_buffer(src, 0, &staging, 0, bytes);
+    gpu.queue.submit([enc.finish()]);
+    let slice = staging.slice(..);
+    slice.map_async(wgpu::MapMode::Read, |_| {});
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
+    let data = slice
+        .get_mapped_range()
+        .map_err(|e| Error::Gpu(format!("mapping a readback buffer: {e:?}")))?
+        .to_vec();
+    Ok(data)
+}
+
+/// The first `count` items of `src`.
+pub fn read_vec<P: bytemuck::Pod>(
+    gpu: &GpuContext,
+    src: &wgpu::Buffer,
+    count: usize,
+) -> Result<Vec<P>> {
+    let bytes = read_bytes(gpu, src, (count * std::mem::size_of::<P>()) as u64)?;
+    Ok(bytemuck::pod_collect_to_vec(
+        &bytes[..count * std::mem::size_of::<P>()],
+    ))
+}
+
+/// The whole state.
+pub fn read_state(gpu: &GpuContext, buffers: &GpuState) -> Result<State<f32>> {
+    let n = buffers.n_elements as usize;
+    let nb = buffers.n_bonds as usize;
+    Ok(State {
+        kin: read_vec::<Kin<f32>>(gpu, &buffers.kin, n)?,
+        aux: read_vec::<Aux<f32>>(gpu, &buffers.aux, n)?,
+        flags: read_vec::<ElemFlags>(gpu, &buffers.flags, n)?,
+        bond: read_vec::<BondForce<f32>>(gpu, &buffers.bond, nb)?,
+        bond_status: read_vec::<u32>(gpu, &buffers.bond_status, nb)?,
+    })
+}
+
+/// The events a batch appended, in the CPU's order; an overflowed buffer is an error.
+pub fn read_events(
+    gpu: &GpuContext,
+    buffers: &GpuState,
+    first: u64,
+    count: u64,
+) -> Result<Vec<GpuEvent>> {
+    let meta: Vec<u32> = read_vec(gpu, &buffers.event_meta, 2)?;
+    if meta[1] != 0 {
+        return Err(Error::Gpu(format!(
+            "the event buffer overflowed: {} events in compressive steps {first}..{}, capacity {}",
+            meta[0],
+            first + count - 1,
+            buffers.event_capacity
+        )));
+    }
+    let mut raw: Vec<GpuEvent> = read_vec(gpu, &buffers.events, meta[0] as usize)?;
+    // The append order depends on scheduling; the CPU logs breaks, then compactions, by index.
+    raw.sort_by_key(|e| (e.step, e.kind == EVENT_COMPACTION, e.index));
+    Ok(raw)
+}
+
+/// One compressive step's results, decoded.
+pub struct StepResult {
+    pub cs: u64,
+    pub row: Row,
+    pub events: Vec<Event>,
+    pub measure: Measure,
+}
+
+/// What the rows count from the events: each element's compactions and the broken bonds.
+pub struct Tally {
+    pub compactions: Vec<u32>,
+    pub broken: usize,
+}
+
+impl Tally {
+    /// Nothing compacted or broken yet.
+    pub fn new(n_elements: usize) -> Tally {
+        Tally {
+            compactions: vec![0; n_elements],
+            broken: 0,
+        }
+    }
+
+    /// The counts of `state`.
+    pub fn of(state: &State<f32>) -> Tally {
+        Tally {
+            compactions: state.flags.iter().map(|f| f.compactions).collect(),
+            broken: state
+                .bond_status
+                .iter()
+                .filter(|&&s| s & status::STATE_MASK != status::INTACT)
+                .count(),
+        }
+    }
+
+    fn count(&mut self, e: &Event) {
+        if e.kind == EventKind::Compaction {
+            self.compactions[e.index] = e.number;
+        } else {
+            self.broken += 1;
+        }
+    }
+}
+
+/// A GPU event as the CPU logs it; `sigma_yy` (that of the end of the compressive step: the GPU
+/// does not measure at the event's own time step) goes into compactions.
+pub fn decode_event(e: &GpuEvent, sigma_yy: f64) -> Event {
+    let kind = match e.kind {
+        EVENT_COMPACTION => EventKind::Compaction,
+        EVENT_BREAK_TENSION => EventKind::BreakTension,
+        _ => EventKind::BreakShear,
+    };
+    let compaction = kind == EventKind::Compaction;
+    Event {
+        step: e.step as u64,
+        kind,
+        index: e.index as usize,
+        number: e.number,
+        fn_: e.fn_ as f64,
+        fs: e.fs as f64,
+        wall: (compaction && e.code & WALL_EVENT != 0).then_some((e.code & 3) as u8),
+        sigma_yy: if compaction { sigma_yy } else { f64::NAN },
+        trigger: if compaction { e.code } else { 0 },
+        runner: e.runner,
+        runner_r: e.runner_r as f64,
+        settled_fn: f64::NAN,
+    }
+}
+
+/// The results of compressive steps `first..first + measures.len()`, which start after
+/// `steps_done` time steps: each one's events (`events`, sorted, shared out by time step) and
+/// its row, counted on from `tally`.
+pub fn decode_batch(
+    setup: &Setup,
+    first: u64,
+    steps_done: u64,
+    events: Vec<GpuEvent>,
+    measures: Vec<Measure>,
+    tally: &mut Tally,
+) -> Vec<StepResult> {
+    let substeps = setup.scene.loading.substeps as u64;
+    let mut events = events.into_iter().peekable();
+    let mut out = Vec::with_capacity(measures.len());
+    for (k, m) in measures.into_iter().enumerate() {
+        let cs = first + k as u64;
+        let last_step = steps_done + (k as u64 + 1) * substeps;
+        let disp = setup.wall_disp(cs);
+        let (sigma_yy, sigma_xx) =
+            crate::measure::stress_from_wall_forces(setup, m.wall.map(|x| x as f64), disp);
+        let (eps_yy, eps_xx) = crate::measure::strains(setup, disp);
+        let mut decoded = Vec::new();
+        while let Some(e) = events.next_if(|e| e.step as u64 <= last_step) {
+            let e = decode_event(&e, sigma_yy);
+            tally.count(&e);
+            decoded.push(e);
+        }
+        let row = Row {
+            compressive_step: cs,
+            eps_yy,
+            eps_xx,
+            sigma_yy,
+            sigma_xx,
+            compacted: tally.compactions.iter().filter(|&&c| c > 0).count(),
+            compactions: tally.compactions.iter().map(|&c| c as u64).sum(),
+            broken_bonds: tally.broken,
+            kinetic: m.kinetic as f64,
+        };
+        out.push(StepResult {
+            cs,
+            row,
+            events: decoded,
+            measure: m,
+        });
+    }
+    out
+}
