@@ -19,6 +19,7 @@ fn main() {
     common::run(trials![
         element_centres_show_their_state_colour_and_the_png_has_the_requested_size,
         stress_colouring_and_bonds_render,
+        frames_on_the_gpu_engine_s_device_are_the_frames_of_their_own,
         the_stress_strain_plot_is_written,
     ]);
 }
@@ -117,6 +118,30 @@ fn stress_colouring_and_bonds_render() -> Outcome {
         &rgb[at..at + 3]
     );
     std::fs::remove_dir_all(&dir).ok();
+    Ok(())
+}
+
+fn frames_on_the_gpu_engine_s_device_are_the_frames_of_their_own() -> Outcome {
+    use cbdem::engine::Engine;
+    let (setup, snap) = tiny();
+    let engine = common::gpu(&setup)?;
+    let shared = engine.gpu_context().expect("a GPU engine has a device");
+    assert!(std::sync::Arc::ptr_eq(&shared, engine.context()));
+    let style = FrameStyle {
+        width: 400,
+        color_by: ColorBy::State,
+        bonds: true,
+    };
+    let own_dir = std::env::temp_dir().join(format!("cbdem-render-own-{}", std::process::id()));
+    let shared_dir =
+        std::env::temp_dir().join(format!("cbdem-render-shared-{}", std::process::id()));
+    let own = frames(&own_dir, snap.extent_mm, style)?;
+    let on_engine = Frames::sharing(Some(shared), &shared_dir, snap.extent_mm, style, false)
+        .expect("frames on the engine's device");
+    assert!(own.image(&snap).unwrap() == on_engine.image(&snap).unwrap());
+    for d in [own_dir, shared_dir] {
+        std::fs::remove_dir_all(&d).ok();
+    }
     Ok(())
 }
 

@@ -215,7 +215,11 @@ impl GpuState {
         let flags = init("flags", bytemuck::cast_slice(&state.flags), rw);
         let bond = init("bond", bytemuck::cast_slice(&state.bond), rw);
         let bond_status = init("status", bytemuck::cast_slice(&state.bond_status), rw);
-        let events = empty("events", event_capacity as u64 * 32, rw);
+        let events = empty(
+            "events",
+            event_capacity as u64 * std::mem::size_of::<GpuEvent>() as u64,
+            rw,
+        );
         let event_meta = empty("event meta", 8, rw);
         let measures = empty("measures", rows * std::mem::size_of::<Measure>() as u64, rw);
         let step_ctx = empty(
