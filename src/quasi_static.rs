@@ -273,6 +273,10 @@ impl<B: Settles> Engine for Quasi<B> {
     fn restore(&mut self, setup: &Setup, cs: u64, time_steps: u64, state: &AnyState) -> Result<()> {
         self.inner.engine().restore(setup, cs, time_steps, state)
     }
+
+    fn gpu_context(&self) -> Option<std::sync::Arc<crate::gpu::GpuContext>> {
+        self.inner.engine_ref().gpu_context()
+    }
 }
 
 /// The GPU engine and the float32 model the host step reads: each compressive step is its

@@ -76,6 +76,8 @@ pub struct RunOptions {
     pub resume: Option<Checkpoint>,
     /// Write the VTK series at every frame (also when the scene's `output.vtk` says so).
     pub vtk: bool,
+    /// The adapter frames are drawn on where the engine has no GPU device of its own.
+    pub adapter: Option<String>,
 }
 
 impl RunOptions {
@@ -87,6 +89,7 @@ impl RunOptions {
             checkpoint_every: CheckpointEvery::Never,
             resume: None,
             vtk: false,
+            adapter: None,
         }
     }
 }
@@ -192,6 +195,7 @@ pub fn run_to_folder(
         checkpoint_every,
         resume,
         vtk,
+        adapter,
     } = opts;
     if let Some(c) = &resume {
         if c.mark.total != compressive_steps {
@@ -208,7 +212,12 @@ pub fn run_to_folder(
     output::summary::write_running(out_dir, &setup.scene.name, &backend)?;
     let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
     let mut frames = if frames_every > 0 {
-        match Frames::new(out_dir, extent, style, true) {
+        // On the GPU engine's device where it has one, else on the adapter asked for.
+        let opened = match engine.gpu_context() {
+            Some(gpu) => Frames::on(gpu, out_dir, extent, style, true),
+            None => Frames::open(adapter.as_deref(), out_dir, extent, style, true),
+        };
+        match opened {
             Ok(f) => Some(f),
             Err(e) => {
                 observer.note(&format!("{}: frames skipped: {e}", setup.scene.name));

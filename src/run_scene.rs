@@ -177,6 +177,7 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
         },
         resume: checkpoint,
         vtk: req.vtk,
+        adapter: req.adapter.clone(),
     };
     let (output, frames) = run_to_folder(&setup, engine.as_mut(), total, &dir, opts, observer)?;
     Ok(Finished {

@@ -34,7 +34,6 @@ pub fn write(
     Ok(())
 }
 
-
 /// Writes both for a finished run's folder, from its last snapshot and its events (for a
 /// folder of a run from before these pictures).
 pub fn write_for_folder(dir: &Path, style: FrameStyle) -> Result<()> {
