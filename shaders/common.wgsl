@@ -42,7 +42,7 @@ struct Kin {
     a: vec2<f32>,
 }
 
-struct Aux {
+struct StepContacts {
     wall: vec4<f32>,
     ev_fn: f32,
     ev_fs: f32,
@@ -149,7 +149,7 @@ struct Measure {
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> kin: array<Kin>;
-@group(0) @binding(2) var<storage, read_write> aux: array<Aux>;
+@group(0) @binding(2) var<storage, read_write> contacts: array<StepContacts>;
 @group(0) @binding(3) var<storage, read_write> flags: array<ElemFlags>;
 @group(0) @binding(4) var<storage, read_write> bond: array<BondForce>;
 @group(0) @binding(5) var<storage, read_write> bond_status: array<u32>;

@@ -28,10 +28,10 @@ fn integrate(i: u32, c: StepCtx) {
                 wall[w] = r[w];
             }
         }
-        aux[i].wall = wall;
+        contacts[i].wall = wall;
     }
     if WALL_SPRINGS {
-        let wall = aux[i].wall;
+        let wall = contacts[i].wall;
         f.x += wall.x - wall.y;
         f.y += wall.z - wall.w;
     }

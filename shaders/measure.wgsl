@@ -23,7 +23,7 @@ fn measure(@builtin(local_invocation_index) t: u32) {
     var bad = 0u;
     for (var i = t; i < params.n_elements; i += MEASURE_THREADS) {
         let k = kin[i];
-        wall += aux[i].wall;
+        wall += contacts[i].wall;
         ke += dot(k.v, k.v);
         mu = max(mu, length(k.u));
         mv = max(mv, length(k.v));

@@ -19,7 +19,7 @@ fn element_item(i: u32, c: StepCtx) {
     integrate(i, c);
     shrink(i);
     if compacts {
-        let a = aux[i];
+        let a = contacts[i];
         push_event(Event(c.step, EVENT_COMPACTION, i, flags[i].compactions, a.ev_fn, a.ev_fs, flags[i].event, flags[i].runner, a.runner_r, 0u));
     }
 }

@@ -13,5 +13,5 @@ fn wall_contacts(i: u32, c: StepCtx) {
         c.wall_disp.z - gap.z - dr - u.y,
         c.wall_disp.w - gap.w - dr + u.y,
     );
-    aux[i].wall = params.kw * max(overlap, vec4<f32>(0.0));
+    contacts[i].wall = params.kw * max(overlap, vec4<f32>(0.0));
 }

@@ -115,7 +115,7 @@ fn yield_check(i: u32, c: StepCtx) -> bool {
         }
     }
     if CAP_ON_WALLS {
-        let wall = aux[i].wall;
+        let wall = contacts[i].wall;
         for (var w = 0u; w < 4u; w++) {
             let fw = wall[w];
             let q = fw * fw;
@@ -141,11 +141,11 @@ fn yield_check(i: u32, c: StepCtx) -> bool {
     var compacts = false;
     if allowed && best != 0u {
         fl.event = best;
-        aux[i].ev_fn = best_fn;
-        aux[i].ev_fs = best_fs;
+        contacts[i].ev_fn = best_fn;
+        contacts[i].ev_fs = best_fs;
         let r = select(0u, 1u, top.code.x == best);
         fl.runner = top.code[r];
-        aux[i].runner_r = top.q[r] / ff2;
+        contacts[i].runner_r = top.q[r] / ff2;
         if REPEAT_AFTER_RELIEF {
             fl.armed = 0u;
         }

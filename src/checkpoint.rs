@@ -20,7 +20,7 @@
 //! | backend | the writer's [`crate::engine::Engine::describe`]: u64 length, UTF-8 |
 //! | total, cs, time_steps, pending_from, frames_every | u64 each ([`Mark`]) |
 //! | work, wall_seconds, frame_seconds | f64 each ([`Mark`]) |
-//! | state | `kin`, `aux`, `flags`, `bond`, `bond_status` of [`State`]: each a u64 count and the Pod structs' bytes as laid out in src/state.rs |
+//! | state | `kin`, `contacts`, `flags`, `bond`, `bond_status` of [`State`]: each a u64 count and the Pod structs' bytes as laid out in src/state.rs |
 //! | rows | u64 count, then per row `compressive_step` u64, `eps_yy`, `eps_xx`, `sigma_yy`, `sigma_xx` f64, `compacted`, `compactions`, `broken_bonds` u64, `kinetic` f64 |
 //! | events | u64 count, then per event `step` u64, `kind` u8 (0 compaction, 1 break_tension, 2 break_shear), `index` u64, `number` u32, `fn_`, `fs` f64, `wall` u8 (255: none), `sigma_yy` f64, `trigger`, `runner` u32, `runner_r`, `settled_fn` f64 |
 //! | checksum | u64 FNV-1a of every byte before it |
@@ -37,7 +37,7 @@ use crate::engine::{Event, EventKind};
 use crate::error::{Error, Result};
 use crate::measure::Row;
 use crate::real::Real;
-use crate::state::{Aux, BondForce, ElemFlags, Kin, State};
+use crate::state::{BondForce, ElemFlags, Kin, State, StepContacts};
 
 /// The checkpoint's file name in the output folder.
 pub const FILE: &str = "checkpoint.bin";
@@ -79,12 +79,12 @@ impl AnyState {
         }
     }
 
-    /// Lengths of `kin`, `aux`, `flags`, `bond` and `bond_status`.
+    /// Lengths of `kin`, `contacts`, `flags`, `bond` and `bond_status`.
     pub fn lengths(&self) -> [usize; 5] {
         fn of<T>(s: &State<T>) -> [usize; 5] {
             [
                 s.kin.len(),
-                s.aux.len(),
+                s.contacts.len(),
                 s.flags.len(),
                 s.bond.len(),
                 s.bond_status.len(),
@@ -106,7 +106,7 @@ fn recast<T: Real, U: Real>(s: &State<T>) -> State<U> {
     );
     State {
         kin: bytemuck::cast_slice(&s.kin).to_vec(),
-        aux: bytemuck::cast_slice(&s.aux).to_vec(),
+        contacts: bytemuck::cast_slice(&s.contacts).to_vec(),
         flags: s.flags.clone(),
         bond: bytemuck::cast_slice(&s.bond).to_vec(),
         bond_status: s.bond_status.clone(),
@@ -225,7 +225,7 @@ impl<W: Write> Enc<W> {
     }
     fn state<T: Real>(&mut self, s: &State<T>) -> std::io::Result<()> {
         self.array(&s.kin)?;
-        self.array(&s.aux)?;
+        self.array(&s.contacts)?;
         self.array(&s.flags)?;
         self.array(&s.bond)?;
         self.array(&s.bond_status)
@@ -362,7 +362,7 @@ impl<'a> Dec<'a> {
     fn state<T: Real>(&mut self) -> Result<State<T>> {
         Ok(State {
             kin: self.array::<Kin<T>>()?,
-            aux: self.array::<Aux<T>>()?,
+            contacts: self.array::<StepContacts<T>>()?,
             flags: self.array::<ElemFlags>()?,
             bond: self.array::<BondForce<T>>()?,
             bond_status: self.array::<u32>()?,

@@ -191,7 +191,7 @@ pub fn log_events<T: Real>(
         let sigma_yy = measure::wall_stress(setup, st, disp).0;
         for (i, f) in st.flags.iter().enumerate() {
             if f.event != 0 {
-                let a = st.aux[i];
+                let a = st.contacts[i];
                 events.push(Event {
                     step,
                     kind: EventKind::Compaction,
@@ -292,8 +292,8 @@ impl<T: Real> Engine for CpuEngine<T> {
 
 /// Refuses a checkpointed state of another lattice than the scene's `elements` and `bonds`.
 pub fn check_sizes(elements: usize, bonds: usize, state: &AnyState, cs: u64) -> Result<()> {
-    let [n, aux, flags, nb, status] = state.lengths();
-    if [n, aux, flags, nb, status] != [elements, elements, elements, bonds, bonds] {
+    let [n, contacts, flags, nb, status] = state.lengths();
+    if [n, contacts, flags, nb, status] != [elements, elements, elements, bonds, bonds] {
         return Err(Error::Checkpoint(format!(
             "the state of compressive step {cs} has {n} elements and {nb} bonds, the scene {elements} and {bonds}"
         )));
@@ -315,10 +315,10 @@ pub fn to_f64<T: Real>(s: &State<T>) -> State<f64> {
                 a: c2(k.a),
             })
             .collect(),
-        aux: s
-            .aux
+        contacts: s
+            .contacts
             .iter()
-            .map(|a| crate::state::Aux {
+            .map(|a| crate::state::StepContacts {
                 wall: a.wall.map(|x| x.to_f64()),
                 ev_fn: a.ev_fn.to_f64(),
                 ev_fs: a.ev_fs.to_f64(),

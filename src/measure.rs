@@ -28,7 +28,7 @@ pub struct Row {
 /// Wall stresses (σyy, σxx) from the wall forces of the last time step; sums run in element order.
 pub fn wall_stress<T: Real>(setup: &Setup, state: &State<T>, disp: [f64; 4]) -> (f64, f64) {
     let mut f = [0.0f64; 4];
-    for a in &state.aux {
+    for a in &state.contacts {
         for (w, fw) in f.iter_mut().enumerate() {
             *fw += a.wall[w].to_f64();
         }
@@ -113,7 +113,7 @@ pub fn element_stress<T: Real>(setup: &Setup, state: &State<T>) -> Vec<[f64; 3]>
                     add([radius * n[0], radius * n[1]], [-f2[0], -f2[1]]);
                 }
             }
-            let w = state.aux[i].wall.map(|x| x.to_f64());
+            let w = state.contacts[i].wall.map(|x| x.to_f64());
             add([-radius, 0.0], [w[0], 0.0]);
             add([radius, 0.0], [-w[1], 0.0]);
             add([0.0, -radius], [0.0, w[2]]);

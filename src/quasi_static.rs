@@ -95,7 +95,7 @@ fn ranked_contacts<T: Real>(
     }
     if sw.cap_on_walls {
         for w in 0..4 {
-            let fw = st.aux[i].wall[w].to_f64();
+            let fw = st.contacts[i].wall[w].to_f64();
             let r = fw * fw / (ff * ff);
             if fw > 0.0 {
                 all.push((r, WALL_EVENT | w as u32, fw, 0.0));
@@ -206,11 +206,11 @@ pub fn compact_round<T: Real>(
         let ranked = ranked_contacts(setup, st, model, k);
         let (_, c, fn_, fs) = ranked[0];
         st.flags[k].event = c;
-        st.aux[k].ev_fn = T::of(fn_);
-        st.aux[k].ev_fs = T::of(fs);
+        st.contacts[k].ev_fn = T::of(fn_);
+        st.contacts[k].ev_fs = T::of(fs);
         let runner = ranked.get(1).copied().unwrap_or((0.0, 0, 0.0, 0.0));
         st.flags[k].runner = runner.1;
-        st.aux[k].runner_r = T::of(runner.0);
+        st.contacts[k].runner_r = T::of(runner.0);
     }
     let (disp, _) = step_ctx::<T>(setup, cs, 0);
     log_events(

@@ -7,7 +7,7 @@ use crate::measure::Row;
 use crate::params::Derived;
 use crate::real::Real;
 use crate::scene::Scene;
-use crate::state::{Aux, BondForce, ElemFlags, Kin, Model, State};
+use crate::state::{BondForce, ElemFlags, Kin, Model, State, StepContacts};
 use crate::switches::Switches;
 
 #[derive(Debug, Clone)]
@@ -113,7 +113,7 @@ const BOND_FIXED: u64 = 8 // lattice bond
 
 /// Memory a run of a scene needs, estimated before anything is allocated from the lattice
 /// size and the run length alone: per element and per bond from the sizes of the state's
-/// structs ([`Kin`], [`Aux`], [`ElemFlags`], [`BondForce`] in float64 and the bond status)
+/// structs ([`Kin`], [`StepContacts`], [`ElemFlags`], [`BondForce`] in float64 and the bond status)
 /// times [`STATE_COPIES`], plus the lattice, model and outputs; and one [`Row`] per
 /// compressive step (twice over: a growing list may hold its old and new buffer at once).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -150,7 +150,7 @@ impl MemoryEstimate {
         let per_element = STATE_COPIES
             * size(
                 std::mem::size_of::<Kin<f64>>()
-                    + std::mem::size_of::<Aux<f64>>()
+                    + std::mem::size_of::<StepContacts<f64>>()
                     + std::mem::size_of::<ElemFlags>(),
             )
             + ELEMENT_FIXED

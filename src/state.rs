@@ -26,10 +26,11 @@ pub struct Kin<T> {
     pub a: [T; 2],
 }
 
-/// Per-element results of a time step that measurements read.
+/// Per-element contact results of a time step that measurements and the tip record read: the
+/// wall forces, and the forces of the contact that triggered this step's compaction.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Aux<T> {
+pub struct StepContacts<T> {
     /// Normal force between the element and each wall (left, right, bottom, top), ≥ 0 (N).
     pub wall: [T; 4],
     /// Fn of the contact that triggered this step's compaction (N).
@@ -85,8 +86,8 @@ pub struct BondForce<T> {
 // no padding and every bit pattern is valid.
 unsafe impl<T: Real> Zeroable for Kin<T> {}
 unsafe impl<T: Real> Pod for Kin<T> {}
-unsafe impl<T: Real> Zeroable for Aux<T> {}
-unsafe impl<T: Real> Pod for Aux<T> {}
+unsafe impl<T: Real> Zeroable for StepContacts<T> {}
+unsafe impl<T: Real> Pod for StepContacts<T> {}
 unsafe impl<T: Real> Zeroable for BondForce<T> {}
 unsafe impl<T: Real> Pod for BondForce<T> {}
 
@@ -162,7 +163,7 @@ pub struct Model<T> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct State<T> {
     pub kin: Vec<Kin<T>>,
-    pub aux: Vec<Aux<T>>,
+    pub contacts: Vec<StepContacts<T>>,
     pub flags: Vec<ElemFlags>,
     pub bond: Vec<BondForce<T>>,
     pub bond_status: Vec<u32>,
@@ -277,7 +278,7 @@ impl<T: Real> State<T> {
         let n = model.elements();
         State {
             kin: vec![Kin::default(); n],
-            aux: vec![Aux::default(); n],
+            contacts: vec![StepContacts::default(); n],
             flags: vec![
                 ElemFlags {
                     armed: 1,

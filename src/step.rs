@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::cpu;
 use crate::real::Real;
-use crate::state::{Aux, BondForce, ElemFlags, Kin, Model, State, StepCtx};
+use crate::state::{BondForce, ElemFlags, Kin, Model, State, StepContacts, StepCtx};
 use crate::switches::Switches;
 
 /// The callback that logs a time step's events, given the state to itself.
@@ -57,20 +57,21 @@ pub fn element_phase<T: Real>(
     bond_status: &[u32],
     first: usize,
     kin: &mut [Kin<T>],
-    aux: &mut [Aux<T>],
+    contacts: &mut [StepContacts<T>],
     flags: &mut [ElemFlags],
 ) -> usize {
     let mut compacted = 0;
-    for (k, ((kin, aux), flags)) in kin
+    for (k, ((kin, contacts), flags)) in kin
         .iter_mut()
-        .zip(aux.iter_mut())
+        .zip(contacts.iter_mut())
         .zip(flags.iter_mut())
         .enumerate()
     {
         let i = first + k;
-        cpu::wall_contacts(i, model, sw, ctx, kin, flags, aux);
-        compacted += cpu::yield_check(i, model, sw, ctx, bond, bond_status, flags, aux) as usize;
-        cpu::integrate(i, model, sw, ctx, bond, kin, aux);
+        cpu::wall_contacts(i, model, sw, ctx, kin, flags, contacts);
+        compacted +=
+            cpu::yield_check(i, model, sw, ctx, bond, bond_status, flags, contacts) as usize;
+        cpu::integrate(i, model, sw, ctx, bond, kin, contacts);
         cpu::shrink(flags);
     }
     compacted
@@ -124,14 +125,14 @@ impl Exec {
                 let c = ctx(s);
                 let State {
                     kin,
-                    aux,
+                    contacts,
                     flags,
                     bond,
                     bond_status,
                 } = &mut *st;
                 let breaks = bond_phase(model, sw, kin, flags, 0, bond, bond_status);
                 let compactions =
-                    element_phase(model, sw, &c, bond, bond_status, 0, kin, aux, flags);
+                    element_phase(model, sw, &c, bond, bond_status, 0, kin, contacts, flags);
                 if breaks + compactions > 0 {
                     on_events(
                         s,
@@ -156,7 +157,7 @@ struct Team<T> {
     threads: usize,
     state: *mut State<T>,
     kin: *mut Kin<T>,
-    aux: *mut Aux<T>,
+    contacts: *mut StepContacts<T>,
     flags: *mut ElemFlags,
     bond: *mut BondForce<T>,
     status: *mut u32,
@@ -176,7 +177,7 @@ impl<T: Real> Team<T> {
         Team {
             threads,
             kin: st.kin.as_mut_ptr(),
-            aux: st.aux.as_mut_ptr(),
+            contacts: st.contacts.as_mut_ptr(),
             flags: st.flags.as_mut_ptr(),
             bond: st.bond.as_mut_ptr(),
             status: st.bond_status.as_mut_ptr(),
@@ -236,9 +237,9 @@ impl<T: Real> Team<T> {
                 let bond = std::slice::from_raw_parts(self.bond, self.bonds);
                 let status = std::slice::from_raw_parts(self.status, self.bonds);
                 let kin = std::slice::from_raw_parts_mut(self.kin.add(e0), en);
-                let aux = std::slice::from_raw_parts_mut(self.aux.add(e0), en);
+                let contacts = std::slice::from_raw_parts_mut(self.contacts.add(e0), en);
                 let flags = std::slice::from_raw_parts_mut(self.flags.add(e0), en);
-                element_phase(model, sw, &c, bond, status, e0, kin, aux, flags)
+                element_phase(model, sw, &c, bond, status, e0, kin, contacts, flags)
             };
             slot[1].fetch_add(compacted, Ordering::Relaxed);
             self.barrier.wait();

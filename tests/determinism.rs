@@ -1,4 +1,4 @@
-//! Determinism across thread counts, and mirror symmetry before the first compaction (MODEL §8).
+//! Determinism across thread counts, and mirror symmetry before the first compaction (docs/model.md §8).
 
 use cbdem::engine::{CpuEngine, Engine};
 use cbdem::real::Real;
@@ -27,7 +27,7 @@ fn bytes<T: Real>(e: &CpuEngine<T>) -> Vec<u8> {
     let s = &e.state;
     [
         bytemuck::cast_slice::<_, u8>(&s.kin).to_vec(),
-        bytemuck::cast_slice(&s.aux).to_vec(),
+        bytemuck::cast_slice(&s.contacts).to_vec(),
         bytemuck::cast_slice(&s.flags).to_vec(),
         bytemuck::cast_slice(&s.bond).to_vec(),
         bytemuck::cast_slice(&s.bond_status).to_vec(),

@@ -91,7 +91,7 @@ fn the_estimate_follows_the_state_structs_and_the_rows() {
     let state = setup::STATE_COPIES
         * (elements
             * (std::mem::size_of::<cbdem::state::Kin<f64>>()
-                + std::mem::size_of::<cbdem::state::Aux<f64>>()
+                + std::mem::size_of::<cbdem::state::StepContacts<f64>>()
                 + std::mem::size_of::<cbdem::state::ElemFlags>()) as u64
             + bonds * (std::mem::size_of::<cbdem::state::BondForce<f64>>() + 4) as u64);
     assert!(small.lattice_bytes > state, "{small:?}");

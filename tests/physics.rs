@@ -1,4 +1,4 @@
-//! Analytical cases: the kernels against closed-form answers (MODEL §3–§5).
+//! Analytical cases: the kernels against closed-form answers (docs/model.md §3–§5).
 
 use cbdem::cpu;
 use cbdem::scene::Scene;
@@ -213,7 +213,7 @@ fn cap_reached(k: f64, fn_: f64, fs: f64) -> bool {
     let (setup, model, mut st) = pair(&extra);
     st.bond[0].fn_ = fn_;
     st.bond[0].fs = fs;
-    let (flags, aux) = (&mut st.flags[0], &mut st.aux[0]);
+    let (flags, contacts) = (&mut st.flags[0], &mut st.contacts[0]);
     cpu::yield_check(
         0,
         &model,
@@ -222,7 +222,7 @@ fn cap_reached(k: f64, fn_: f64, fs: f64) -> bool {
         &st.bond,
         &st.bond_status,
         flags,
-        aux,
+        contacts,
     )
 }
 

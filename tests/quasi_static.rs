@@ -35,7 +35,7 @@ fn max_ratio(setup: &Setup, st: &cbdem::state::State<f64>) -> f64 {
             }
         }
         for w in 0..4 {
-            let fw = st.aux[i].wall[w];
+            let fw = st.contacts[i].wall[w];
             best = best.max(fw * fw / (ff * ff));
         }
     }

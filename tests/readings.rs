@@ -150,9 +150,18 @@ fn front_end_marks_the_end_ahead_of_the_band() {
     st.bond_status[b12] = status::FRONT_J;
     let sw = setup.switches;
     let compacts = |st: &mut State<f64>, i: usize| {
-        let (flags, aux) = (&mut st.flags[i], &mut st.aux[i]);
+        let (flags, contacts) = (&mut st.flags[i], &mut st.contacts[i]);
         let mut f = *flags;
-        let r = cpu::yield_check(i, &model, &sw, &CTX, &st.bond, &st.bond_status, &mut f, aux);
+        let r = cpu::yield_check(
+            i,
+            &model,
+            &sw,
+            &CTX,
+            &st.bond,
+            &st.bond_status,
+            &mut f,
+            contacts,
+        );
         *flags = f;
         r
     };
@@ -172,7 +181,7 @@ fn only_intact_bonds_trigger_under_that_reading() {
         st.bond[b].fn_ = 1.5 * setup.derived.ff;
         st.bond_status[b] = status::BROKEN_TENSION;
         let i = model.bond_ends[b][0] as usize;
-        let (flags, aux) = (&mut st.flags[i], &mut st.aux[i]);
+        let (flags, contacts) = (&mut st.flags[i], &mut st.contacts[i]);
         let r = cpu::yield_check(
             i,
             &model,
@@ -181,7 +190,7 @@ fn only_intact_bonds_trigger_under_that_reading() {
             &st.bond,
             &st.bond_status,
             flags,
-            aux,
+            contacts,
         );
         assert_eq!(r, expect, "{reading}: a broken contact at the cap");
     }
@@ -196,7 +205,7 @@ fn the_runner_up_contact_and_its_cap_ratio_are_recorded() {
     let ff = setup.derived.ff;
     st.bond[b01].fn_ = 1.2 * ff;
     st.bond[b12].fn_ = 0.9 * ff;
-    let (flags, aux) = (&mut st.flags[1], &mut st.aux[1]);
+    let (flags, contacts) = (&mut st.flags[1], &mut st.contacts[1]);
     assert!(cpu::yield_check(
         1,
         &model,
@@ -205,14 +214,14 @@ fn the_runner_up_contact_and_its_cap_ratio_are_recorded() {
         &st.bond,
         &st.bond_status,
         flags,
-        aux
+        contacts
     ));
     assert_eq!(st.flags[1].event, 1 + b01 as u32);
     assert_eq!(st.flags[1].runner, 1 + b12 as u32);
     assert!(
-        (st.aux[1].runner_r - 0.81).abs() < 1e-12,
+        (st.contacts[1].runner_r - 0.81).abs() < 1e-12,
         "runner-up r {}",
-        st.aux[1].runner_r
+        st.contacts[1].runner_r
     );
 }
 

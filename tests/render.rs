@@ -7,7 +7,7 @@
 mod common;
 
 use cbdem::measure::Row;
-use cbdem::render::frame::{state_color, Layout, INTACT, ONCE, SEED, TWICE};
+use cbdem::render::frame::{state_color, Layout, INTACT_COLOR, ONCE, SEED, TWICE};
 use cbdem::render::{ColorBy, FrameStyle, Frames};
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
@@ -79,7 +79,7 @@ fn element_centres_show_their_state_colour_and_the_png_has_the_requested_size() 
         seen.insert(want);
     }
     assert!(snap.seed[seed]);
-    for c in [INTACT, ONCE, TWICE, SEED] {
+    for c in [INTACT_COLOR, ONCE, TWICE, SEED] {
         assert!(seen.contains(&c), "state colour {c:?} not drawn");
     }
     // Between two touching elements of the bottom row lies the dark rim, not background.

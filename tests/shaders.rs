@@ -5,7 +5,7 @@ use std::mem::{offset_of, size_of};
 
 use cbdem::gpu::kernels::{self, Access, Binding, BINDINGS};
 use cbdem::gpu::{layout, shaders};
-use cbdem::state::{Aux, BondForce, ElemFlags, Kin};
+use cbdem::state::{BondForce, ElemFlags, Kin, StepContacts};
 
 fn module() -> (naga::Module, naga::valid::ModuleInfo) {
     let src = shaders::source();
@@ -140,7 +140,7 @@ macro_rules! check_layout {
 fn rust_structs_match_the_wgsl_layout() {
     let (m, _) = module();
     check_layout!(m, "Kin", Kin<f32>, [u => "u", u_comp => "u_comp", v => "v", a => "a"]);
-    check_layout!(m, "Aux", Aux<f32>, [wall => "wall", ev_fn => "ev_fn", ev_fs => "ev_fs", runner_r => "runner_r", _pad => "pad"]);
+    check_layout!(m, "StepContacts", StepContacts<f32>, [wall => "wall", ev_fn => "ev_fn", ev_fs => "ev_fs", runner_r => "runner_r", _pad => "pad"]);
     check_layout!(m, "ElemFlags", ElemFlags, [compactions => "compactions", armed => "armed", event => "event", runner => "runner"]);
     check_layout!(m, "BondForce", BondForce<f32>, [fn_ => "fn_", fs => "fs", n => "n", xn => "xn", ut => "ut", slip => "slip", _pad => "pad"]);
     check_layout!(m, "BondStatic", layout::BondStatic, [i => "i", j => "j", r0 => "r0", l0 => "l0", overlap0 => "overlap0"]);

@@ -3,7 +3,7 @@
 //! One invocation per element, after [`super::yield_check`].
 
 use crate::real::Real;
-use crate::state::{Aux, BondForce, Kin, Model, StepCtx};
+use crate::state::{BondForce, Kin, Model, StepContacts, StepCtx};
 use crate::switches::Switches;
 
 /// Velocity Verlet in MatDEM's order (docs/model.md §5), rotated so that one time
@@ -23,7 +23,7 @@ pub fn integrate<T: Real>(
     ctx: &StepCtx<T>,
     bonds: &[BondForce<T>],
     kin: &mut Kin<T>,
-    aux: &mut Aux<T>,
+    contacts: &mut StepContacts<T>,
 ) {
     let p = &model.params;
     let mut f = [T::ZERO; 2];
@@ -50,12 +50,12 @@ pub fn integrate<T: Real>(
         // Reactions that hold the boundary layer on its walls.
         let r = [-f[0], f[0], -f[1], f[1]];
         for w in 0..4 {
-            aux.wall[w] = if fixed & (1 << w) != 0 { r[w] } else { T::ZERO };
+            contacts.wall[w] = if fixed & (1 << w) != 0 { r[w] } else { T::ZERO };
         }
     }
     if sw.wall_springs {
-        f[0] += aux.wall[0] - aux.wall[1];
-        f[1] += aux.wall[2] - aux.wall[3];
+        f[0] += contacts.wall[0] - contacts.wall[1];
+        f[1] += contacts.wall[2] - contacts.wall[3];
     }
     f[0] -= p.eta * kin.v[0];
     f[1] -= p.eta * kin.v[1];

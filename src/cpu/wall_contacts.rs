@@ -4,7 +4,7 @@
 
 use super::radius_loss;
 use crate::real::Real;
-use crate::state::{Aux, ElemFlags, Kin, Model, StepCtx};
+use crate::state::{ElemFlags, Kin, Model, StepContacts, StepCtx};
 use crate::switches::Switches;
 
 /// Overlap with wall w is `disp_w − gap_w − ΔR ± u` (all small numbers: the
@@ -19,7 +19,7 @@ pub fn wall_contacts<T: Real>(
     ctx: &StepCtx<T>,
     kin: &Kin<T>,
     flags: &ElemFlags,
-    aux: &mut Aux<T>,
+    contacts: &mut StepContacts<T>,
 ) {
     if !sw.wall_springs {
         return;
@@ -35,6 +35,6 @@ pub fn wall_contacts<T: Real>(
         ctx.wall_disp[3] - gap[3] - dr + u[1],
     ];
     for w in 0..4 {
-        aux.wall[w] = p.kw * overlap[w].max(T::ZERO);
+        contacts.wall[w] = p.kw * overlap[w].max(T::ZERO);
     }
 }

@@ -3,7 +3,7 @@
 //! One invocation per element, after every bond's [`super::break_check`] (docs/model.md §4).
 
 use crate::real::Real;
-use crate::state::{status, Aux, BondForce, ElemFlags, Model, StepCtx, WALL_EVENT};
+use crate::state::{status, BondForce, ElemFlags, Model, StepContacts, StepCtx, WALL_EVENT};
 use crate::switches::Switches;
 
 /// The cap of element i is Fn² + (|Fs|·(1/k_i))² ≥ Ff_i² on a contact with
@@ -26,7 +26,7 @@ pub fn yield_check<T: Real>(
     bonds: &[BondForce<T>],
     bond_status: &[u32],
     flags: &mut ElemFlags,
-    aux: &mut Aux<T>,
+    contacts: &mut StepContacts<T>,
 ) -> bool {
     if !sw.cap {
         return false;
@@ -69,7 +69,7 @@ pub fn yield_check<T: Real>(
     }
     if sw.cap_on_walls {
         for w in 0..4 {
-            let fw = aux.wall[w];
+            let fw = contacts.wall[w];
             let q = fw * fw;
             if fw > T::ZERO {
                 rank(q, WALL_EVENT | w as u32, &mut top_q, &mut top);
@@ -93,11 +93,11 @@ pub fn yield_check<T: Real>(
         && (!sw.repeat_after_relief || flags.armed == 1);
     if allowed && best != 0 {
         flags.event = best;
-        aux.ev_fn = best_fn;
-        aux.ev_fs = best_fs;
+        contacts.ev_fn = best_fn;
+        contacts.ev_fs = best_fs;
         let r = if top[0] == best { 1 } else { 0 };
         flags.runner = top[r];
-        aux.runner_r = top_q[r] / ff2;
+        contacts.runner_r = top_q[r] / ff2;
         if sw.repeat_after_relief {
             flags.armed = 0;
         }

@@ -51,7 +51,7 @@ pub const BINDINGS: [Binding; 14] = {
     [
         bind(STATE_GROUP, 0, "params", Uniform),
         bind(STATE_GROUP, 1, "kin", ReadWrite),
-        bind(STATE_GROUP, 2, "aux", ReadWrite),
+        bind(STATE_GROUP, 2, "contacts", ReadWrite),
         bind(STATE_GROUP, 3, "flags", ReadWrite),
         bind(STATE_GROUP, 4, "bond", ReadWrite),
         bind(STATE_GROUP, 5, "bond_status", ReadWrite),

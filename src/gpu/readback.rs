@@ -8,7 +8,7 @@ use crate::engine::{Event, EventKind};
 use crate::error::{Error, Result};
 use crate::measure::Row;
 use crate::setup::Setup;
-use crate::state::{status, Aux, BondForce, ElemFlags, Kin, State, WALL_EVENT};
+use crate::state::{status, BondForce, ElemFlags, Kin, State, StepContacts, WALL_EVENT};
 
 /// Copies the first `bytes` bytes of `src` to the host (waits for the queue).
 pub fn read_bytes(gpu: &GpuContext, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
@@ -52,7 +52,7 @@ pub fn read_state(gpu: &GpuContext, buffers: &GpuState) -> Result<State<f32>> {
     let nb = buffers.n_bonds as usize;
     Ok(State {
         kin: read_vec::<Kin<f32>>(gpu, &buffers.kin, n)?,
-        aux: read_vec::<Aux<f32>>(gpu, &buffers.aux, n)?,
+        contacts: read_vec::<StepContacts<f32>>(gpu, &buffers.contacts, n)?,
         flags: read_vec::<ElemFlags>(gpu, &buffers.flags, n)?,
         bond: read_vec::<BondForce<f32>>(gpu, &buffers.bond, nb)?,
         bond_status: read_vec::<u32>(gpu, &buffers.bond_status, nb)?,

@@ -14,7 +14,7 @@ use crate::state::{BondForce, Kin, Model, State};
 pub struct GpuState {
     pub params: wgpu::Buffer,
     pub kin: wgpu::Buffer,
-    pub aux: wgpu::Buffer,
+    pub contacts: wgpu::Buffer,
     pub flags: wgpu::Buffer,
     pub bond: wgpu::Buffer,
     pub bond_status: wgpu::Buffer,
@@ -211,7 +211,7 @@ impl GpuState {
             wgpu::BufferUsages::UNIFORM,
         );
         let kin = init("kin", bytemuck::cast_slice(&state.kin), rw);
-        let aux = init("aux", bytemuck::cast_slice(&state.aux), rw);
+        let contacts = init("contacts", bytemuck::cast_slice(&state.contacts), rw);
         let flags = init("flags", bytemuck::cast_slice(&state.flags), rw);
         let bond = init("bond", bytemuck::cast_slice(&state.bond), rw);
         let bond_status = init("status", bytemuck::cast_slice(&state.bond_status), rw);
@@ -236,7 +236,7 @@ impl GpuState {
             match name {
                 "params" => &params,
                 "kin" => &kin,
-                "aux" => &aux,
+                "contacts" => &contacts,
                 "flags" => &flags,
                 "bond" => &bond,
                 "bond_status" => &bond_status,
@@ -277,7 +277,7 @@ impl GpuState {
         Ok(GpuState {
             params,
             kin,
-            aux,
+            contacts,
             flags,
             bond,
             bond_status,
@@ -304,7 +304,7 @@ impl GpuState {
             }
         };
         write(&self.kin, bytemuck::cast_slice(&state.kin));
-        write(&self.aux, bytemuck::cast_slice(&state.aux));
+        write(&self.contacts, bytemuck::cast_slice(&state.contacts));
         write(&self.flags, bytemuck::cast_slice(&state.flags));
         write(&self.bond, bytemuck::cast_slice(&state.bond));
         write(&self.bond_status, bytemuck::cast_slice(&state.bond_status));

@@ -46,7 +46,7 @@ impl Default for FrameStyle {
 }
 
 /// State colours (sRGB): chosen to differ in lightness as well as hue, so they read in grey too.
-pub const INTACT: [u8; 3] = [222, 212, 190];
+pub const INTACT_COLOR: [u8; 3] = [222, 212, 190];
 pub const ONCE: [u8; 3] = [245, 150, 40];
 pub const TWICE: [u8; 3] = [180, 20, 30];
 pub const SEED: [u8; 3] = [40, 90, 215];
@@ -111,7 +111,7 @@ fn rgb(c: [u8; 3]) -> [f32; 4] {
 pub fn state_color(compactions: u32, seed: bool) -> [u8; 3] {
     match (seed, compactions) {
         (true, _) => SEED,
-        (false, 0) => INTACT,
+        (false, 0) => INTACT_COLOR,
         (false, 1) => ONCE,
         _ => TWICE,
     }
@@ -431,7 +431,7 @@ impl Frames {
                 let mut x = sz(MARGIN);
                 let r = sz(12.0);
                 for (c, label) in [
-                    (INTACT, "intact"),
+                    (INTACT_COLOR, "intact"),
                     (ONCE, "compacted once"),
                     (TWICE, "compacted twice"),
                     (SEED, "seed"),
