@@ -2,6 +2,7 @@
 
 use crate::engine::{CpuEngine, Engine};
 use crate::error::Result;
+use crate::fast::FastEngine;
 use crate::gpu::layout::GpuPath;
 use crate::gpu::GpuEngine;
 use crate::observe::Observer;
@@ -18,7 +19,14 @@ pub enum Precision {
 /// Which backend runs a scene.
 #[derive(Debug, Clone)]
 pub enum Backend {
+    /// The fast CPU path ([`crate::fast`]), bit for bit the reference; the reference itself under
+    /// the quasi-static cap reading.
     Cpu {
+        precision: Precision,
+        threads: usize,
+    },
+    /// The CPU reference ([`crate::cpu`], [`crate::step`]): the readable twin of the WGSL kernels.
+    CpuReference {
         precision: Precision,
         threads: usize,
     },
@@ -42,12 +50,14 @@ pub fn engine(
     observer: &dyn Observer,
 ) -> Result<Box<dyn Engine>> {
     let quasi = setup.switches.cap_quasi_static;
-    let cpu = |precision: Precision, threads: usize| -> Box<dyn Engine> {
-        match (precision, quasi) {
-            (Precision::F64, false) => Box::new(CpuEngine::<f64>::new(setup, threads)),
-            (Precision::F32, false) => Box::new(CpuEngine::<f32>::new(setup, threads)),
-            (Precision::F64, true) => Box::new(QuasiStatic::<f64>::new(setup, threads)),
-            (Precision::F32, true) => Box::new(QuasiStatic::<f32>::new(setup, threads)),
+    let cpu = |precision: Precision, threads: usize, fast: bool| -> Box<dyn Engine> {
+        match (precision, quasi, fast) {
+            (Precision::F64, false, true) => Box::new(FastEngine::<f64>::new(setup, threads)),
+            (Precision::F32, false, true) => Box::new(FastEngine::<f32>::new(setup, threads)),
+            (Precision::F64, false, false) => Box::new(CpuEngine::<f64>::new(setup, threads)),
+            (Precision::F32, false, false) => Box::new(CpuEngine::<f32>::new(setup, threads)),
+            (Precision::F64, true, _) => Box::new(QuasiStatic::<f64>::new(setup, threads)),
+            (Precision::F32, true, _) => Box::new(QuasiStatic::<f32>::new(setup, threads)),
         }
     };
     let gpu = |g: GpuEngine| -> Box<dyn Engine> {
@@ -58,7 +68,8 @@ pub fn engine(
         }
     };
     Ok(match backend {
-        Backend::Cpu { precision, threads } => cpu(*precision, *threads),
+        Backend::Cpu { precision, threads } => cpu(*precision, *threads, true),
+        Backend::CpuReference { precision, threads } => cpu(*precision, *threads, false),
         Backend::Gpu { adapter, path } => {
             gpu(GpuEngine::with_path(setup, adapter.as_deref(), *path)?)
         }
@@ -71,7 +82,7 @@ pub fn engine(
             Ok(g) => gpu(g),
             Err(e) => {
                 observer.note(&format!("auto backend: {e}; using the CPU"));
-                cpu(*precision, *threads)
+                cpu(*precision, *threads, true)
             }
         },
     })

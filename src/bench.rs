@@ -5,6 +5,7 @@ use std::time::Instant;
 use crate::drive::{drive, Flow, Hooks, Plan, StepView};
 use crate::engine::{CpuEngine, Engine};
 use crate::error::Result;
+use crate::fast::FastEngine;
 use crate::gpu::layout::GpuPath;
 use crate::gpu::GpuEngine;
 use crate::observe::Observer;
@@ -88,10 +89,25 @@ pub fn bench_cpu<T: Real>(
     time_engine(&setup, &mut engine, compressive_steps)
 }
 
+/// Benchmarks the fast CPU path ([`crate::fast`]) in precision `T` with `threads` threads; its
+/// rows say "cpu fast" where the reference's say "cpu".
+pub fn bench_cpu_fast<T: Real>(
+    rows: usize,
+    columns: usize,
+    threads: usize,
+    compressive_steps: u64,
+) -> Result<BenchRow> {
+    let setup = Setup::new(reference_scene(rows, columns, compressive_steps + 1), false)?;
+    let mut engine = FastEngine::<T>::new(&setup, threads);
+    let mut row = time_engine(&setup, &mut engine, compressive_steps)?;
+    row.backend = row.backend.replacen("cpu", "cpu fast", 1);
+    Ok(row)
+}
+
 /// Which backends a benchmark grid times.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Grid {
-    /// The CPU reference, f64 and f32, on 1 and 2 threads, at 618 and 2579 elements.
+    /// The CPU reference and the fast CPU path, f64 and f32, on 1 and 2 threads, at 618 and 2579 elements.
     Cpu,
     /// The GPU (every path that fits) against CPU f32 on 2 threads, from 618 to 1e6 elements.
     Gpu,
@@ -120,6 +136,10 @@ pub fn grid(
                     push(&mut rows, f64_row);
                     let f32_row = bench_cpu::<f32>(r, c, threads, steps)?;
                     push(&mut rows, f32_row);
+                    let fast_f64 = bench_cpu_fast::<f64>(r, c, threads, steps)?;
+                    push(&mut rows, fast_f64);
+                    let fast_f32 = bench_cpu_fast::<f32>(r, c, threads, steps)?;
+                    push(&mut rows, fast_f32);
                 }
             }
         }

@@ -19,6 +19,7 @@
 //! - [`drive`]: the one loading driver: move the walls, run the substeps, measure, guard.
 //! - [`step`]: one time step as its list of kernel calls, with the CPU thread team.
 //! - [`cpu`]: the CPU twins of the WGSL kernels, one function per kernel.
+//! - [`fast`]: the fast CPU path: the twins on structure of arrays, vectorised, bit for bit the same.
 //! - [`gpu`]: the WGSL kernels on wgpu: kernels, state buffers, recording, readback.
 //! - [`quasi_static`]: the `quasi_static` cap check, one failure at a time on a settled state.
 //! - [`measure`]: wall stresses, strains, energies and counts of a state.
@@ -45,6 +46,7 @@ pub mod cpu;
 pub mod drive;
 pub mod engine;
 pub mod error;
+pub mod fast;
 pub mod gpu;
 pub mod guard;
 pub mod interrupt;

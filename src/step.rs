@@ -261,14 +261,14 @@ impl<T: Real> Team<T> {
 /// A sense-reversing barrier that spins briefly, then yields: the phases are
 /// a few microseconds long, far below a futex wake-up, but a spinning thread
 /// must not starve a descheduled team mate on a busy 2-core machine.
-struct SpinBarrier {
+pub(crate) struct SpinBarrier {
     threads: usize,
     arrived: AtomicUsize,
     generation: AtomicUsize,
 }
 
 impl SpinBarrier {
-    fn new(threads: usize) -> SpinBarrier {
+    pub(crate) fn new(threads: usize) -> SpinBarrier {
         SpinBarrier {
             threads,
             arrived: AtomicUsize::new(0),
@@ -276,7 +276,7 @@ impl SpinBarrier {
         }
     }
 
-    fn wait(&self) {
+    pub(crate) fn wait(&self) {
         let gen = self.generation.load(Ordering::Acquire);
         if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
             self.arrived.store(0, Ordering::Relaxed);

@@ -108,7 +108,7 @@ pub fn yield_check<T: Real>(
 
 /// Keeps the two largest left sides `q` (first in order on a tie) and their contact codes.
 #[inline(always)]
-fn rank<T: Real>(q: T, code: u32, top_q: &mut [T; 2], top: &mut [u32; 2]) {
+pub(crate) fn rank<T: Real>(q: T, code: u32, top_q: &mut [T; 2], top: &mut [u32; 2]) {
     if q > top_q[0] {
         top_q[1] = top_q[0];
         top[1] = top[0];
@@ -198,7 +198,7 @@ fn more_loaded<T: Real>(
 /// exactly in exact arithmetic, but float32 keeps the mirror only to about 1e-7 of a force
 /// (measured 8.2e-8 before the first compaction), and the GPU's and the CPU's last bits
 /// differ after thousands of steps: a tolerance far above both keeps the tie a tie on both.
-const TIE: f64 = 1e-5;
+pub(crate) const TIE: f64 = 1e-5;
 
 /// Sum of max(Fn, 0) over an element's bonds, in bond order.
 fn compressive_load<T: Real>(i: usize, model: &Model<T>, bonds: &[BondForce<T>]) -> T {

@@ -1,0 +1,274 @@
+//! The thread team of the fast path: the twin's team ([`crate::step::Exec`]) and spin barrier
+//! over the structure-of-arrays state, with each thread's share of the runs worked out once.
+//!
+//! Soundness is the twin's phase discipline: in the bond phase every thread views the element
+//! arrays shared (nobody writes them then) and its own disjoint range of the bond arrays
+//! mutably; in the element phase the reverse. Every view of a phase is dropped before the
+//! barrier that ends it, and the event callback runs on thread 0 between two barriers while
+//! every other thread waits holding no view.
+
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use super::cap;
+use super::features::Feat;
+use super::layout::{BondRun, ElemRun};
+use super::soa::{Bonds, BondsMut, BondsRaw, BondsRef, Elems, ElemsMut, ElemsRaw, ElemsRef};
+use super::state::FastModel;
+use super::{bonds, elements};
+use crate::real::Real;
+use crate::state::StepCtx;
+use crate::step::{SpinBarrier, StepCounts};
+use crate::switches::Switches;
+
+/// The callback that logs a time step's events, given the state.
+pub type FastEventFn<'a, T> = dyn FnMut(u32, StepCounts, &Elems<T>, &Bonds<T>) + Send + 'a;
+
+/// One thread's share: fast bonds `b0..b0 + bn` and elements `e0..e0 + en`, as runs.
+#[derive(Debug, Clone)]
+pub struct Share {
+    pub b0: usize,
+    pub bn: usize,
+    pub e0: usize,
+    pub en: usize,
+    pub bond_runs: Vec<BondRun>,
+    pub elem_runs: Vec<ElemRun>,
+}
+
+/// The thread team and the shares of one model.
+pub struct FastExec {
+    pool: Option<rayon::ThreadPool>,
+    threads: usize,
+    shares: Vec<Share>,
+    /// Whether the passes run as their AVX2 builds (chosen once, from the CPU).
+    avx2: bool,
+}
+
+fn range(len: usize, threads: usize, k: usize) -> (usize, usize) {
+    let chunk = len.div_ceil(threads);
+    let start = (k * chunk).min(len);
+    (start, (start + chunk).min(len) - start)
+}
+
+/// Whether the AVX2 builds of the passes may run: the CPU has AVX2, and `CBDEM_FAST_SIMD` is
+/// not `baseline` (which keeps the target's baseline, SSE2 on x86-64, for comparison).
+pub fn avx2_available() -> bool {
+    if std::env::var("CBDEM_FAST_SIMD").is_ok_and(|v| v == "baseline") {
+        return false;
+    }
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+impl FastExec {
+    /// `threads` = 0 means one per core.
+    pub fn new<T: Real>(m: &FastModel<T>, threads: usize) -> FastExec {
+        let threads = if threads == 0 {
+            std::thread::available_parallelism().map_or(1, |n| n.get())
+        } else {
+            threads
+        };
+        let pool = (threads > 1).then(|| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a rayon pool of a few threads can be built")
+        });
+        let shares = (0..threads)
+            .map(|k| {
+                let (b0, bn) = range(m.bonds(), threads, k);
+                let (e0, en) = range(m.elements(), threads, k);
+                Share {
+                    b0,
+                    bn,
+                    e0,
+                    en,
+                    bond_runs: m.layout.bond_runs_in(b0, bn),
+                    elem_runs: m.layout.elem_runs_in(e0, en),
+                }
+            })
+            .collect();
+        FastExec {
+            pool,
+            threads,
+            shares,
+            avx2: avx2_available(),
+        }
+    }
+
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    pub fn avx2(&self) -> bool {
+        self.avx2
+    }
+
+    /// Runs `n` time steps as [`crate::step::Exec::run_steps`] does.
+    #[expect(
+        clippy::too_many_arguments,
+        reason = "the twin's arguments, the state in two parts"
+    )]
+    pub fn run_steps<T: Real, F: Feat>(
+        &self,
+        m: &FastModel<T>,
+        sw: &Switches,
+        f: F,
+        elems: &mut Elems<T>,
+        bonds: &mut Bonds<T>,
+        n: u32,
+        ctx: &(dyn Fn(u32) -> StepCtx<T> + Sync),
+        on_events: &mut FastEventFn<'_, T>,
+    ) {
+        let team = Team {
+            e: elems.raw(),
+            b: bonds.raw(),
+            elems,
+            bonds,
+            barrier: SpinBarrier::new(self.threads),
+            counts: Default::default(),
+        };
+        let on_events = std::sync::Mutex::new(on_events);
+        let work =
+            |k: usize| team.work(k, &self.shares[k], self.avx2, m, sw, f, n, ctx, &on_events);
+        match &self.pool {
+            None => work(0),
+            Some(pool) => {
+                pool.broadcast(|b| work(b.index()));
+            }
+        }
+    }
+}
+
+struct Team<T> {
+    e: ElemsRaw<T>,
+    b: BondsRaw<T>,
+    elems: *mut Elems<T>,
+    bonds: *mut Bonds<T>,
+    barrier: SpinBarrier,
+    /// Breaks and compactions of the last steps, in three rotating slots.
+    counts: [[AtomicUsize; 2]; 3],
+}
+
+// SAFETY: the pointers are only dereferenced under the phase discipline of the module doc.
+unsafe impl<T: Send> Sync for Team<T> {}
+unsafe impl<T: Send> Send for Team<T> {}
+
+impl<T: Real> Team<T> {
+    #[expect(clippy::too_many_arguments, reason = "the team's inputs")]
+    fn work<F: Feat>(
+        &self,
+        k: usize,
+        share: &Share,
+        avx2: bool,
+        m: &FastModel<T>,
+        sw: &Switches,
+        f: F,
+        n: u32,
+        ctx: &(dyn Fn(u32) -> StepCtx<T> + Sync),
+        on_events: &std::sync::Mutex<&mut FastEventFn<'_, T>>,
+    ) {
+        for s in 0..n {
+            let slot = &self.counts[s as usize % 3];
+            if k == 0 {
+                for c in &self.counts[(s as usize + 1) % 3] {
+                    c.store(0, Ordering::Relaxed);
+                }
+            }
+            let c = ctx(s);
+            // SAFETY: the bond phase (module doc).
+            let broke = unsafe {
+                let e = self.e.shared();
+                let b = self.b.part(share.b0, share.bn);
+                bond_phase(avx2, m, sw, f, &e, share, b)
+            };
+            slot[0].fetch_add(broke, Ordering::Relaxed);
+            self.barrier.wait();
+            // SAFETY: the element phase (module doc).
+            let compacted = unsafe {
+                let b = self.b.shared();
+                let e = self.e.part(share.e0, share.en);
+                element_phase(avx2, m, sw, f, &c, &b, share, e)
+            };
+            slot[1].fetch_add(compacted, Ordering::Relaxed);
+            self.barrier.wait();
+            let counts = StepCounts {
+                breaks: slot[0].load(Ordering::Relaxed),
+                compactions: slot[1].load(Ordering::Relaxed),
+            };
+            if counts.breaks + counts.compactions > 0 {
+                if k == 0 {
+                    // SAFETY: every other thread is waiting at the barrier below.
+                    let (e, b) = unsafe { (&*self.elems, &*self.bonds) };
+                    (on_events.lock().expect("event callback panicked"))(s, counts, e, b);
+                }
+                self.barrier.wait();
+            }
+        }
+    }
+}
+
+/// The bond phase of one share: the vectorised runs, then the front-end marks where read.
+fn bond_phase<T: Real, F: Feat>(
+    avx2: bool,
+    m: &FastModel<T>,
+    sw: &Switches,
+    f: F,
+    e: &ElemsRef<'_, T>,
+    share: &Share,
+    mut b: BondsMut<'_, T>,
+) -> usize {
+    let mut broke = 0u32;
+    for r in &share.bond_runs {
+        broke += bonds::bond_run(m, f, e, *r, b.sub(r.start - share.b0, r.len), avx2);
+    }
+    if sw.shrink_front_end {
+        cap::front_end(m, e, share.b0, &mut b);
+    }
+    broke as usize
+}
+
+/// The element phase of one share: force sums, walls and Verlet vectorised; the boundary
+/// layer, the cap and the shrink as the twin.
+#[expect(clippy::too_many_arguments, reason = "the phase's inputs")]
+fn element_phase<T: Real, F: Feat>(
+    avx2: bool,
+    m: &FastModel<T>,
+    sw: &Switches,
+    f: F,
+    ctx: &StepCtx<T>,
+    b: &BondsRef<'_, T>,
+    share: &Share,
+    mut e: ElemsMut<'_, T>,
+) -> usize {
+    let e0 = share.e0;
+    for r in &share.elem_runs {
+        elements::force_sums(b, r, e0, &mut e, avx2);
+    }
+    elements::integrate(m, f, ctx, e0, e.sub(0, share.en), avx2);
+    if !f.wall_springs() {
+        cap::boundary_layer(m, ctx, e0, &mut e);
+    }
+    let mut compacted = 0;
+    if sw.cap && (ctx.check_cap || sw.repeat_after_relief) {
+        for k in 0..share.en {
+            compacted += cap::yield_and_shrink(e0 + k, k, m, sw, ctx, b, &mut e) as usize;
+        }
+    } else if sw.cap {
+        // The twin's yield_check clears the event and finds nothing it may act on.
+        e.event.fill(0);
+    } else {
+        for k in 0..share.en {
+            if e.event[k] != 0 {
+                e.compactions[k] += 1;
+                e.dr[k] = crate::cpu::radius_loss(e.compactions[k], m.params().shrink);
+            }
+        }
+    }
+    compacted
+}
