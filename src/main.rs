@@ -236,7 +236,7 @@ fn real_main() -> Result<()> {
             adapter,
         } => {
             let grid = match backend {
-                BackendKind::Cpu => bench::Grid::Cpu,
+                BackendKind::Cpu | BackendKind::CpuReference => bench::Grid::Cpu,
                 BackendKind::Gpu | BackendKind::Auto => bench::Grid::Gpu,
             };
             let rows = bench::grid(grid, steps, adapter.as_deref(), &Bar::new(false))?;

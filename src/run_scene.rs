@@ -17,8 +17,10 @@ use crate::setup::Setup;
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum BackendKind {
-    /// The CPU reference (f64 or f32)
+    /// The CPU (f64 or f32): the fast structure-of-arrays path, bit for bit the reference
     Cpu,
+    /// The CPU reference itself: the scalar twins of the WGSL kernels
+    CpuReference,
     /// WGSL kernels on a wgpu adapter (f32)
     Gpu,
     /// The GPU when an adapter is found, else the CPU
@@ -37,6 +39,7 @@ impl BackendKind {
     ) -> Backend {
         match self {
             BackendKind::Cpu => Backend::Cpu { precision, threads },
+            BackendKind::CpuReference => Backend::CpuReference { precision, threads },
             BackendKind::Gpu => Backend::Gpu { adapter, path },
             BackendKind::Auto => Backend::Auto {
                 precision,

@@ -108,7 +108,7 @@ pub fn yield_check<T: Real>(
 
 /// Keeps the two largest left sides `q` (first in order on a tie) and their contact codes.
 #[inline(always)]
-fn rank<T: Real>(q: T, code: u32, top_q: &mut [T; 2], top: &mut [u32; 2]) {
+pub(crate) fn rank<T: Real>(q: T, code: u32, top_q: &mut [T; 2], top: &mut [u32; 2]) {
     if q > top_q[0] {
         top_q[1] = top_q[0];
         top[1] = top[0];
