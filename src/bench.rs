@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use crate::drive::{drive, Flow, Hooks, Plan, StepView};
+use crate::drive::{drive, Flow, Hooks, NoHooks, Plan, StepView};
 use crate::engine::{CpuEngine, Engine};
 use crate::error::Result;
 use crate::fast::FastEngine;
@@ -172,6 +172,107 @@ pub fn table(rows: &[BenchRow]) -> String {
         s += &format!(
             "| {} | {} | {} | {} | {:.3} | {:.3e} |\n",
             r.lattice, r.elements, r.backend, r.time_steps, r.seconds, r.element_steps_per_s
+        );
+    }
+    s
+}
+
+/// The backends `cbdem bench --scenes` times: the fast path in f64 on 1 and 2 threads and in
+/// f32 on 2, and the reference twin in f64 on 2 (the ratio fast/twin in one run).
+pub fn scene_backends() -> Vec<crate::backend::Backend> {
+    use crate::backend::{Backend, Precision};
+    vec![
+        Backend::Cpu {
+            precision: Precision::F64,
+            threads: 1,
+        },
+        Backend::Cpu {
+            precision: Precision::F64,
+            threads: 2,
+        },
+        Backend::Cpu {
+            precision: Precision::F32,
+            threads: 2,
+        },
+        Backend::CpuReference {
+            precision: Precision::F64,
+            threads: 2,
+        },
+    ]
+}
+
+/// One scene timed end to end.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SceneRow {
+    pub scene: String,
+    pub elements: usize,
+    pub backend: String,
+    pub time_steps: u64,
+    /// The whole loading through the driver, guards on, no frames (s).
+    pub seconds: f64,
+    pub element_steps_per_s: f64,
+    pub compactions: u64,
+}
+
+/// Times every scene whole, through the loading driver as a run does (guards on, no frames,
+/// no folder), on each backend of `backends`, telling `observer` each row.
+pub fn scenes(
+    files: &[std::path::PathBuf],
+    backends: &[crate::backend::Backend],
+    observer: &dyn Observer,
+) -> Result<Vec<SceneRow>> {
+    let mut rows = Vec::new();
+    for f in files {
+        let setup = Setup::new(Scene::load(f)?, false)?;
+        for b in backends {
+            let mut engine = crate::backend::engine(&setup, b, observer)?;
+            let total = setup.scene.loading.compressive_steps;
+            let run = drive(
+                &setup,
+                engine.as_mut(),
+                &Plan::new(total),
+                None,
+                &mut NoHooks,
+            )?;
+            let time_steps = setup.time_steps(run.rows.len() as u64);
+            let row = SceneRow {
+                scene: setup.scene.name.clone(),
+                elements: setup.lattice.len(),
+                backend: match b {
+                    crate::backend::Backend::Cpu { .. } => format!("{} (fast)", engine.describe()),
+                    crate::backend::Backend::CpuReference { .. } => {
+                        format!("{} (reference)", engine.describe())
+                    }
+                    _ => engine.describe(),
+                },
+                time_steps,
+                seconds: run.wall_s,
+                element_steps_per_s: setup.lattice.len() as f64 * time_steps as f64 / run.wall_s,
+                compactions: run.rows.last().map_or(0, |r| r.compactions),
+            };
+            observer.note(&format!(
+                "{} {}: {:.2} s, {:.3e} element-steps/s",
+                row.scene, row.backend, row.seconds, row.element_steps_per_s
+            ));
+            rows.push(row);
+        }
+    }
+    Ok(rows)
+}
+
+/// Formats scene rows as a markdown table.
+pub fn scene_table(rows: &[SceneRow]) -> String {
+    let mut s = String::from("| scene | elements | backend | time steps | wall time (s) | element-steps/s | compactions |\n|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        s += &format!(
+            "| {} | {} | {} | {} | {:.2} | {:.3e} | {} |\n",
+            r.scene,
+            r.elements,
+            r.backend,
+            r.time_steps,
+            r.seconds,
+            r.element_steps_per_s,
+            r.compactions
         );
     }
     s

@@ -234,7 +234,14 @@ fn real_main() -> Result<()> {
             steps,
             backend,
             adapter,
+            scenes,
         } => {
+            if !scenes.is_empty() {
+                let files = sweep::scene_files(&scenes)?;
+                let rows = bench::scenes(&files, &bench::scene_backends(), &Bar::new(false))?;
+                print!("{}", bench::scene_table(&rows));
+                return Ok(());
+            }
             let grid = match backend {
                 BackendKind::Cpu | BackendKind::CpuReference => bench::Grid::Cpu,
                 BackendKind::Gpu | BackendKind::Auto => bench::Grid::Gpu,

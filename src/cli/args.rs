@@ -133,6 +133,10 @@ pub enum Command {
         /// Compressive steps (of 50 time steps) to time per configuration.
         #[arg(long, default_value_t = 40)]
         steps: u64,
+        /// Time these scenes (files or folders) whole instead, end to end through the loading
+        /// driver: the fast CPU path in f64 and f32 and the reference in f64, on 1 and 2 threads.
+        #[arg(long, num_args = 1..)]
+        scenes: Vec<PathBuf>,
         #[arg(long, value_enum, default_value = "cpu")]
         backend: Backend,
         #[arg(long)]
