@@ -1,10 +1,12 @@
 //! Which backend runs a scene, and the engine it opens.
 
+use std::sync::Arc;
+
 use crate::engine::{CpuEngine, Engine};
 use crate::error::Result;
 use crate::fast::FastEngine;
 use crate::gpu::layout::GpuPath;
-use crate::gpu::GpuEngine;
+use crate::gpu::{GpuContext, GpuEngine};
 use crate::observe::Observer;
 use crate::quasi_static::{GpuQuasiStatic, QuasiStatic};
 use crate::setup::Setup;
@@ -49,6 +51,31 @@ pub fn engine(
     backend: &Backend,
     observer: &dyn Observer,
 ) -> Result<Box<dyn Engine>> {
+    engine_on(setup, backend, None, observer)
+}
+
+/// The device a GPU backend's scenes share: opened once for a sweep, so every scene's engine
+/// submits to the same device and queue. `None` for a CPU backend, and for `Auto` where no
+/// adapter opens.
+pub fn shared_device(backend: &Backend) -> Result<Option<Arc<GpuContext>>> {
+    Ok(match backend {
+        Backend::Gpu { adapter, .. } => Some(Arc::new(GpuContext::new(adapter.as_deref())?)),
+        Backend::Auto { adapter, .. } => GpuContext::new(adapter.as_deref()).ok().map(Arc::new),
+        _ => None,
+    })
+}
+
+/// [`engine`] on an open device where one is given (GPU backends only; the others ignore it).
+pub fn engine_on(
+    setup: &Setup,
+    backend: &Backend,
+    device: Option<&Arc<GpuContext>>,
+    observer: &dyn Observer,
+) -> Result<Box<dyn Engine>> {
+    let open_gpu = |adapter: &Option<String>, path: Option<GpuPath>| match device {
+        Some(d) => GpuEngine::on(d.clone(), setup, path),
+        None => GpuEngine::with_path(setup, adapter.as_deref(), path),
+    };
     let quasi = setup.switches.cap_quasi_static;
     let cpu = |precision: Precision, threads: usize, fast: bool| -> Box<dyn Engine> {
         match (precision, quasi, fast) {
@@ -70,15 +97,13 @@ pub fn engine(
     Ok(match backend {
         Backend::Cpu { precision, threads } => cpu(*precision, *threads, true),
         Backend::CpuReference { precision, threads } => cpu(*precision, *threads, false),
-        Backend::Gpu { adapter, path } => {
-            gpu(GpuEngine::with_path(setup, adapter.as_deref(), *path)?)
-        }
+        Backend::Gpu { adapter, path } => gpu(open_gpu(adapter, *path)?),
         Backend::Auto {
             precision,
             threads,
             adapter,
             path,
-        } => match GpuEngine::with_path(setup, adapter.as_deref(), *path) {
+        } => match open_gpu(adapter, *path) {
             Ok(g) => gpu(g),
             Err(e) => {
                 observer.note(&format!("auto backend: {e}; using the CPU"));

@@ -74,7 +74,8 @@ pub fn replica_base(name: &str) -> &str {
 }
 
 /// Runs every scene (each as `replicas` perturbed copies when > 0) into `out/<name>/` with
-/// `jobs` scenes at a time (the longest first), each on one thread; `observer` is told each
+/// `jobs` scenes at a time (the longest first), each on one thread (on a GPU backend all on
+/// one shared device, each scene its own engine and buffers); `observer` is told each
 /// scene as it finishes (its progress: scenes done, labelled with the scene's name), and each
 /// failure.
 pub fn run_all(
@@ -112,6 +113,8 @@ pub fn run_all(
         .build()
         .map_err(|e| Error::Threads(format!("cannot start {jobs} sweep threads: {e}")))?;
     let finished = AtomicUsize::new(0);
+    // On a GPU every scene's engine submits to one device and queue, opened once.
+    let device = crate::backend::shared_device(backend)?;
     observer.begin(Task {
         what: "scenes",
         total: setups.len() as u64,
@@ -135,7 +138,7 @@ pub fn run_all(
                         },
                     );
                 }
-                let result = crate::backend::engine(setup, backend, observer)
+                let result = crate::backend::engine_on(setup, backend, device.as_ref(), observer)
                     .and_then(|mut engine| {
                         run_to_folder(
                             setup,

@@ -6,8 +6,10 @@
 #[macro_use]
 mod common;
 
+use cbdem::backend::Backend;
 use cbdem::engine::{CpuEngine, Engine, EventKind};
 use cbdem::gpu::GpuEngine;
+use cbdem::observe::Silent;
 use cbdem::run_folder::{run, RunOutput};
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
@@ -23,6 +25,7 @@ fn main() {
         a_scene_without_the_cap_runs_a_pipeline_without_it_with_the_same_result,
         a_scene_too_large_for_the_adapter_is_refused_with_the_numbers,
         an_unknown_adapter_name_is_a_clear_error,
+        a_gpu_sweep_on_one_device_equals_each_scene_run_alone,
     ]);
 }
 
@@ -274,5 +277,58 @@ fn an_unknown_adapter_name_is_a_clear_error() -> Outcome {
         .err()
         .expect("must fail");
     assert!(e.to_string().contains("no-such-adapter-xyz"), "{e}");
+    Ok(())
+}
+
+/// Four scenes with different kernels (k = 0.5 and 2, the cap compiled out, the front-end
+/// shrink), swept two at a time on one shared device, give each scene's own single-scene GPU
+/// run byte for byte.
+fn a_gpu_sweep_on_one_device_equals_each_scene_run_alone() -> Outcome {
+    adapter()?;
+    let dir = std::env::temp_dir().join(format!("cbdem-gpu-sweep-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let base =
+        "[lattice]\nrows = 13\ncolumns = 48\n[walls]\nstep_y = 1.632e-7\nstep_x = 4.904e-8\n\
+                [loading]\ncompressive_steps = 250\n[output]\nframes_every = 0\n";
+    let mut files = Vec::new();
+    for (name, extra) in [
+        ("k05", "[cap]\nk = 0.5\n"),
+        ("k2", "[cap]\nk = 2.0\n"),
+        ("nocap", "[cap]\nenabled = false\n"),
+        ("front", "[readings]\nshrink = \"front_end\"\n"),
+    ] {
+        let f = dir.join(format!("{name}.toml"));
+        std::fs::write(&f, format!("name = \"{name}\"\n{base}{extra}")).unwrap();
+        files.push(f);
+    }
+    let gpu = Backend::Gpu {
+        adapter: None,
+        path: None,
+    };
+    let swept = dir.join("swept");
+    let outcomes = cbdem::sweep::run_all(&files, &swept, &gpu, 2, 0, false, &Silent).unwrap();
+    let mut compactions = 0;
+    for (f, o) in files.iter().zip(&outcomes) {
+        let summary = o.result.as_ref().expect("the scene ran");
+        compactions += summary.compactions;
+        let setup = Setup::new(Scene::load(f).unwrap(), false).unwrap();
+        let mut engine = cbdem::backend::engine(&setup, &gpu, &Silent).unwrap();
+        let alone = dir.join("alone").join(&setup.scene.name);
+        let steps = setup.scene.loading.compressive_steps;
+        let opts = cbdem::run_folder::RunOptions::frames(0);
+        cbdem::run_folder::run_to_folder(&setup, engine.as_mut(), steps, &alone, opts, &Silent)
+            .unwrap();
+        for file in ["events.csv", "stress_strain.csv"] {
+            let a = std::fs::read(swept.join(&setup.scene.name).join(file)).unwrap();
+            let b = std::fs::read(alone.join(file)).unwrap();
+            assert!(
+                a == b,
+                "{} {file}: the sweep's differs from the run alone",
+                setup.scene.name
+            );
+        }
+    }
+    assert!(compactions > 0, "the scenes compacted");
     Ok(())
 }
