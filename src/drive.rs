@@ -180,7 +180,11 @@ pub fn drive(
         };
     let mut stopped = None;
     let mut interrupted = false;
-    engine.set_horizon(plan.sync_at.filter(|&s| s >= first).unwrap_or(total));
+    engine.set_horizon(
+        plan.sync_at
+            .filter(|&s| s >= first && s < total)
+            .unwrap_or(total),
+    );
     let mut last_checkpoint = (first - 1, Instant::now());
     for cs in first..=total {
         if plan.sync_at == Some(cs - 1) {
@@ -214,10 +218,11 @@ pub fn drive(
             settled,
         };
         let flow = hooks.on_step(view, engine)?;
-        if plan.interruptible && crate::interrupt::requested() {
+        let last = cs == total || flow == Flow::Stop;
+        // A stop asked for during the last compressive step finds the run complete.
+        if plan.interruptible && !last && crate::interrupt::requested() {
             interrupted = true;
         }
-        let last = cs == total || flow == Flow::Stop;
         if plan.frame_every > 0 && (cs % plan.frame_every == 0 || last || interrupted) {
             let t = Instant::now();
             hooks.on_frame(&row, &engine.state_f64())?;

@@ -272,6 +272,7 @@ fn emit_job(
         match a.as_str() {
             "--emit" => drop((raw.next(), raw.next())),
             "--max-running" => drop(raw.next()),
+            s if s.starts_with("--max-running=") => {}
             _ => args.push(a),
         }
     }

@@ -403,7 +403,8 @@ fn refeed_frames(
     again: &mut Refeed<'_>,
 ) -> Result<()> {
     let frame_dir = out_dir.join(Frames::names(style.color_by).0);
-    for dir in [snap_dir, frame_dir.as_path()] {
+    let vtk_dir = out_dir.join(crate::vtk::DIR);
+    for dir in [snap_dir, frame_dir.as_path(), vtk_dir.as_path()] {
         let Ok(entries) = std::fs::read_dir(dir) else {
             continue;
         };
@@ -412,6 +413,7 @@ fn refeed_frames(
             let step = p
                 .file_stem()
                 .and_then(|s| s.to_str())
+                .map(|s| s.trim_end_matches("_bonds"))
                 .and_then(|s| s.parse::<u64>().ok());
             if step.is_some_and(|s| s > cs || !s.is_multiple_of(frames_every)) {
                 std::fs::remove_file(&p).map_err(|source| Error::Output { path: p, source })?;

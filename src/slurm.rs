@@ -67,6 +67,8 @@ pub fn emit(job: &Job, dir: &Path) -> Result<Emitted> {
         });
     }
     output::create_dir(dir)?;
+    // Slurm opens the tasks' logs there before any task runs, and does not create folders.
+    output::create_dir(&job.out)?;
     let limit = if job.max_running > 0 {
         format!("%{}", job.max_running)
     } else {

@@ -234,13 +234,39 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
     crate::analysis::sweep_report::write(&opts.out, &names, seconds)
 }
 
-/// The sweep's scenes in task order: the scene files in order, each file's replicas after it.
+/// The sweep's scenes in task order: the scene files in order, each file's replicas after it;
+/// refused where two of them (replicas included) would share a folder.
 pub fn task_scenes(files: &[PathBuf], replicas: u32) -> Result<Vec<Scene>> {
     let mut out = Vec::new();
+    let mut names = std::collections::HashMap::<String, PathBuf>::new();
     for f in files {
-        out.extend(replicate(Scene::load(f)?, replicas));
+        for scene in replicate(Scene::load(f)?, replicas) {
+            if let Some(other) = names.insert(scene.name.clone(), f.clone()) {
+                return Err(Error::DuplicateName {
+                    name: scene.name,
+                    first: other,
+                    second: f.clone(),
+                });
+            }
+            out.push(scene);
+        }
     }
     Ok(out)
+}
+
+/// The precision a backend resumes a checkpoint in (`None`: it picks one as it runs).
+fn resumes_in(backend: &Backend) -> Option<&'static str> {
+    use crate::backend::Precision;
+    match backend {
+        Backend::Cpu { precision, .. } | Backend::CpuReference { precision, .. } => {
+            Some(match precision {
+                Precision::F64 => "f64",
+                Precision::F32 => "f32",
+            })
+        }
+        Backend::Gpu { .. } => Some("f32"),
+        Backend::Auto { .. } => None,
+    }
 }
 
 /// What one task of a job array did.
@@ -270,11 +296,21 @@ pub fn run_task(
     })?;
     let dir = opts.out.join(&scene.name);
     let name = scene.name.clone();
-    if crate::output::summary::status(&dir).as_deref() == Some("complete") {
+    let text = |s: &Scene| toml::to_string(s).ok();
+    // The folder's own scene: a complete run of an edited scene file is run again.
+    let same_scene =
+        crate::output::resolved::setup_of(&dir).is_ok_and(|ran| text(&ran.scene) == text(&scene));
+    if same_scene && crate::output::summary::status(&dir).as_deref() == Some("complete") {
         return Ok(TaskOutcome::Skipped { name });
     }
+    let total = scene.loading.compressive_steps;
     let (setup, resume) = match crate::run_folder::open_resume(&dir) {
-        Ok((setup, c)) if toml::to_string(&setup.scene).ok() == toml::to_string(&scene).ok() => {
+        // Only a checkpoint this backend can continue to this scene's end is resumed.
+        Ok((setup, c))
+            if same_scene
+                && c.mark.total == total
+                && resumes_in(&opts.backend).is_none_or(|p| p == c.state.precision()) =>
+        {
             (setup, Some(c))
         }
         _ => {
@@ -288,7 +324,6 @@ pub fn run_task(
         checkpoint_every: crate::drive::CheckpointEvery::Seconds(120.0),
         ..RunOptions::frames(setup.scene.output.frames_every)
     };
-    let total = setup.scene.loading.compressive_steps;
     let (out, _) = run_to_folder(&setup, engine.as_mut(), total, &dir, opts, observer)?;
     Ok(TaskOutcome::Ran {
         name,

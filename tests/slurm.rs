@@ -100,3 +100,37 @@ fn words_are_quoted_for_bash() {
     assert_eq!(cbdem::slurm::quote("it's"), r"'it'\''s'");
     assert_eq!(cbdem::slurm::quote(""), "''");
 }
+
+#[test]
+fn the_attached_flag_form_is_dropped_and_shared_names_are_refused() {
+    let dir = temp("forms");
+    std::fs::create_dir_all(dir.join("scenes")).unwrap();
+    for name in ["a", "b"] {
+        std::fs::write(
+            dir.join("scenes").join(format!("{name}.toml")),
+            format!("name = \"{name}\"\n{TINY}"),
+        )
+        .unwrap();
+    }
+    let emit = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_cbdem"))
+            .args(["sweep", "scenes", "--out", "out"])
+            .args(["--emit", "slurm", "jobs", "--max-running=1"])
+            .args(extra)
+            .current_dir(&dir)
+            .output()
+            .unwrap()
+    };
+    let o = emit(&[]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let array = std::fs::read_to_string(dir.join("jobs/array.sbatch")).unwrap();
+    assert!(array.contains("#SBATCH --array=0-1%1"), "{array}");
+    assert!(!array.contains("--max-running"), "{array}");
+    // Slurm writes the tasks' logs into the sweep's folder: it exists before any task.
+    assert!(dir.join("out").is_dir());
+    // Two scene files of one name would share a folder: two tasks writing it at once.
+    std::fs::write(dir.join("scenes/c.toml"), format!("name = \"a\"\n{TINY}")).unwrap();
+    let o = emit(&[]);
+    let text = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && text.contains("c.toml"), "{text}");
+}
