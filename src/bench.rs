@@ -250,6 +250,9 @@ pub fn scenes(
                 element_steps_per_s: setup.lattice.len() as f64 * time_steps as f64 / run.wall_s,
                 compactions: run.rows.last().map_or(0, |r| r.compactions),
             };
+            if let Some(why) = &run.stopped {
+                observer.note(&format!("{} {}: stopped: {why}", row.scene, row.backend));
+            }
             observer.note(&format!(
                 "{} {}: {:.2} s, {:.3e} element-steps/s",
                 row.scene, row.backend, row.seconds, row.element_steps_per_s
