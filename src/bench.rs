@@ -239,8 +239,12 @@ pub fn scenes(
                 scene: setup.scene.name.clone(),
                 elements: setup.lattice.len(),
                 backend: match b {
-                    crate::backend::Backend::Cpu { .. } => format!("{} (fast)", engine.describe()),
-                    crate::backend::Backend::CpuReference { .. } => {
+                    // The quasi-static reading runs on the twin whichever CPU path is asked for.
+                    crate::backend::Backend::Cpu { .. } if !setup.switches.cap_quasi_static => {
+                        format!("{} (fast)", engine.describe())
+                    }
+                    crate::backend::Backend::Cpu { .. }
+                    | crate::backend::Backend::CpuReference { .. } => {
                         format!("{} (reference)", engine.describe())
                     }
                     _ => engine.describe(),
