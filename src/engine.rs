@@ -276,18 +276,30 @@ impl<T: Real> Engine for CpuEngine<T> {
         time_steps: u64,
         state: &AnyState,
     ) -> Result<()> {
-        let Some(st) = state.to::<T>() else {
-            return Err(Error::Checkpoint(format!(
-                "an {} checkpoint does not resume on {} (f64 resumes on the CPU in f64, f32 on the CPU in f32 or the GPU)",
-                state.precision(),
-                self.describe()
-            )));
-        };
-        check_sizes(self.model.elements(), self.model.bonds(), state, cs)?;
-        self.state = st;
+        let on = self.describe();
+        self.state = restored(state, self.model.elements(), self.model.bonds(), cs, &on)?;
         self.steps = time_steps;
         Ok(())
     }
+}
+
+/// A checkpoint's state in precision `T` for a CPU engine described as `on`, refused where it
+/// is in another precision or of another lattice than the scene's `elements` and `bonds`.
+pub fn restored<T: Real>(
+    state: &AnyState,
+    elements: usize,
+    bonds: usize,
+    cs: u64,
+    on: &str,
+) -> Result<State<T>> {
+    let Some(st) = state.to::<T>() else {
+        return Err(Error::Checkpoint(format!(
+            "an {} checkpoint does not resume on {on} (f64 resumes on the CPU in f64, f32 on the CPU in f32 or the GPU)",
+            state.precision(),
+        )));
+    };
+    check_sizes(elements, bonds, state, cs)?;
+    Ok(st)
 }
 
 /// Refuses a checkpointed state of another lattice than the scene's `elements` and `bonds`.

@@ -82,6 +82,31 @@ pub fn element_phase<T: Real>(
 /// With several threads the team stays together for a whole batch of time
 /// steps (one compressive step) and meets at a barrier between phases: a
 /// rayon fork–join per phase costs as much as the phase itself at 618 elements.
+/// The thread count a team of `threads` gets (0: one per core) and the pool that runs it
+/// (none for one thread); shared by the twin's team and the fast path's.
+pub(crate) fn team_pool(threads: usize) -> (usize, Option<rayon::ThreadPool>) {
+    let threads = if threads == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        threads
+    };
+    let pool = (threads > 1).then(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .expect("a rayon pool of a few threads can be built")
+    });
+    (threads, pool)
+}
+
+/// Thread `k`'s share of `len` items split among `threads`: (first, count), contiguous chunks
+/// of `len / threads` rounded up, the last one shorter.
+pub(crate) fn share(len: usize, threads: usize, k: usize) -> (usize, usize) {
+    let chunk = len.div_ceil(threads);
+    let start = (k * chunk).min(len);
+    (start, (start + chunk).min(len) - start)
+}
+
 pub struct Exec {
     pool: Option<rayon::ThreadPool>,
     threads: usize,
@@ -90,17 +115,7 @@ pub struct Exec {
 impl Exec {
     /// `threads` = 0 means one per core.
     pub fn new(threads: usize) -> Exec {
-        let threads = if threads == 0 {
-            std::thread::available_parallelism().map_or(1, |n| n.get())
-        } else {
-            threads
-        };
-        let pool = (threads > 1).then(|| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .expect("a rayon pool of a few threads can be built")
-        });
+        let (threads, pool) = team_pool(threads);
         Exec { pool, threads }
     }
 
@@ -189,12 +204,6 @@ impl<T: Real> Team<T> {
         }
     }
 
-    fn range(&self, len: usize, k: usize) -> (usize, usize) {
-        let chunk = len.div_ceil(self.threads);
-        let start = (k * chunk).min(len);
-        (start, (start + chunk).min(len) - start)
-    }
-
     /// Thread `k`'s share of `n` time steps.
     ///
     /// Soundness: in phase 1 every thread makes shared slices of the element
@@ -212,8 +221,8 @@ impl<T: Real> Team<T> {
         ctx: &(dyn Fn(u32) -> StepCtx<T> + Sync),
         on_events: &std::sync::Mutex<&mut EventFn<'_, T>>,
     ) {
-        let (b0, bn) = self.range(self.bonds, k);
-        let (e0, en) = self.range(self.elements, k);
+        let (b0, bn) = share(self.bonds, self.threads, k);
+        let (e0, en) = share(self.elements, self.threads, k);
         for s in 0..n {
             let slot = &self.counts[s as usize % 3];
             if k == 0 {

@@ -6,8 +6,8 @@ use super::soa::{Bonds, Elems};
 use super::state::FastModel;
 use super::team::FastExec;
 use crate::checkpoint::AnyState;
-use crate::engine::{check_sizes, check_state, log_events, step_ctx, to_f64, Engine, Event};
-use crate::error::{Error, Result};
+use crate::engine::{check_state, log_events, restored, step_ctx, to_f64, Engine, Event};
+use crate::error::Result;
 use crate::measure::{self, Row};
 use crate::real::Real;
 use crate::setup::Setup;
@@ -179,14 +179,8 @@ impl<T: Real> Engine for FastEngine<T> {
         time_steps: u64,
         state: &AnyState,
     ) -> Result<()> {
-        let Some(st) = state.to::<T>() else {
-            return Err(Error::Checkpoint(format!(
-                "an {} checkpoint does not resume on {} (f64 resumes on the CPU in f64, f32 on the CPU in f32 or the GPU)",
-                state.precision(),
-                self.describe()
-            )));
-        };
-        check_sizes(self.model.elements(), self.model.bonds(), state, cs)?;
+        let on = self.describe();
+        let st = restored::<T>(state, self.model.elements(), self.model.bonds(), cs, &on)?;
         (self.elems, self.bonds) = self.model.from_state(&st);
         self.steps = time_steps;
         Ok(())

@@ -17,7 +17,7 @@ use super::state::FastModel;
 use super::{bonds, elements};
 use crate::real::Real;
 use crate::state::StepCtx;
-use crate::step::{SpinBarrier, StepCounts};
+use crate::step::{share, team_pool, SpinBarrier, StepCounts};
 use crate::switches::Switches;
 
 /// The callback that logs a time step's events, given the state.
@@ -43,12 +43,6 @@ pub struct FastExec {
     avx2: bool,
 }
 
-fn range(len: usize, threads: usize, k: usize) -> (usize, usize) {
-    let chunk = len.div_ceil(threads);
-    let start = (k * chunk).min(len);
-    (start, (start + chunk).min(len) - start)
-}
-
 /// Whether the AVX2 builds of the passes may run: the CPU has AVX2, and `CBDEM_FAST_SIMD` is
 /// not `baseline` (which keeps the target's baseline, SSE2 on x86-64, for comparison).
 pub fn avx2_available() -> bool {
@@ -68,21 +62,11 @@ pub fn avx2_available() -> bool {
 impl FastExec {
     /// `threads` = 0 means one per core.
     pub fn new<T: Real>(m: &FastModel<T>, threads: usize) -> FastExec {
-        let threads = if threads == 0 {
-            std::thread::available_parallelism().map_or(1, |n| n.get())
-        } else {
-            threads
-        };
-        let pool = (threads > 1).then(|| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .expect("a rayon pool of a few threads can be built")
-        });
+        let (threads, pool) = team_pool(threads);
         let shares = (0..threads)
             .map(|k| {
-                let (b0, bn) = range(m.bonds(), threads, k);
-                let (e0, en) = range(m.elements(), threads, k);
+                let (b0, bn) = share(m.bonds(), threads, k);
+                let (e0, en) = share(m.elements(), threads, k);
                 Share {
                     b0,
                     bn,
