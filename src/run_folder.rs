@@ -134,13 +134,8 @@ impl Hooks for FolderHooks<'_> {
     fn on_step(&mut self, step: StepView<'_>, _engine: &mut dyn Engine) -> Result<Flow> {
         self.stream
             .step(step.row, &step.events[step.settled.clone()])?;
-        self.first.record(&step.events[step.settled]);
-        if let Some(order) = self.frames.as_mut().and_then(Frames::order_mut) {
-            order.record(
-                &step.events[step.new],
-                self.setup.scene.loading.substeps as u64,
-            );
-        }
+        // A first compaction needs no settled Fn: it is known in its own step.
+        self.first.record(&step.events[step.new]);
         if step.cs.is_multiple_of(20) {
             self.observer.progress(step.cs, "");
         }
@@ -153,6 +148,9 @@ impl Hooks for FolderHooks<'_> {
         let path = crate::output::snapshots::file(self.out_dir, row.compressive_step);
         snap.save(&path)?;
         if let Some(f) = self.frames.as_mut() {
+            if let Some(order) = f.order_mut() {
+                order.first_cs = self.first.steps();
+            }
             f.frame(&snap)?;
         }
         if let Some(v) = self.vtk.as_mut() {
@@ -227,29 +225,27 @@ pub fn run_to_folder(
     } else {
         None
     };
+    // Each element's first compaction, for the snapshots and the order colours.
+    let mut first = FirstCompaction::new(setup);
+    if let Some(c) = &resume {
+        first.record(&c.events);
+    }
     if let Some(f) = frames
         .as_mut()
         .filter(|f| f.style().color_by == ColorBy::Order)
     {
         // One colour map across the movie: from the first compressive step to the last.
-        let mut order =
-            OrderColors::with_range(vec![None; setup.lattice.len()], 1, compressive_steps);
-        if let Some(c) = &resume {
-            order.record(&c.events, setup.scene.loading.substeps as u64);
-        }
-        f.set_order(order);
+        f.set_order(OrderColors::with_range(first.steps(), 1, compressive_steps));
     }
     let mut vtk = if frames_every > 0 && (vtk || setup.scene.output.vtk) {
         Some(VtkSeries::new(out_dir, setup.scene.output.vtk_compress)?)
     } else {
         None
     };
-    let mut first = FirstCompaction::new(setup);
     let snap_dir = out_dir.join("snapshots");
     if frames_every > 0 {
         output::create_dir(&snap_dir)?;
         if let Some(c) = &resume {
-            first.record(&c.events[..c.mark.pending_from]);
             let mut again = Refeed {
                 frames: &mut frames,
                 vtk: &mut vtk,

@@ -100,6 +100,11 @@ impl FirstCompaction {
     pub fn of(&self, i: usize) -> u64 {
         self.step.get(i).copied().unwrap_or(0)
     }
+
+    /// Every element's, `None` where none was recorded.
+    pub fn steps(&self) -> Vec<Option<u64>> {
+        self.step.iter().map(|&s| (s > 0).then_some(s)).collect()
+    }
 }
 
 impl Snapshot {

@@ -36,12 +36,12 @@ pub fn order_color(cs: u64, lo: u64, hi: u64) -> [u8; 3] {
     [c.0, c.1, c.2]
 }
 
-/// Compressive step of each element's first compaction (`None`: never compacted): events of
-/// kind Compaction with number 1, compressive step = time step ÷ substeps, rounded up.
+/// Compressive step of each element's first compaction (`None`: never compacted): its earliest
+/// compaction event, compressive step = time step ÷ substeps, rounded up ([`crate::snapshot::FirstCompaction`]).
 pub fn first_compaction_steps(setup: &Setup, events: &[Event]) -> Vec<Option<u64>> {
-    let mut o = OrderColors::with_range(vec![None; setup.lattice.len()], 1, 1);
-    o.record(events, setup.scene.loading.substeps as u64);
-    o.first_cs
+    let mut first = crate::snapshot::FirstCompaction::new(setup);
+    first.record(events);
+    first.steps()
 }
 
 /// What the order view colours by: first-compaction steps and the range of the colour map.
