@@ -1,4 +1,7 @@
-// Structs, bindings and feature switches shared by every cbdem kernel.
+// Structs, bindings and feature switches shared by every cbdem kernel, in both compositions:
+// one scene (scene.wgsl: `params` a uniform, the step contexts at a dynamic offset) and an
+// ensemble of scenes packed into the same buffers (ensemble.wgsl: `params` a private copy of
+// the member's own, read from the member table). Bindings 1..=11 are the same in both.
 //
 // Each struct is the twin of a #[repr(C)] Pod struct in src/state.rs or
 // src/gpu/layout.rs, of the same name except Params (Rust GpuParams), StepCtx (GpuStepCtx)
@@ -115,12 +118,6 @@ struct StepCtx {
     slot: u32,
 }
 
-// One StepCtx per 256-byte slot: the same buffer is the dynamic uniform `ctx` and the array `step_slots`.
-struct StepSlot {
-    c: StepCtx,
-    pad: array<vec4<u32>, 13>,
-}
-
 struct Event {
     step: u32,
     kind: u32,
@@ -147,7 +144,6 @@ struct Measure {
     bad: u32,
 }
 
-@group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read_write> kin: array<Kin>;
 @group(0) @binding(2) var<storage, read_write> contacts: array<StepContacts>;
 @group(0) @binding(3) var<storage, read_write> flags: array<ElemFlags>;
@@ -159,8 +155,6 @@ struct Measure {
 @group(0) @binding(9) var<storage, read_write> events: array<Event>;
 @group(0) @binding(10) var<storage, read_write> event_meta: EventMeta;
 @group(0) @binding(11) var<storage, read_write> measures: array<Measure>;
-@group(0) @binding(12) var<storage, read> step_slots: array<StepSlot>;
-@group(1) @binding(0) var<uniform> ctx: StepCtx;
 
 fn radius_loss(compactions: u32) -> f32 {
     return f32(compactions) * params.shrink;

@@ -1,6 +1,7 @@
 // Reductions for one row of stress_strain.csv and the run guard: wall forces, kinetic energy, largest |u| and |v|.
 // One workgroup of MEASURE_THREADS invocations; each sums a fixed stride of elements and a fixed
-// tree combines them, so the result does not depend on scheduling.
+// tree combines them, so the result does not depend on scheduling, nor on where in the buffers
+// the elements sit (a scene's own buffers, or its range in an ensemble's).
 
 const MEASURE_THREADS: u32 = 256u;
 
@@ -14,14 +15,15 @@ fn not_finite(x: f32) -> bool {
     return (bitcast<u32>(x) & 0x7f800000u) == 0x7f800000u;
 }
 
-@compute @workgroup_size(MEASURE_THREADS)
-fn measure(@builtin(local_invocation_index) t: u32) {
+// Invocation `t`'s part of the reduction over elements `first..first + n` into `measures[row]`;
+// every invocation of the workgroup calls it (it holds barriers).
+fn measure_into(t: u32, first: u32, n: u32, row: u32) {
     var wall = vec4<f32>(0.0);
     var ke = 0.0;
     var mu = 0.0;
     var mv = 0.0;
     var bad = 0u;
-    for (var i = t; i < params.n_elements; i += MEASURE_THREADS) {
+    for (var i = first + t; i < first + n; i += MEASURE_THREADS) {
         let k = kin[i];
         wall += contacts[i].wall;
         ke += dot(k.v, k.v);
@@ -47,6 +49,6 @@ fn measure(@builtin(local_invocation_index) t: u32) {
         }
     }
     if t == 0u {
-        measures[ctx.row] = Measure(part_wall[0], 0.5 * params.mass * part_ke[0], part_u[0], part_v[0], part_bad[0]);
+        measures[row] = Measure(part_wall[0], 0.5 * params.mass * part_ke[0], part_u[0], part_v[0], part_bad[0]);
     }
 }

@@ -1,28 +1,6 @@
-// The two phases of a time step (src/step.rs): one invocation per bond, then one per element.
-// Two paths run them: one dispatch per phase (`bond_phase`, `element_phase`), or one dispatch
-// for all the time steps of a compressive step in a single workgroup (`fused_steps`).
-
-fn bond_item(b: u32, c: StepCtx) {
-    bond_forces(b);
-    let broke = break_check(b);
-    front_end(b);
-    if broke {
-        let s = bond_status[b] & STATE_MASK;
-        let f = bond[b];
-        push_event(Event(c.step, select(EVENT_BREAK_SHEAR, EVENT_BREAK_TENSION, s == BROKEN_TENSION), b, 0u, f.fn_, abs(f.fs), 0u, 0u, 0.0, 0u));
-    }
-}
-
-fn element_item(i: u32, c: StepCtx) {
-    wall_contacts(i, c);
-    let compacts = yield_check(i, c);
-    integrate(i, c);
-    shrink(i);
-    if compacts {
-        let a = contacts[i];
-        push_event(Event(c.step, EVENT_COMPACTION, i, flags[i].compactions, a.ev_fn, a.ev_fs, flags[i].event, flags[i].runner, a.runner_r, 0u));
-    }
-}
+// The entry points of one scene (scene.wgsl). Two paths run a time step's two phases: one
+// dispatch per phase (`bond_phase`, `element_phase`), or one dispatch for all the time steps of
+// a compressive step in a single workgroup (`fused_steps`); `measure` then reduces its row.
 
 @compute @workgroup_size(WORKGROUP)
 fn bond_phase(@builtin(global_invocation_id) gid: vec3<u32>) {
@@ -60,4 +38,9 @@ fn fused_steps(@builtin(local_invocation_index) t: u32) {
         storageBarrier();
         workgroupBarrier();
     }
+}
+
+@compute @workgroup_size(MEASURE_THREADS)
+fn measure(@builtin(local_invocation_index) t: u32) {
+    measure_into(t, 0u, params.n_elements, ctx.row);
 }

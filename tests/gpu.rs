@@ -26,6 +26,7 @@ fn main() {
         a_scene_too_large_for_the_adapter_is_refused_with_the_numbers,
         an_unknown_adapter_name_is_a_clear_error,
         a_gpu_sweep_on_one_device_equals_each_scene_run_alone,
+        an_ensemble_of_five_scenes_equals_each_scene_run_alone,
     ]);
 }
 
@@ -330,5 +331,85 @@ fn a_gpu_sweep_on_one_device_equals_each_scene_run_alone() -> Outcome {
         }
     }
     assert!(compactions > 0, "the scenes compacted");
+    Ok(())
+}
+
+/// Everything a run hands the driver: each compressive step's row and events, and the state at
+/// the end.
+fn course(setup: &Setup, engine: &mut dyn Engine, n: u64) -> (Vec<String>, State<f64>) {
+    engine.set_horizon(n);
+    let mut out = Vec::new();
+    for cs in 1..=n {
+        let mut events = Vec::new();
+        engine.compressive_step(setup, cs, &mut events).unwrap();
+        out.push(format!("{:?} {:?}", engine.measure(setup, cs), events));
+    }
+    (out, engine.state_f64())
+}
+
+/// Five scenes in one ensemble: three packs (k = 0.5 and 2 share their switches; the cap
+/// compiled out; the front-end shrink), two lattice sizes, two substep counts and two run
+/// lengths (the shorter one leaves the lockstep early). Each member's rows, events and final
+/// state are bit for bit those of the scene run alone on the GPU, each on its own thread.
+fn an_ensemble_of_five_scenes_equals_each_scene_run_alone() -> Outcome {
+    use std::sync::Arc;
+    adapter()?;
+    let scene = |name: &str, rows: u32, substeps: u32, extra: &str| {
+        let text = format!(
+            "name = \"{name}\"\n[lattice]\nrows = {rows}\ncolumns = 48\n[walls]\nstep_y = 1.632e-7\n\
+             step_x = 4.904e-8\n[loading]\ncompressive_steps = 250\nsubsteps = {substeps}\n{extra}"
+        );
+        Setup::new(Scene::parse(&text, name).unwrap(), false).unwrap()
+    };
+    let setups = vec![
+        scene("k05", 13, 50, "[cap]\nk = 0.5\n"),
+        scene("k2", 13, 50, "[cap]\nk = 2.0\n"),
+        scene("k2_tall", 17, 40, "[cap]\nk = 2.0\n"),
+        scene("nocap", 13, 50, "[cap]\nenabled = false\n"),
+        scene("front", 13, 50, "[readings]\nshrink = \"front_end\"\n"),
+    ];
+    let lengths = [250u64, 250, 250, 250, 170];
+    let gpu_ctx = Arc::new(cbdem::gpu::GpuContext::new(None).unwrap());
+    let members = cbdem::gpu::ensemble::ensemble(gpu_ctx.clone(), &setups).unwrap();
+    let together: Vec<(Vec<String>, State<f64>, u64)> = std::thread::scope(|t| {
+        let runs: Vec<_> = members
+            .into_iter()
+            .zip(&setups)
+            .zip(lengths)
+            .map(|((mut m, s), n)| {
+                t.spawn(move || {
+                    let (rows, state) = course(s, &mut m, n);
+                    (rows, state, m.batches())
+                })
+            })
+            .collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    let mut compactions = 0;
+    for ((s, n), (rows, state, _)) in setups.iter().zip(lengths).zip(&together) {
+        let mut alone = GpuEngine::on(gpu_ctx.clone(), s, None).unwrap();
+        let (a_rows, a_state) = course(s, &mut alone, n);
+        for (k, (x, y)) in rows.iter().zip(&a_rows).enumerate() {
+            assert_eq!(
+                x,
+                y,
+                "{}: compressive step {} differs from the run alone",
+                s.scene.name,
+                k + 1
+            );
+        }
+        assert_eq!(rows.len(), a_rows.len());
+        assert!(
+            *state == a_state,
+            "{}: the final state differs from the run alone",
+            s.scene.name
+        );
+        compactions += a_state.flags.iter().map(|f| f.compactions).sum::<u32>();
+    }
+    assert!(compactions > 0, "the scenes compacted");
+    // One submission per batch of all five: 250 compressive steps, 20 a batch.
+    let batches = together.iter().map(|t| t.2).max().unwrap();
+    println!("5 scenes, 3 packs: {batches} batches, {compactions} compactions");
+    assert_eq!(batches, 250u64.div_ceil(20));
     Ok(())
 }

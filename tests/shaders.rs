@@ -3,31 +3,61 @@
 
 use std::mem::{offset_of, size_of};
 
-use cbdem::gpu::kernels::{self, Access, Binding, BINDINGS};
+use cbdem::gpu::kernels::{self, Access, Binding, BINDINGS, ENSEMBLE_BINDINGS};
 use cbdem::gpu::{layout, shaders};
 use cbdem::state::{BondForce, ElemFlags, Kin, StepContacts};
 
+/// The two compositions: the one-scene module and the ensemble module, each with its entry
+/// points and binding table.
+fn compositions() -> [(
+    &'static str,
+    String,
+    &'static [&'static str],
+    &'static [Binding],
+); 2] {
+    [
+        (
+            "scene",
+            shaders::source(),
+            &shaders::ENTRY_POINTS,
+            &BINDINGS,
+        ),
+        (
+            "ensemble",
+            shaders::ensemble_source(),
+            &shaders::ENSEMBLE_ENTRY_POINTS,
+            &ENSEMBLE_BINDINGS,
+        ),
+    ]
+}
+
 fn module() -> (naga::Module, naga::valid::ModuleInfo) {
-    let src = shaders::source();
+    parse_and_validate(&shaders::source())
+}
+
+fn parse_and_validate(src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
     let module =
-        naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+        naga::front::wgsl::parse_str(src).unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
     let info = naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::all(),
     )
     .validate(&module)
-    .unwrap_or_else(|e| panic!("{}", e.emit_to_string(&src)));
+    .unwrap_or_else(|e| panic!("{}", e.emit_to_string(src)));
     (module, info)
 }
 
 #[test]
 fn every_shader_file_parses_on_its_own_with_common() {
+    let scene = shaders::FILES[1];
+    assert_eq!(scene.0, "scene");
     for (name, src) in shaders::FILES.iter().skip(1) {
-        // Kernels call each other only through step.wgsl; each file with common.wgsl must parse.
-        if *name == "step" {
+        // Kernels call each other only through items.wgsl and the entry-point files; each
+        // kernel file with common.wgsl and one scene's bindings must parse.
+        if ["scene", "items", "step", "ensemble"].contains(name) {
             continue;
         }
-        let text = format!("{}\n{}", shaders::FILES[0].1, src);
+        let text = format!("{}\n{}\n{}", shaders::FILES[0].1, scene.1, src);
         naga::front::wgsl::parse_str(&text)
             .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&text)));
     }
@@ -35,7 +65,6 @@ fn every_shader_file_parses_on_its_own_with_common() {
 
 #[test]
 fn every_variant_validates_for_every_entry_point() {
-    let (module, info) = module();
     let names: Vec<&str> = cbdem::switches::Switches::list(&all(false))
         .iter()
         .map(|s| s.0)
@@ -52,18 +81,21 @@ fn every_variant_validates_for_every_entry_point() {
             );
         }
     }
-    for v in &variants {
-        for entry in shaders::ENTRY_POINTS {
-            let (m, i) = naga::back::pipeline_constants::process_overrides(
-                &module,
-                &info,
-                Some((naga::ShaderStage::Compute, entry)),
-                v,
-            )
-            .unwrap_or_else(|e| panic!("{entry} with {v:?}: {e}"));
-            // The specialised module still validates, and compiles to SPIR-V.
-            naga::back::spv::write_vec(&m, &i, &Default::default(), None)
-                .unwrap_or_else(|e| panic!("{entry}: {e}"));
+    for (_, src, entry_points, _) in compositions() {
+        let (module, info) = parse_and_validate(&src);
+        for v in &variants {
+            for entry in entry_points {
+                let (m, i) = naga::back::pipeline_constants::process_overrides(
+                    &module,
+                    &info,
+                    Some((naga::ShaderStage::Compute, entry)),
+                    v,
+                )
+                .unwrap_or_else(|e| panic!("{entry} with {v:?}: {e}"));
+                // The specialised module still validates, and compiles to SPIR-V.
+                naga::back::spv::write_vec(&m, &i, &Default::default(), None)
+                    .unwrap_or_else(|e| panic!("{entry}: {e}"));
+            }
         }
     }
     assert_eq!(variants.len(), 2 * (names.len() + 1));
@@ -148,6 +180,8 @@ fn rust_structs_match_the_wgsl_layout() {
     check_layout!(m, "Params", layout::GpuParams, [kn => "kn", ks => "ks", fb => "fb", fs0 => "fs0", mu_p => "mu_p", kw => "kw", eta => "eta", mass => "mass", dt => "dt", shrink => "shrink", gravity => "gravity", inv_k => "inv_k", max_compactions => "max_compactions", n_elements => "n_elements", n_bonds => "n_bonds", event_capacity => "event_capacity"]);
     check_layout!(m, "StepCtx", layout::GpuStepCtx, [wall_disp => "wall_disp", wall_disp_next => "wall_disp_next", check_cap => "check_cap", step => "step", row => "row", slot => "slot"]);
     assert_eq!(wgsl_layout(&m, "StepSlot").0 as u64, layout::CTX_STRIDE);
+    let (e, _) = parse_and_validate(&shaders::ensemble_source());
+    check_layout!(e, "Member", layout::GpuMember, [params => "params", e0 => "e0", b0 => "b0", slot0 => "slot0", substeps => "substeps", rows => "rows", row0 => "row0", pad0 => "pad0", pad1 => "pad1"]);
     check_layout!(m, "Event", layout::GpuEvent, [step => "step", kind => "kind", index => "index", number => "number", fn_ => "fn_", fs => "fs", code => "code", runner => "runner", runner_r => "runner_r", pad => "pad"]);
     check_layout!(m, "Measure", layout::Measure, [wall => "wall", kinetic => "kinetic", max_u => "max_u", max_v => "max_v", bad => "bad"]);
     assert!(size_of::<layout::GpuStepCtx>() as u64 <= layout::CTX_STRIDE);
@@ -173,97 +207,114 @@ fn declared_access(g: &naga::GlobalVariable) -> Access {
     }
 }
 
-fn table_entry(group: u32, binding: u32) -> Option<&'static Binding> {
-    BINDINGS
+fn table_entry(table: &'static [Binding], group: u32, binding: u32) -> Option<&'static Binding> {
+    table
         .iter()
         .find(|b| b.group == group && b.binding == binding)
 }
 
 #[test]
-fn the_binding_table_is_what_the_shaders_declare() {
-    let (module, _) = module();
-    let declared = bindings_of(&module);
-    for (g, rb) in &declared {
-        let name = g.name.as_deref().unwrap();
-        let entry = table_entry(rb.group, rb.binding).unwrap_or_else(|| {
-            panic!(
-                "WGSL {name} (group {} binding {}) is not in kernels::BINDINGS",
+fn the_binding_tables_are_what_the_shaders_declare() {
+    for (what, src, _, table) in compositions() {
+        let (module, _) = parse_and_validate(&src);
+        let declared = bindings_of(&module);
+        for (g, rb) in &declared {
+            let name = g.name.as_deref().unwrap();
+            let entry = table_entry(table, rb.group, rb.binding).unwrap_or_else(|| {
+                panic!(
+                    "{what}: WGSL {name} (group {} binding {}) is not in its binding table",
+                    rb.group, rb.binding
+                )
+            });
+            assert_eq!(
+                entry.name, name,
+                "{what}: group {} binding {}",
                 rb.group, rb.binding
-            )
-        });
+            );
+            let access = match entry.access {
+                Access::DynamicUniform => Access::Uniform,
+                a => a,
+            };
+            assert_eq!(access, declared_access(g), "{what}: access of {name}");
+        }
         assert_eq!(
-            entry.name, name,
-            "group {} binding {}",
-            rb.group, rb.binding
+            declared.len(),
+            table.len(),
+            "{what}: the table lists a binding the WGSL lacks"
         );
-        let table = match entry.access {
-            Access::DynamicUniform => Access::Uniform,
-            a => a,
-        };
-        assert_eq!(table, declared_access(g), "access of {name}");
+        let mut keys: Vec<(u32, u32)> = table.iter().map(|b| (b.group, b.binding)).collect();
+        keys.sort();
+        keys.dedup();
+        assert_eq!(keys.len(), table.len(), "{what}: a binding listed twice");
+        // The one binding at a dynamic offset is the step context, the only one of its group.
+        for b in table {
+            assert_eq!(
+                b.access == Access::DynamicUniform,
+                b.group == kernels::STEP_CTX_GROUP,
+                "{what}: {}",
+                b.name
+            );
+        }
     }
-    assert_eq!(
-        declared.len(),
-        BINDINGS.len(),
-        "BINDINGS lists a binding the WGSL lacks"
-    );
-    let mut keys: Vec<(u32, u32)> = BINDINGS.iter().map(|b| (b.group, b.binding)).collect();
-    keys.sort();
-    keys.dedup();
-    assert_eq!(keys.len(), BINDINGS.len(), "a binding listed twice");
-    // The one binding at a dynamic offset is the step context, the only one of its group.
-    for b in BINDINGS {
+    // The ensemble binds the state buffers where a scene does, and differs only in how it
+    // binds parameters and step contexts.
+    for s in BINDINGS
+        .iter()
+        .filter(|b| !["params", "step_slots", "ctx"].contains(&b.name))
+    {
         assert_eq!(
-            b.access == Access::DynamicUniform,
-            b.group == kernels::STEP_CTX_GROUP,
-            "{}",
-            b.name
+            Some(s),
+            table_entry(&ENSEMBLE_BINDINGS, s.group, s.binding),
+            "the ensemble binds {} elsewhere",
+            s.name
         );
     }
 }
 
 #[test]
-fn every_entry_point_uses_the_bindings_as_the_table_says() {
-    let (module, info) = module();
-    let names: Vec<&str> = module
-        .entry_points
-        .iter()
-        .map(|e| e.name.as_str())
-        .collect();
-    assert_eq!(names, shaders::ENTRY_POINTS, "entry points of the module");
-    let mut written = std::collections::BTreeSet::new();
-    for (k, ep) in module.entry_points.iter().enumerate() {
-        let uses = info.get_entry_point(k);
-        for (h, g) in module.global_variables.iter() {
-            let Some(rb) = g.binding else { continue };
-            let used = uses[h];
-            if used.is_empty() {
-                continue;
-            }
-            let name = g.name.as_deref().unwrap();
-            let entry = table_entry(rb.group, rb.binding)
-                .unwrap_or_else(|| panic!("{}: {name} is not in kernels::BINDINGS", ep.name));
-            assert_eq!(entry.name, name, "{}", ep.name);
-            let writes =
-                used.intersects(naga::valid::GlobalUse::WRITE | naga::valid::GlobalUse::ATOMIC);
-            if writes {
-                assert_eq!(
-                    entry.access,
-                    Access::ReadWrite,
-                    "{} writes {name}, which BINDINGS binds read-only",
-                    ep.name
-                );
-                written.insert(name);
+fn every_entry_point_uses_the_bindings_as_its_table_says() {
+    for (what, src, entry_points, table) in compositions() {
+        let (module, info) = parse_and_validate(&src);
+        let names: Vec<&str> = module
+            .entry_points
+            .iter()
+            .map(|e| e.name.as_str())
+            .collect();
+        assert_eq!(names, entry_points, "{what}: entry points of the module");
+        let mut written = std::collections::BTreeSet::new();
+        for (k, ep) in module.entry_points.iter().enumerate() {
+            let uses = info.get_entry_point(k);
+            for (h, g) in module.global_variables.iter() {
+                let Some(rb) = g.binding else { continue };
+                let used = uses[h];
+                if used.is_empty() {
+                    continue;
+                }
+                let name = g.name.as_deref().unwrap();
+                let entry = table_entry(table, rb.group, rb.binding)
+                    .unwrap_or_else(|| panic!("{}: {name} is not in its table", ep.name));
+                assert_eq!(entry.name, name, "{}", ep.name);
+                let writes =
+                    used.intersects(naga::valid::GlobalUse::WRITE | naga::valid::GlobalUse::ATOMIC);
+                if writes {
+                    assert_eq!(
+                        entry.access,
+                        Access::ReadWrite,
+                        "{} writes {name}, which its table binds read-only",
+                        ep.name
+                    );
+                    written.insert(name);
+                }
             }
         }
-    }
-    // And what the table binds read_write, some entry point writes.
-    for b in BINDINGS.iter().filter(|b| b.access == Access::ReadWrite) {
-        assert!(
-            written.contains(b.name),
-            "{} is bound read_write but no entry point writes it",
-            b.name
-        );
+        // And what the table binds read_write, some entry point writes.
+        for b in table.iter().filter(|b| b.access == Access::ReadWrite) {
+            assert!(
+                written.contains(b.name),
+                "{what}: {} is bound read_write but no entry point writes it",
+                b.name
+            );
+        }
     }
 }
 
@@ -307,6 +358,8 @@ fn shared_constants_match_the_wgsl() {
         // Override defaults: what a pipeline gets unless shaders::constants says otherwise.
         ("WORKGROUP", shaders::WORKGROUP),
         ("FUSED_WORKGROUP", shaders::FUSED_WORKGROUP),
+        // The ensemble's workgroup is the measure's, so that its reduction is a scene's.
+        ("MEASURE_THREADS", shaders::ENSEMBLE_WORKGROUP),
     ];
     for (name, rust) in u32s {
         assert_eq!(wgsl_value(&m, name), naga::Literal::U32(rust), "{name}");
@@ -314,7 +367,7 @@ fn shared_constants_match_the_wgsl() {
     let tie = cbdem::cpu::yield_check::TIE as f32;
     assert_eq!(wgsl_value(&m, "TIE"), naga::Literal::F32(tie), "TIE");
     // Every WGSL const is checked above or has no Rust twin; a new shared one must be added here.
-    let wgsl_only = ["MEASURE_THREADS"];
+    let wgsl_only: [&str; 0] = [];
     for (_, c) in m.constants.iter() {
         let Some(name) = c.name.as_deref() else {
             continue;

@@ -25,8 +25,8 @@ use crate::measure::Row;
 use crate::setup::Setup;
 use crate::state::State;
 
-/// Compressive steps per submission.
-const BATCH: u64 = 20;
+/// Compressive steps per submission (an ensemble's too).
+pub const BATCH: u64 = 20;
 
 pub struct GpuEngine {
     gpu: Arc<GpuContext>,
@@ -55,7 +55,7 @@ impl GpuEngine {
     /// (small scenes are then bound by dispatch latency); many dispatches otherwise. On a CPU
     /// adapter such as lavapipe one workgroup runs on one core, so dispatches win there.
     pub fn choose_path(info: &wgpu::AdapterInfo, elements: usize) -> GpuPath {
-        if info.device_type != wgpu::DeviceType::Cpu && elements <= 8192 {
+        if info.device_type != wgpu::DeviceType::Cpu && elements <= super::ensemble::FUSED_REACH {
             GpuPath::Fused
         } else {
             GpuPath::Dispatches

@@ -66,9 +66,71 @@ pub const BINDINGS: [Binding; 14] = {
     ]
 };
 
+/// Every binding of the ensemble kernel (`shaders/ensemble.wgsl`): the table of members where a
+/// scene binds its parameters, their time steps densely where a scene binds its slots, each
+/// member's progress, the rest as [`BINDINGS`]; and in the second group the batch row one
+/// dispatch runs, at a dynamic offset.
+pub const ENSEMBLE_BINDINGS: [Binding; 15] = {
+    use Access::*;
+    [
+        bind(STATE_GROUP, 0, "members", ReadOnly),
+        BINDINGS[1],
+        BINDINGS[2],
+        BINDINGS[3],
+        BINDINGS[4],
+        BINDINGS[5],
+        BINDINGS[6],
+        BINDINGS[7],
+        BINDINGS[8],
+        BINDINGS[9],
+        BINDINGS[10],
+        BINDINGS[11],
+        bind(STATE_GROUP, 12, "member_steps", ReadOnly),
+        bind(STATE_GROUP, 13, "progress", ReadWrite),
+        bind(STEP_CTX_GROUP, 0, "batch_row", DynamicUniform),
+    ]
+};
+
 /// The entries of [`BINDINGS`] in `group`.
 pub fn bindings_of(group: u32) -> impl Iterator<Item = &'static Binding> {
     BINDINGS.iter().filter(move |b| b.group == group)
+}
+
+fn group_layout(
+    device: &wgpu::Device,
+    table: &[Binding],
+    group: u32,
+    label: &str,
+) -> wgpu::BindGroupLayout {
+    let entries: Vec<wgpu::BindGroupLayoutEntry> = table
+        .iter()
+        .filter(|b| b.group == group)
+        .map(layout_entry)
+        .collect();
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some(label),
+        entries: &entries,
+    })
+}
+
+fn compute_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    constants: &[(&str, f64)],
+    entry: &str,
+) -> wgpu::ComputePipeline {
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(entry),
+        layout: Some(layout),
+        module,
+        entry_point: Some(entry),
+        compilation_options: wgpu::PipelineCompilationOptions {
+            constants,
+            zero_initialize_workgroup_memory: true,
+        },
+        cache: None,
+    })
 }
 
 fn layout_entry(b: &Binding) -> wgpu::BindGroupLayoutEntry {
@@ -106,16 +168,8 @@ pub struct Kernels {
 
 impl Kernels {
     pub fn new(device: &wgpu::Device, switches: &Switches) -> Kernels {
-        let group_layout = |group: u32, label: &str| {
-            let entries: Vec<wgpu::BindGroupLayoutEntry> =
-                bindings_of(group).map(layout_entry).collect();
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some(label),
-                entries: &entries,
-            })
-        };
-        let state_layout = group_layout(STATE_GROUP, "state");
-        let step_ctx_layout = group_layout(STEP_CTX_GROUP, "step ctx");
+        let state_layout = group_layout(device, &BINDINGS, STATE_GROUP, "state");
+        let step_ctx_layout = group_layout(device, &BINDINGS, STEP_CTX_GROUP, "step ctx");
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("cbdem"),
             bind_group_layouts: &[Some(&state_layout), Some(&step_ctx_layout)],
@@ -126,19 +180,7 @@ impl Kernels {
             source: wgpu::ShaderSource::Wgsl(shaders::source().into()),
         });
         let constants = shaders::constants(switches);
-        let pipeline = |entry: &str| {
-            device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(entry),
-                layout: Some(&layout),
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants: &constants,
-                    zero_initialize_workgroup_memory: true,
-                },
-                cache: None,
-            })
-        };
+        let pipeline = |entry: &str| compute_pipeline(device, &layout, &module, &constants, entry);
         Kernels {
             bond_phase: pipeline("bond_phase"),
             element_phase: pipeline("element_phase"),
@@ -146,6 +188,42 @@ impl Kernels {
             fused_steps: pipeline("fused_steps"),
             state_layout,
             step_ctx_layout,
+        }
+    }
+}
+
+/// The ensemble kernel of one set of switches and its layouts ([`ENSEMBLE_BINDINGS`]).
+pub struct EnsembleKernels {
+    pub layout: wgpu::BindGroupLayout,
+    pub row_layout: wgpu::BindGroupLayout,
+    /// Each workgroup runs one compressive step of one member, then its measure row.
+    pub ensemble_steps: wgpu::ComputePipeline,
+}
+
+impl EnsembleKernels {
+    pub fn new(device: &wgpu::Device, switches: &Switches) -> EnsembleKernels {
+        let layout = group_layout(device, &ENSEMBLE_BINDINGS, STATE_GROUP, "ensemble");
+        let row_layout = group_layout(device, &ENSEMBLE_BINDINGS, STEP_CTX_GROUP, "batch row");
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("cbdem ensemble"),
+            bind_group_layouts: &[Some(&layout), Some(&row_layout)],
+            immediate_size: 0,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("cbdem ensemble kernels"),
+            source: wgpu::ShaderSource::Wgsl(shaders::ensemble_source().into()),
+        });
+        let constants = shaders::constants(switches);
+        EnsembleKernels {
+            ensemble_steps: compute_pipeline(
+                device,
+                &pipeline_layout,
+                &module,
+                &constants,
+                "ensemble_steps",
+            ),
+            layout,
+            row_layout,
         }
     }
 }

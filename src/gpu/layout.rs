@@ -132,6 +132,32 @@ pub struct GpuEvent {
     pub pad: u32,
 }
 
+/// One scene of an ensemble (WGSL `Member`): its parameters, where its elements, bonds, time
+/// steps and measure rows sit in the packed buffers, and how many compressive steps it runs in
+/// the batch at hand.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
+pub struct GpuMember {
+    /// The member's parameters (`n_elements`, `n_bonds` its own; `event_capacity` the pack's).
+    pub params: GpuParams,
+    /// Its first packed element.
+    pub e0: u32,
+    /// Its first packed bond.
+    pub b0: u32,
+    /// Its first time step in the batch's step contexts.
+    pub slot0: u32,
+    /// Time steps per compressive step.
+    pub substeps: u32,
+    /// Compressive steps it runs in this batch (0: none).
+    pub rows: u32,
+    /// Its first row of the `measures` buffer.
+    pub row0: u32,
+    /// Padding.
+    pub pad0: u32,
+    /// Padding.
+    pub pad1: u32,
+}
+
 /// Reductions of one compressive step (WGSL `Measure`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]

@@ -2,10 +2,12 @@
 //!
 //! [`context`] opens the device (shared with the frame renderer), [`kernels`] builds the
 //! pipelines from the binding table, [`state`] holds the buffers, [`record`] records compressive
-//! steps, [`readback`] decodes what comes back, and [`engine`] runs them as an [`crate::engine::Engine`].
+//! steps, [`readback`] decodes what comes back, and [`engine`] runs them as an [`crate::engine::Engine`];
+//! [`ensemble`] runs many scenes packed into one set of buffers, one workgroup each.
 
 pub mod context;
 pub mod engine;
+pub mod ensemble;
 pub mod kernels;
 pub mod layout;
 pub mod readback;

@@ -12,6 +12,17 @@ use crate::state::{status, BondForce, ElemFlags, Kin, State, StepContacts, WALL_
 
 /// Copies the first `bytes` bytes of `src` to the host (waits for the queue).
 pub fn read_bytes(gpu: &GpuContext, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
+    read_bytes_at(gpu, src, 0, bytes)
+}
+
+/// Copies bytes `offset..offset + bytes` of `src` to the host (waits for the queue); both
+/// multiples of 4.
+pub fn read_bytes_at(
+    gpu: &GpuContext,
+    src: &wgpu::Buffer,
+    offset: u64,
+    bytes: u64,
+) -> Result<Vec<u8>> {
     let device = &gpu.device;
     let staging = device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("readback"),
@@ -20,7 +31,7 @@ pub fn read_bytes(gpu: &GpuContext, src: &wgpu::Buffer, bytes: u64) -> Result<Ve
         mapped_at_creation: false,
     });
     let mut enc = device.create_command_encoder(&Default::default());
-    enc.copy_buffer_to_buffer(src, 0, &staging, 0, bytes);
+    enc.copy_buffer_to_buffer(src, offset, &staging, 0, bytes);
     gpu.queue.submit([enc.finish()]);
     let slice = staging.slice(..);
     slice.map_async(wgpu::MapMode::Read, |_| {});
@@ -44,6 +55,18 @@ pub fn read_vec<P: bytemuck::Pod>(
     Ok(bytemuck::pod_collect_to_vec(
         &bytes[..count * std::mem::size_of::<P>()],
     ))
+}
+
+/// Items `first..first + count` of `src`.
+pub fn read_range<P: bytemuck::Pod>(
+    gpu: &GpuContext,
+    src: &wgpu::Buffer,
+    first: usize,
+    count: usize,
+) -> Result<Vec<P>> {
+    let size = std::mem::size_of::<P>();
+    let bytes = read_bytes_at(gpu, src, (first * size) as u64, (count * size) as u64)?;
+    Ok(bytemuck::pod_collect_to_vec(&bytes[..count * size]))
 }
 
 /// The whole state.
@@ -76,9 +99,13 @@ pub fn read_events(
         )));
     }
     let mut raw: Vec<GpuEvent> = read_vec(gpu, &buffers.events, meta[0] as usize)?;
-    // The append order depends on scheduling; the CPU logs breaks, then compactions, by index.
-    raw.sort_by_key(|e| (e.step, e.kind == EVENT_COMPACTION, e.index));
+    sort_events(&mut raw);
     Ok(raw)
+}
+
+/// The append order depends on scheduling; the CPU logs breaks, then compactions, by index.
+pub fn sort_events(raw: &mut [GpuEvent]) {
+    raw.sort_by_key(|e| (e.step, e.kind == EVENT_COMPACTION, e.index));
 }
 
 /// One compressive step's results, decoded.

@@ -12,11 +12,23 @@ use crate::engine::step_ctx;
 use crate::setup::Setup;
 
 /// The step contexts of compressive steps `first..first + count`, which start after
-/// `steps_done` time steps: slot `k · substeps + s` holds time step `s` of compressive step
-/// `first + k`, which writes measure row `k`.
+/// `steps_done` time steps, [`CTX_STRIDE`] apart: slot `k · substeps + s` holds time step `s`
+/// of compressive step `first + k`, which writes measure row `k`.
 pub fn step_contexts(setup: &Setup, first: u64, count: u64, steps_done: u64) -> Vec<u8> {
+    step_contexts_at(setup, first, count, steps_done, CTX_STRIDE)
+}
+
+/// [`step_contexts`] `stride` bytes apart (an ensemble packs them densely, a
+/// [`GpuStepCtx`] each).
+pub fn step_contexts_at(
+    setup: &Setup,
+    first: u64,
+    count: u64,
+    steps_done: u64,
+    stride: u64,
+) -> Vec<u8> {
     let substeps = setup.scene.loading.substeps;
-    let mut bytes = vec![0u8; (count * substeps as u64 * CTX_STRIDE) as usize];
+    let mut bytes = vec![0u8; (count * substeps as u64 * stride) as usize];
     for k in 0..count {
         for s in 0..substeps {
             let (_, c) = step_ctx::<f32>(setup, first + k, s);
@@ -29,7 +41,7 @@ pub fn step_contexts(setup: &Setup, first: u64, count: u64, steps_done: u64) -> 
                 row: k as u32,
                 slot: idx as u32,
             };
-            let at = (idx * CTX_STRIDE) as usize;
+            let at = (idx * stride) as usize;
             bytes[at..at + std::mem::size_of::<GpuStepCtx>()]
                 .copy_from_slice(bytemuck::bytes_of(&entry));
         }

@@ -1,10 +1,13 @@
-//! The WGSL sources, one kernel per file, composed into one module; and the override constants of a scene.
+//! The WGSL sources, one kernel per file, composed into two modules: one scene's and an
+//! ensemble's (many scenes in one set of buffers); and the override constants of a scene.
 
 use crate::switches::Switches;
 
-/// Every shader file in the order they are composed; `common` first (structs, bindings, switches).
-pub const FILES: [(&str, &str); 10] = [
+/// Every compute shader file, by name; `common` first (structs, the shared bindings, switches).
+pub const FILES: [(&str, &str); 13] = [
     ("common", include_str!("../../shaders/common.wgsl")),
+    ("scene", include_str!("../../shaders/scene.wgsl")),
+    ("ensemble", include_str!("../../shaders/ensemble.wgsl")),
     (
         "bond_forces",
         include_str!("../../shaders/bond_forces.wgsl"),
@@ -24,12 +27,29 @@ pub const FILES: [(&str, &str); 10] = [
     ),
     ("integrate", include_str!("../../shaders/integrate.wgsl")),
     ("shrink", include_str!("../../shaders/shrink.wgsl")),
-    ("step", include_str!("../../shaders/step.wgsl")),
+    ("items", include_str!("../../shaders/items.wgsl")),
     ("measure", include_str!("../../shaders/measure.wgsl")),
+    ("step", include_str!("../../shaders/step.wgsl")),
 ];
 
-/// Entry points of the composed module.
+/// The kernels both modules share, in the order they are composed after the bindings.
+const KERNELS: [&str; 9] = [
+    "bond_forces",
+    "break_check",
+    "front_end",
+    "wall_contacts",
+    "yield_check",
+    "integrate",
+    "shrink",
+    "items",
+    "measure",
+];
+
+/// Entry points of the one-scene module.
 pub const ENTRY_POINTS: [&str; 4] = ["bond_phase", "element_phase", "fused_steps", "measure"];
+
+/// Entry points of the ensemble module.
+pub const ENSEMBLE_ENTRY_POINTS: [&str; 1] = ["ensemble_steps"];
 
 /// Threads per workgroup of the two phases.
 pub const WORKGROUP: u32 = 64;
@@ -37,9 +57,35 @@ pub const WORKGROUP: u32 = 64;
 /// Threads of the single workgroup of the fused path.
 pub const FUSED_WORKGROUP: u32 = 256;
 
-/// The composed module source.
+/// Threads of a member's workgroup in an ensemble (WGSL `MEASURE_THREADS`).
+pub const ENSEMBLE_WORKGROUP: u32 = 256;
+
+fn file(name: &str) -> &'static str {
+    FILES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, s)| *s)
+        .unwrap_or_else(|| panic!("no shader file {name}"))
+}
+
+fn compose(first: &[&str], last: &[&str]) -> String {
+    first
+        .iter()
+        .chain(KERNELS.iter())
+        .chain(last.iter())
+        .map(|n| file(n))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// The one-scene module source.
 pub fn source() -> String {
-    FILES.iter().map(|(_, s)| *s).collect::<Vec<_>>().join("\n")
+    compose(&["common", "scene"], &["step"])
+}
+
+/// The ensemble module source.
+pub fn ensemble_source() -> String {
+    compose(&["common", "ensemble"], &[])
 }
 
 /// Values of the pipeline-overridable constants for a scene's switches.

@@ -1,0 +1,327 @@
+//! The members of an ensemble as engines that advance in lockstep.
+//!
+//! Each scene keeps its own loading driver, run folder and thread; its [`Member`] is an
+//! [`Engine`] like any other. A batch runs when every member still running has asked for its
+//! next compressive step: the member that asks last records every pack's dispatch into one
+//! command buffer, submits it once, and shares the results out. A member that ends (its run is
+//! over, a guard stopped it, it failed) leaves the ensemble as it is dropped, so the others
+//! never wait on it. Between batches no dispatch runs, so each member may read its own state
+//! back (frames, checkpoints, the guard) while the others wait.
+
+use std::collections::VecDeque;
+use std::sync::{Arc, Condvar, Mutex, MutexGuard};
+
+use super::pack::{Pack, Want};
+use crate::checkpoint::AnyState;
+use crate::engine::{check_state, Engine, Event};
+use crate::error::{Error, Result};
+use crate::gpu::context::GpuContext;
+use crate::gpu::engine::BATCH;
+use crate::gpu::readback::{decode_batch, StepResult, Tally};
+use crate::measure::Row;
+use crate::setup::Setup;
+use crate::state::State;
+
+/// One member's seat at the table.
+struct Seat {
+    setup: Arc<Setup>,
+    pack: usize,
+    /// Its index within its pack.
+    index: usize,
+    /// Still running: a batch waits for it.
+    active: bool,
+    /// The compressive step it waits for.
+    want: Option<u64>,
+    horizon: u64,
+    /// Time steps run (those of results not handed out yet included).
+    steps_done: u64,
+    ready: VecDeque<StepResult>,
+    tally: Tally,
+}
+
+struct Table {
+    packs: Vec<Pack>,
+    seats: Vec<Seat>,
+    /// A failed batch fails every member, with its words.
+    failed: Option<String>,
+    /// Batches submitted so far.
+    batches: u64,
+}
+
+struct Shared {
+    gpu: Arc<GpuContext>,
+    table: Mutex<Table>,
+    turn: Condvar,
+}
+
+impl Shared {
+    fn lock(&self) -> MutexGuard<'_, Table> {
+        // A member that panicked leaves the table as consistent as any other exit.
+        self.table.lock().unwrap_or_else(|p| p.into_inner())
+    }
+}
+
+/// Packs `setups` (one pack per set of switches, in first-seen order) onto `gpu` and returns
+/// one engine per scene, in the order given. The scenes must fit the fused reach
+/// ([`fits`]) and run the dynamic loading (no quasi-static cap).
+pub fn ensemble(gpu: Arc<GpuContext>, setups: &[Setup]) -> Result<Vec<Member>> {
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for (i, s) in setups.iter().enumerate() {
+        match groups
+            .iter_mut()
+            .find(|g| setups[g[0]].switches == s.switches)
+        {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    let mut packs = Vec::with_capacity(groups.len());
+    let mut seats: Vec<Option<Seat>> = setups.iter().map(|_| None).collect();
+    for (p, g) in groups.iter().enumerate() {
+        let members: Vec<&Setup> = g.iter().map(|&i| &setups[i]).collect();
+        packs.push(Pack::upload(&gpu, &members, BATCH)?);
+        for (index, &i) in g.iter().enumerate() {
+            let setup = Arc::new(setups[i].clone());
+            seats[i] = Some(Seat {
+                pack: p,
+                index,
+                active: true,
+                want: None,
+                horizon: setup.scene.loading.compressive_steps,
+                steps_done: 0,
+                ready: VecDeque::new(),
+                tally: Tally::new(setup.lattice.len()),
+                setup,
+            });
+        }
+    }
+    let n = setups.len();
+    let shared = Arc::new(Shared {
+        gpu,
+        table: Mutex::new(Table {
+            packs,
+            seats: seats
+                .into_iter()
+                .map(|s| s.expect("every scene seated"))
+                .collect(),
+            failed: None,
+            batches: 0,
+        }),
+        turn: Condvar::new(),
+    });
+    Ok((0..n)
+        .map(|id| Member {
+            shared: shared.clone(),
+            id,
+            members: n,
+            current: None,
+        })
+        .collect())
+}
+
+/// Whether a scene runs as an ensemble member: the dynamic loading, within the reach of one
+/// workgroup (as [`crate::gpu::GpuEngine::choose_path`] picks the fused path).
+pub fn fits(setup: &Setup) -> bool {
+    !setup.switches.cap_quasi_static && setup.lattice.len() <= super::FUSED_REACH
+}
+
+impl Table {
+    fn all_waiting(&self) -> bool {
+        self.seats.iter().any(|s| s.active)
+            && self.seats.iter().all(|s| !s.active || s.want.is_some())
+    }
+
+    /// One batch of every waiting member: one command buffer, one submission.
+    fn run_batch(&mut self, gpu: &GpuContext) -> Result<()> {
+        let mut wants: Vec<Vec<Option<Want>>> = self
+            .packs
+            .iter()
+            .map(|p| vec![None; p.places.len()])
+            .collect();
+        let mut setups: Vec<Vec<&Setup>> = self.packs.iter().map(|_| Vec::new()).collect();
+        for s in &self.seats {
+            setups[s.pack].push(&s.setup);
+        }
+        for s in &self.seats {
+            if let (true, Some(cs)) = (s.active, s.want) {
+                wants[s.pack][s.index] = Some(Want {
+                    first: cs,
+                    count: BATCH.min(s.horizon.max(cs) - cs + 1),
+                    steps_done: s.steps_done,
+                });
+            }
+        }
+        let mut enc = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("ensemble batch"),
+            });
+        for (p, pack) in self.packs.iter().enumerate() {
+            if wants[p].iter().any(|w| w.is_some()) {
+                pack.record(gpu, &mut enc, &setups[p], &wants[p]);
+            }
+        }
+        gpu.queue.submit([enc.finish()]);
+        self.batches += 1;
+        let mut results = Vec::with_capacity(self.packs.len());
+        for (p, pack) in self.packs.iter().enumerate() {
+            results.push(if wants[p].iter().any(|w| w.is_some()) {
+                pack.read_batch(gpu, &wants[p])?
+            } else {
+                Vec::new()
+            });
+        }
+        for s in &mut self.seats {
+            let Some(w) = s.want.take().and(wants[s.pack][s.index]) else {
+                continue;
+            };
+            let (events, rows) = std::mem::take(&mut results[s.pack][s.index]);
+            let decoded = decode_batch(&s.setup, w.first, w.steps_done, events, rows, &mut s.tally);
+            s.ready.extend(decoded);
+            s.steps_done += w.count * s.setup.scene.loading.substeps as u64;
+        }
+        Ok(())
+    }
+}
+
+/// One scene of an ensemble, as an engine.
+pub struct Member {
+    shared: Arc<Shared>,
+    id: usize,
+    members: usize,
+    /// The compressive step handed out last.
+    current: Option<StepResult>,
+}
+
+impl Member {
+    /// Batches the ensemble has submitted so far.
+    pub fn batches(&self) -> u64 {
+        self.shared.lock().batches
+    }
+
+    fn state_f32(&self) -> Result<State<f32>> {
+        let t = self.shared.lock();
+        let s = &t.seats[self.id];
+        t.packs[s.pack].read_state(&self.shared.gpu, s.index)
+    }
+}
+
+impl Drop for Member {
+    fn drop(&mut self) {
+        let mut t = self.shared.lock();
+        let s = &mut t.seats[self.id];
+        s.active = false;
+        s.want = None;
+        drop(t);
+        self.shared.turn.notify_all();
+    }
+}
+
+impl Engine for Member {
+    fn describe(&self) -> String {
+        format!(
+            "gpu f32 ensemble of {} {}",
+            self.members,
+            self.shared.gpu.describe()
+        )
+    }
+
+    fn set_horizon(&mut self, last: u64) {
+        self.shared.lock().seats[self.id].horizon = last;
+    }
+
+    fn compressive_step(&mut self, _setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
+        let mut t = self.shared.lock();
+        loop {
+            if let Some(f) = &t.failed {
+                return Err(Error::Gpu(f.clone()));
+            }
+            let s = &mut t.seats[self.id];
+            if s.ready.front().is_some_and(|d| d.cs == cs) {
+                let d = s.ready.pop_front().expect("just looked");
+                events.extend_from_slice(&d.events);
+                self.current = Some(d);
+                return Ok(());
+            }
+            // After a restore the queue holds steps of another course.
+            s.ready.clear();
+            s.want = Some(cs);
+            if t.all_waiting() {
+                if let Err(e) = t.run_batch(&self.shared.gpu) {
+                    t.failed = Some(e.to_string());
+                }
+                self.shared.turn.notify_all();
+                continue;
+            }
+            t = self.shared.turn.wait(t).unwrap_or_else(|p| p.into_inner());
+        }
+    }
+
+    fn measure(&mut self, _setup: &Setup, _cs: u64) -> Row {
+        self.current
+            .as_ref()
+            .expect("measure after a compressive step")
+            .row
+    }
+
+    fn state_f64(&mut self) -> State<f64> {
+        self.state_f32()
+            .map(|s| crate::engine::to_f64(&s))
+            .expect("GPU state readback")
+    }
+
+    fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
+        let m = self
+            .current
+            .as_ref()
+            .expect("guard after a compressive step")
+            .measure;
+        let d = setup.lattice.d;
+        let vmax = 0.01 * d / setup.scene.loading.dt;
+        if m.bad != 0 || m.max_u as f64 > d || m.max_v as f64 > vmax {
+            check_state(setup, &self.state_f32()?, cs)?;
+        }
+        Ok(())
+    }
+
+    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
+        // The buffers hold the state of the step just handed out once its batch is used up.
+        let (empty, steps) = {
+            let t = self.shared.lock();
+            let s = &t.seats[self.id];
+            (s.ready.is_empty(), s.steps_done)
+        };
+        (self.current.is_some() && empty)
+            .then(|| self.state_f32().map(|s| (AnyState::F32(s), steps)))
+    }
+
+    fn restore(
+        &mut self,
+        _setup: &Setup,
+        cs: u64,
+        time_steps: u64,
+        state: &AnyState,
+    ) -> Result<()> {
+        let AnyState::F32(st) = state else {
+            return Err(Error::Checkpoint(format!(
+                "an {} checkpoint does not resume on the GPU, which runs f32",
+                state.precision()
+            )));
+        };
+        let mut t = self.shared.lock();
+        let (pack, index) = (t.seats[self.id].pack, t.seats[self.id].index);
+        let p = t.packs[pack].places[index];
+        crate::engine::check_sizes(p.n_elements as usize, p.n_bonds as usize, state, cs)?;
+        t.packs[pack].write_state(&self.shared.gpu, index, st);
+        let s = &mut t.seats[self.id];
+        s.steps_done = time_steps;
+        s.ready.clear();
+        s.tally = Tally::of(st);
+        self.current = None;
+        Ok(())
+    }
+
+    fn gpu_context(&self) -> Option<Arc<GpuContext>> {
+        Some(self.shared.gpu.clone())
+    }
+}

@@ -1,0 +1,496 @@
+//! Many scenes of the same switches in one set of buffers: their arrays end to end, their
+//! statics re-indexed into the packed arrays, one [`GpuMember`] each; one dispatch of one
+//! workgroup per member runs one compressive step of all of them, and a batch's dispatches go
+//! in one compute pass.
+//!
+//! Packed indices are the member's own plus its offsets (`e0` for elements, `b0` for bonds,
+//! `a0` for bond-list entries). What the kernels write that names a bond (an element's
+//! compaction `event` and `runner` codes, a compaction's `code` and `runner`) is therefore
+//! packed too, and converted back here on the way out ([`Pack::read_state`],
+//! [`Pack::read_batch`]) and forth on the way in ([`Pack::write_state`]), so that a member's
+//! state, events and rows are, bit for bit, those of its own single-scene run.
+
+use wgpu::util::DeviceExt;
+
+use crate::error::{Error, Result};
+use crate::gpu::context::GpuContext;
+use crate::gpu::kernels::{EnsembleKernels, ENSEMBLE_BINDINGS, STATE_GROUP, STEP_CTX_GROUP};
+use crate::gpu::layout::{
+    GpuEvent, GpuMember, GpuParams, GpuStepCtx, Measure, CTX_STRIDE, EVENT_COMPACTION,
+};
+use crate::gpu::readback::{self, read_range, read_vec};
+use crate::gpu::record::step_contexts_at;
+use crate::gpu::state::{event_capacity, pack_statics};
+use crate::setup::Setup;
+use crate::state::{BondForce, ElemFlags, Kin, State, StepContacts, WALL_EVENT};
+
+/// Where one member sits in the packed buffers.
+#[derive(Debug, Clone, Copy)]
+pub struct Place {
+    pub e0: u32,
+    pub b0: u32,
+    pub n_elements: u32,
+    pub n_bonds: u32,
+    /// Its first time step in the step-context buffer (room for a whole batch).
+    pub slot0: u32,
+    pub substeps: u32,
+    pub params: GpuParams,
+}
+
+/// What one member runs in a batch: compressive steps `first..first + count`, after
+/// `steps_done` time steps.
+#[derive(Debug, Clone, Copy)]
+pub struct Want {
+    pub first: u64,
+    pub count: u64,
+    pub steps_done: u64,
+}
+
+/// The buffers and kernel of one pack.
+pub struct Pack {
+    kernels: EnsembleKernels,
+    pub places: Vec<Place>,
+    members: wgpu::Buffer,
+    kin: wgpu::Buffer,
+    contacts: wgpu::Buffer,
+    flags: wgpu::Buffer,
+    bond: wgpu::Buffer,
+    bond_status: wgpu::Buffer,
+    events: wgpu::Buffer,
+    event_meta: wgpu::Buffer,
+    measures: wgpu::Buffer,
+    member_steps: wgpu::Buffer,
+    progress: wgpu::Buffer,
+    group: wgpu::BindGroup,
+    /// Binds one batch row (at a dynamic offset).
+    row_group: wgpu::BindGroup,
+    event_capacity: u32,
+    /// Measure rows per member (a batch's compressive steps at most).
+    rows: u64,
+}
+
+/// A bond code (`1 + bond`, or a wall's, or 0) moved by `by` bonds.
+fn shift_code(code: u32, by: i64) -> u32 {
+    if code == 0 || code & WALL_EVENT != 0 {
+        code
+    } else {
+        (code as i64 + by) as u32
+    }
+}
+
+fn shift_flags(flags: &mut [ElemFlags], by: i64) {
+    for f in flags {
+        f.event = shift_code(f.event, by);
+        f.runner = shift_code(f.runner, by);
+    }
+}
+
+impl Pack {
+    /// Packs `setups` (all of the same switches) with their initial states and room for `rows`
+    /// compressive steps per member per batch; refuses, with the numbers, a pack whose buffers
+    /// exceed the adapter's limits.
+    pub fn upload(gpu: &GpuContext, setups: &[&Setup], rows: u64) -> Result<Pack> {
+        let switches = &setups[0].switches;
+        debug_assert!(setups.iter().all(|s| &s.switches == switches));
+        let mut places = Vec::with_capacity(setups.len());
+        let (mut bonds, mut elems, mut adj) = (Vec::new(), Vec::new(), Vec::new());
+        let mut state = State::<f32> {
+            kin: Vec::new(),
+            contacts: Vec::new(),
+            flags: Vec::new(),
+            bond: Vec::new(),
+            bond_status: Vec::new(),
+        };
+        let (mut slots, mut want_events) = (0u64, 0u64);
+        for s in setups {
+            let model = s.model::<f32>();
+            let init = s.initial_state(&model);
+            let (e0, b0, a0) = (elems.len() as u32, bonds.len() as u32, adj.len() as u32);
+            let (mut b, mut e) = pack_statics(&model);
+            for x in &mut b {
+                x.i += e0;
+                x.j += e0;
+            }
+            for x in &mut e {
+                x.adj_start += a0;
+                x.adj_end += a0;
+            }
+            bonds.extend(b);
+            elems.extend(e);
+            // An entry is `bond << 1 | end`.
+            adj.extend(model.adj.iter().map(|&entry| entry + (b0 << 1)));
+            let mut flags = init.flags.clone();
+            shift_flags(&mut flags, b0 as i64);
+            state.kin.extend(init.kin);
+            state.contacts.extend(init.contacts);
+            state.flags.extend(flags);
+            state.bond.extend(init.bond);
+            state.bond_status.extend(init.bond_status);
+            let substeps = s.scene.loading.substeps;
+            places.push(Place {
+                e0,
+                b0,
+                n_elements: model.elements() as u32,
+                n_bonds: model.bonds() as u32,
+                slot0: slots as u32,
+                substeps,
+                params: GpuParams::of(&model, 0),
+            });
+            slots += rows * substeps as u64;
+            want_events +=
+                event_capacity(gpu, model.elements() as u32, model.bonds() as u32) as u64;
+        }
+        let event_bytes = std::mem::size_of::<GpuEvent>() as u64;
+        let limit = gpu
+            .limits
+            .max_storage_buffer_binding_size
+            .min(gpu.limits.max_buffer_size);
+        let event_capacity = want_events.min(limit / event_bytes) as u32;
+        for p in &mut places {
+            p.params.event_capacity = event_capacity;
+        }
+        let n = setups.len() as u64;
+        let sizes = [
+            (
+                "bond forces",
+                bonds.len() as u64 * std::mem::size_of::<BondForce<f32>>() as u64,
+            ),
+            (
+                "element kinematics",
+                elems.len() as u64 * std::mem::size_of::<Kin<f32>>() as u64,
+            ),
+            (
+                "step contexts",
+                slots * std::mem::size_of::<GpuStepCtx>() as u64,
+            ),
+            ("measures", n * rows * std::mem::size_of::<Measure>() as u64),
+        ];
+        for (what, bytes) in sizes {
+            if bytes > limit {
+                return Err(Error::Gpu(format!(
+                    "ensemble of {n} scenes too large for {}: the {what} buffer needs {bytes} bytes, \
+                     the adapter allows {limit} (run fewer scenes at a time)",
+                    gpu.describe()
+                )));
+            }
+        }
+        if n > gpu.limits.max_compute_workgroups_per_dimension as u64 {
+            return Err(Error::Gpu(format!(
+                "ensemble of {n} scenes: one workgroup each, the adapter allows {} per dispatch",
+                gpu.limits.max_compute_workgroups_per_dimension
+            )));
+        }
+        let device = &gpu.device;
+        let kernels = EnsembleKernels::new(device, switches);
+        let rw = wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_SRC
+            | wgpu::BufferUsages::COPY_DST;
+        let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
+            // An empty array still needs a buffer to bind.
+            let contents = if contents.is_empty() {
+                &[0; 16]
+            } else {
+                contents
+            };
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents,
+                usage,
+            })
+        };
+        let empty = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: size.max(16),
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        let read_only = wgpu::BufferUsages::STORAGE;
+        let members = empty(
+            "members",
+            n * std::mem::size_of::<GpuMember>() as u64,
+            read_only | wgpu::BufferUsages::COPY_DST,
+        );
+        let kin = init("ensemble kin", bytemuck::cast_slice(&state.kin), rw);
+        let contacts = init(
+            "ensemble contacts",
+            bytemuck::cast_slice(&state.contacts),
+            rw,
+        );
+        let flags = init("ensemble flags", bytemuck::cast_slice(&state.flags), rw);
+        let bond = init("ensemble bond", bytemuck::cast_slice(&state.bond), rw);
+        let bond_status = init(
+            "ensemble status",
+            bytemuck::cast_slice(&state.bond_status),
+            rw,
+        );
+        let bond_static = init(
+            "ensemble bond statics",
+            bytemuck::cast_slice(&bonds),
+            read_only,
+        );
+        let elem_static = init(
+            "ensemble element statics",
+            bytemuck::cast_slice(&elems),
+            read_only,
+        );
+        let adj_buf = init("ensemble bond lists", bytemuck::cast_slice(&adj), read_only);
+        let events = empty("ensemble events", event_capacity as u64 * event_bytes, rw);
+        let event_meta = empty("ensemble event meta", 8, rw);
+        let measures = empty(
+            "ensemble measures",
+            n * rows * std::mem::size_of::<Measure>() as u64,
+            rw,
+        );
+        let member_steps = empty(
+            "ensemble step contexts",
+            slots * std::mem::size_of::<GpuStepCtx>() as u64,
+            read_only | wgpu::BufferUsages::COPY_DST,
+        );
+        let progress = empty("ensemble progress", n * 4, rw);
+        // Batch row k at k · CTX_STRIDE, the minimum dynamic-offset alignment.
+        let mut row_bytes = vec![0u8; (rows * CTX_STRIDE) as usize];
+        for k in 0..rows {
+            let at = (k * CTX_STRIDE) as usize;
+            row_bytes[at..at + 4].copy_from_slice(&(k as u32).to_le_bytes());
+        }
+        let batch_rows = init(
+            "ensemble batch rows",
+            &row_bytes,
+            wgpu::BufferUsages::UNIFORM,
+        );
+        let buffer = |name: &str| -> &wgpu::Buffer {
+            match name {
+                "members" => &members,
+                "progress" => &progress,
+                "kin" => &kin,
+                "contacts" => &contacts,
+                "flags" => &flags,
+                "bond" => &bond,
+                "bond_status" => &bond_status,
+                "bond_static" => &bond_static,
+                "elem_static" => &elem_static,
+                "adj" => &adj_buf,
+                "events" => &events,
+                "event_meta" => &event_meta,
+                "measures" => &measures,
+                "member_steps" => &member_steps,
+                _ => panic!("binding {name} has no ensemble buffer"),
+            }
+        };
+        let entries: Vec<wgpu::BindGroupEntry> = ENSEMBLE_BINDINGS
+            .iter()
+            .filter(|b| b.group == STATE_GROUP)
+            .map(|b| wgpu::BindGroupEntry {
+                binding: b.binding,
+                resource: buffer(b.name).as_entire_binding(),
+            })
+            .collect();
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("ensemble"),
+            layout: &kernels.layout,
+            entries: &entries,
+        });
+        debug_assert!(ENSEMBLE_BINDINGS
+            .iter()
+            .any(|b| b.group == STEP_CTX_GROUP && b.name == "batch_row"));
+        let row_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("ensemble batch row"),
+            layout: &kernels.row_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &batch_rows,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(16),
+                }),
+            }],
+        });
+        Ok(Pack {
+            kernels,
+            places,
+            members,
+            kin,
+            contacts,
+            flags,
+            bond,
+            bond_status,
+            events,
+            event_meta,
+            measures,
+            member_steps,
+            progress,
+            group,
+            row_group,
+            event_capacity,
+            rows,
+        })
+    }
+
+    /// Writes the member table and step contexts of a batch (`wants[m]`: what member `m` runs,
+    /// None: it sits the batch out) and records its one dispatch.
+    pub fn record(
+        &self,
+        gpu: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        setups: &[&Setup],
+        wants: &[Option<Want>],
+    ) {
+        let q = &gpu.queue;
+        let stride = std::mem::size_of::<GpuStepCtx>() as u64;
+        let mut table = Vec::with_capacity(self.places.len());
+        for (m, (p, w)) in self.places.iter().zip(wants).enumerate() {
+            let rows = w.map_or(0, |w| w.count);
+            debug_assert!(rows <= self.rows);
+            if let Some(w) = w {
+                let ctx = step_contexts_at(setups[m], w.first, w.count, w.steps_done, stride);
+                q.write_buffer(&self.member_steps, p.slot0 as u64 * stride, &ctx);
+            }
+            table.push(GpuMember {
+                params: p.params,
+                e0: p.e0,
+                b0: p.b0,
+                slot0: p.slot0,
+                substeps: p.substeps,
+                rows: rows as u32,
+                row0: (m as u64 * self.rows) as u32,
+                ..Default::default()
+            });
+        }
+        let rows = table.iter().map(|m| m.rows).max().unwrap_or(0);
+        q.write_buffer(&self.members, 0, bytemuck::cast_slice(&table));
+        q.write_buffer(&self.event_meta, 0, bytemuck::cast_slice(&[0u32, 0u32]));
+        q.write_buffer(&self.progress, 0, &vec![0u8; table.len() * 4]);
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("ensemble batch"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&self.kernels.ensemble_steps);
+        pass.set_bind_group(STATE_GROUP, &self.group, &[]);
+        for k in 0..rows {
+            pass.set_bind_group(
+                STEP_CTX_GROUP,
+                &self.row_group,
+                &[(k as u64 * CTX_STRIDE) as u32],
+            );
+            pass.dispatch_workgroups(self.places.len() as u32, 1, 1);
+        }
+    }
+
+    /// After the batch's submission: each member's events (sorted as a scene's, in its own
+    /// indices) and measure rows (`wants[m].count` of them).
+    pub fn read_batch(
+        &self,
+        gpu: &GpuContext,
+        wants: &[Option<Want>],
+    ) -> Result<Vec<(Vec<GpuEvent>, Vec<Measure>)>> {
+        let meta: Vec<u32> = read_vec(gpu, &self.event_meta, 2)?;
+        if meta[1] != 0 {
+            return Err(Error::Gpu(format!(
+                "the ensemble's event buffer overflowed: {} events in one batch, capacity {}",
+                meta[0], self.event_capacity
+            )));
+        }
+        let done: Vec<u32> = read_vec(gpu, &self.progress, self.places.len())?;
+        for (m, (w, d)) in wants.iter().zip(&done).enumerate() {
+            let rows = w.map_or(0, |w| w.count) as u32;
+            if *d != rows {
+                return Err(Error::Gpu(format!(
+                    "the adapter cut an ensemble dispatch short: member {m} of the pack completed \
+                     {d} of its {rows} compressive steps in a batch ({} time steps each); run the \
+                     sweep with --no-ensemble",
+                    self.places[m].substeps
+                )));
+            }
+        }
+        let raw: Vec<GpuEvent> = read_vec(gpu, &self.events, meta[0] as usize)?;
+        let all_rows: Vec<Measure> =
+            read_vec(gpu, &self.measures, self.places.len() * self.rows as usize)?;
+        let mut out: Vec<(Vec<GpuEvent>, Vec<Measure>)> = wants
+            .iter()
+            .enumerate()
+            .map(|(m, w)| {
+                let first = m * self.rows as usize;
+                let n = w.map_or(0, |w| w.count) as usize;
+                (Vec::new(), all_rows[first..first + n].to_vec())
+            })
+            .collect();
+        for mut e in raw {
+            let compaction = e.kind == EVENT_COMPACTION;
+            // Places are in packed order: the member is the last one starting at or below the index.
+            let m = self
+                .places
+                .partition_point(|p| if compaction { p.e0 } else { p.b0 } <= e.index)
+                - 1;
+            let p = &self.places[m];
+            if compaction {
+                e.index -= p.e0;
+                e.code = shift_code(e.code, -(p.b0 as i64));
+                e.runner = shift_code(e.runner, -(p.b0 as i64));
+            } else {
+                e.index -= p.b0;
+            }
+            out[m].0.push(e);
+        }
+        for (events, _) in &mut out {
+            readback::sort_events(events);
+        }
+        Ok(out)
+    }
+
+    /// Member `m`'s state, in its own indices.
+    pub fn read_state(&self, gpu: &GpuContext, m: usize) -> Result<State<f32>> {
+        let p = &self.places[m];
+        let (e0, ne) = (p.e0 as usize, p.n_elements as usize);
+        let (b0, nb) = (p.b0 as usize, p.n_bonds as usize);
+        let mut flags: Vec<ElemFlags> = read_range(gpu, &self.flags, e0, ne)?;
+        shift_flags(&mut flags, -(p.b0 as i64));
+        Ok(State {
+            kin: read_range::<Kin<f32>>(gpu, &self.kin, e0, ne)?,
+            contacts: read_range::<StepContacts<f32>>(gpu, &self.contacts, e0, ne)?,
+            flags,
+            bond: read_range::<BondForce<f32>>(gpu, &self.bond, b0, nb)?,
+            bond_status: read_range::<u32>(gpu, &self.bond_status, b0, nb)?,
+        })
+    }
+
+    /// Writes `state` (in member `m`'s own indices, of its sizes) into its place.
+    pub fn write_state(&self, gpu: &GpuContext, m: usize, state: &State<f32>) {
+        let p = &self.places[m];
+        let q = &gpu.queue;
+        let mut flags = state.flags.clone();
+        shift_flags(&mut flags, p.b0 as i64);
+        let at = |first: u32, item: usize| first as u64 * item as u64;
+        let write = |buf: &wgpu::Buffer, offset: u64, bytes: &[u8]| {
+            if !bytes.is_empty() {
+                q.write_buffer(buf, offset, bytes);
+            }
+        };
+        write(
+            &self.kin,
+            at(p.e0, std::mem::size_of::<Kin<f32>>()),
+            bytemuck::cast_slice(&state.kin),
+        );
+        write(
+            &self.contacts,
+            at(p.e0, std::mem::size_of::<StepContacts<f32>>()),
+            bytemuck::cast_slice(&state.contacts),
+        );
+        write(
+            &self.flags,
+            at(p.e0, std::mem::size_of::<ElemFlags>()),
+            bytemuck::cast_slice(&flags),
+        );
+        write(
+            &self.bond,
+            at(p.b0, std::mem::size_of::<BondForce<f32>>()),
+            bytemuck::cast_slice(&state.bond),
+        );
+        write(
+            &self.bond_status,
+            at(p.b0, 4),
+            bytemuck::cast_slice(&state.bond_status),
+        );
+    }
+}
