@@ -33,7 +33,8 @@
 //! - [`output`]: the run folder's files, each writer beside its reader.
 //! - [`run_folder`]: a scene run into its folder: the driver with the folder's hooks.
 //! - [`run_scene`]: the `run` command as one call, from a scene file or a checkpoint.
-//! - [`sweep`]: many scenes, one per core, into one folder with a report.
+//! - [`sweep`]: many scenes, one per core (or GPU ensembles), into one folder with a report.
+//! - [`sweep_bench`]: one sweep timed four ways in one run (CPU f64/f32, GPU engines, GPU ensembles).
 //! - [`slurm`]: a sweep as a Slurm job array, one scene per task.
 //! - [`bench`]: element-steps per second of the backends.
 //! - [`observe`]: how the library reports progress and notes (it prints nothing).
@@ -70,6 +71,7 @@ pub mod snapshot;
 pub mod state;
 pub mod step;
 pub mod sweep;
+pub mod sweep_bench;
 pub mod switches;
 pub mod vtk;
 

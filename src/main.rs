@@ -162,6 +162,7 @@ fn real_main() -> Result<()> {
             task,
             emit,
             max_running,
+            no_ensemble,
         } => {
             let files = sweep::scene_files(&scenes)?;
             if let [kind, dir] = emit.as_slice() {
@@ -175,6 +176,7 @@ fn real_main() -> Result<()> {
                 replicas,
                 force,
                 report_only,
+                ensemble: !no_ensemble,
             };
             if let Some(task) = task {
                 match sweep::run_task(&files, &opts, task, &Bar::new(false))? {
@@ -235,7 +237,21 @@ fn real_main() -> Result<()> {
             backend,
             adapter,
             scenes,
+            sweep: sweep_scenes,
+            out,
         } => {
+            if !sweep_scenes.is_empty() {
+                let files = sweep::scene_files(&sweep_scenes)?;
+                let scratch = out.join("bench_sweep");
+                let rows = cbdem::sweep_bench::sweep_ways(
+                    &files,
+                    &scratch,
+                    adapter.as_deref(),
+                    &Bar::new(false),
+                )?;
+                print!("{}", cbdem::sweep_bench::table(&rows));
+                return Ok(());
+            }
             if !scenes.is_empty() {
                 let files = sweep::scene_files(&scenes)?;
                 let rows = bench::scenes(&files, &bench::scene_backends(), &Bar::new(false))?;

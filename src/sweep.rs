@@ -1,11 +1,12 @@
 //! Many scenes at once: one per core on the CPU (or several on one GPU), each into its own folder.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use rayon::prelude::*;
 
 use crate::backend::Backend;
+use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::observe::{Observer, Silent, Task};
 use crate::output::summary::Summary;
@@ -73,18 +74,17 @@ pub fn replica_base(name: &str) -> &str {
     }
 }
 
-/// Runs every scene (each as `replicas` perturbed copies when > 0) into `out/<name>/` with
-/// `jobs` scenes at a time (the longest first), each on one thread (on a GPU backend all on
-/// one shared device, each scene its own engine and buffers); `observer` is told each
-/// scene as it finishes (its progress: scenes done, labelled with the scene's name), and each
-/// failure.
+/// Runs every scene of `opts` (each as `replicas` perturbed copies when > 0) into
+/// `out/<name>/`; `observer` is told each scene as it finishes (its progress: scenes done,
+/// labelled with the scene's name), and each failure.
+///
+/// On the CPU, `jobs` scenes at a time (the longest first), each on one thread. On a GPU every
+/// scene submits to one shared device: with `ensemble`, the scenes one workgroup reaches run
+/// as GPU ensembles ([`crate::gpu::ensemble`]: each batch of all of them one submission, up to
+/// [`ENSEMBLE_SCENES`] at a time), the others `jobs` at a time, each its own engine and buffers.
 pub fn run_all(
     files: &[PathBuf],
-    out: &Path,
-    backend: &Backend,
-    jobs: usize,
-    replicas: u32,
-    force: bool,
+    opts: &SweepOptions,
     observer: &dyn Observer,
 ) -> Result<Vec<Outcome>> {
     let mut setups = Vec::new();
@@ -98,23 +98,21 @@ pub fn run_all(
                 second: f.clone(),
             });
         }
-        for scene in replicate(scene, replicas) {
+        for scene in replicate(scene, opts.replicas) {
             setups.push(Setup::new(scene, false)?);
         }
     }
     for s in &setups {
-        crate::output::folder::claim(&out.join(&s.scene.name), force)?;
+        crate::output::folder::claim(&opts.out.join(&s.scene.name), opts.force)?;
     }
-    let mut order: Vec<usize> = (0..setups.len()).collect();
-    let cost = |s: &Setup| s.lattice.len() as u64 * s.time_steps(s.scene.loading.compressive_steps);
-    order.sort_by_key(|&i| std::cmp::Reverse(cost(&setups[i])));
+    let jobs = resolve_jobs(opts.jobs);
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
+        .num_threads(jobs)
         .build()
         .map_err(|e| Error::Threads(format!("cannot start {jobs} sweep threads: {e}")))?;
     let finished = AtomicUsize::new(0);
     // On a GPU every scene's engine submits to one device and queue, opened once.
-    let device = crate::backend::shared_device(backend)?;
+    let device = crate::backend::shared_device(&opts.backend)?;
     observer.begin(Task {
         what: "scenes",
         total: setups.len() as u64,
@@ -122,53 +120,97 @@ pub fn run_all(
         work_per_unit: 0.0,
         work: "",
     });
-    let mut outcomes: Vec<(usize, Outcome)> = pool.install(|| {
-        order
+    let run_one = |i: usize, engine: Result<Box<dyn Engine + '_>>| -> Outcome {
+        let setup = &setups[i];
+        let result = if crate::interrupt::requested() {
+            Err("not run: the sweep was interrupted".to_string())
+        } else {
+            engine
+                .and_then(|mut engine| {
+                    run_to_folder(
+                        setup,
+                        engine.as_mut(),
+                        setup.scene.loading.compressive_steps,
+                        &opts.out.join(&setup.scene.name),
+                        RunOptions::frames(setup.scene.output.frames_every),
+                        &Silent,
+                    )
+                })
+                .map(|(o, _)| o.summary)
+                .map_err(|e| e.to_string())
+        };
+        if let Err(e) = &result {
+            observer.note(&format!("{}: {e}", setup.scene.name));
+        }
+        let k = finished.fetch_add(1, Ordering::Relaxed) + 1;
+        observer.progress(k as u64, &setup.scene.name);
+        Outcome {
+            name: setup.scene.name.clone(),
+            result,
+        }
+    };
+    let mut outcomes: Vec<(usize, Outcome)> = Vec::new();
+    let mut alone: Vec<usize> = (0..setups.len()).collect();
+    if let (Some(gpu), true) = (&device, opts.ensemble) {
+        let (packed, rest): (Vec<usize>, Vec<usize>) = alone
+            .iter()
+            .partition(|&&i| crate::gpu::ensemble::fits(&setups[i]));
+        alone = rest;
+        for chunk in packed.chunks(ENSEMBLE_SCENES) {
+            let members: Vec<&Setup> = chunk.iter().map(|&i| &setups[i]).collect();
+            match crate::gpu::ensemble::ensemble(gpu.clone(), &members) {
+                Ok(engines) => std::thread::scope(|t| {
+                    let runs: Vec<_> = chunk
+                        .iter()
+                        .zip(engines)
+                        .map(|(&i, m)| {
+                            let run_one = &run_one;
+                            t.spawn(move || (i, run_one(i, Ok(Box::new(m)))))
+                        })
+                        .collect();
+                    for r in runs {
+                        outcomes.push(r.join().expect("a sweep thread panicked"));
+                    }
+                }),
+                Err(e) => {
+                    // Too many for one pack on this adapter, say: these scenes run alone.
+                    observer.note(&format!(
+                        "GPU ensemble of {} scenes: {e}; running them one by one",
+                        chunk.len()
+                    ));
+                    alone.extend_from_slice(chunk);
+                }
+            }
+        }
+    }
+    let cost = |s: &Setup| s.lattice.len() as u64 * s.time_steps(s.scene.loading.compressive_steps);
+    alone.sort_by_key(|&i| std::cmp::Reverse(cost(&setups[i])));
+    outcomes.extend(pool.install(|| {
+        alone
             .par_iter()
             .with_max_len(1)
             .map(|&i| {
-                let setup = &setups[i];
-                let dir = out.join(&setup.scene.name);
-                if crate::interrupt::requested() {
-                    return (
-                        i,
-                        Outcome {
-                            name: setup.scene.name.clone(),
-                            result: Err("not run: the sweep was interrupted".into()),
-                        },
-                    );
-                }
-                let result = crate::backend::engine_on(setup, backend, device.as_ref(), observer)
-                    .and_then(|mut engine| {
-                        run_to_folder(
-                            setup,
-                            engine.as_mut(),
-                            setup.scene.loading.compressive_steps,
-                            &dir,
-                            RunOptions::frames(setup.scene.output.frames_every),
-                            &Silent,
-                        )
-                    })
-                    .map(|(o, _)| o.summary)
-                    .map_err(|e| e.to_string());
-                if let Err(e) = &result {
-                    observer.note(&format!("{}: {e}", setup.scene.name));
-                }
-                let k = finished.fetch_add(1, Ordering::Relaxed) + 1;
-                observer.progress(k as u64, &setup.scene.name);
-                (
-                    i,
-                    Outcome {
-                        name: setup.scene.name.clone(),
-                        result,
-                    },
-                )
+                let engine =
+                    crate::backend::engine_on(&setups[i], &opts.backend, device.as_ref(), observer);
+                (i, run_one(i, engine))
             })
-            .collect()
-    });
+            .collect::<Vec<_>>()
+    }));
     observer.end();
     outcomes.sort_by_key(|(i, _)| *i);
     Ok(outcomes.into_iter().map(|(_, o)| o).collect())
+}
+
+/// Scenes in one GPU ensemble at most (the sweep runs more as several ensembles in turn).
+pub const ENSEMBLE_SCENES: usize = 256;
+
+/// `jobs`, or one per core for 0.
+fn resolve_jobs(jobs: usize) -> usize {
+    if jobs == 0 {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    } else {
+        jobs
+    }
 }
 
 /// How [`sweep`] runs.
@@ -183,6 +225,23 @@ pub struct SweepOptions {
     pub force: bool,
     /// Rebuild the report from the folders without running anything.
     pub report_only: bool,
+    /// On a GPU, pack the scenes into ensembles (false: each scene its own engine).
+    pub ensemble: bool,
+}
+
+impl SweepOptions {
+    /// A sweep into `out` on `backend`, one scene per core (or GPU ensembles), no replicas.
+    pub fn new(out: impl Into<PathBuf>, backend: Backend) -> SweepOptions {
+        SweepOptions {
+            out: out.into(),
+            backend,
+            jobs: 0,
+            replicas: 0,
+            force: false,
+            report_only: false,
+            ensemble: true,
+        }
+    }
 }
 
 /// What the sweep's own wall time is kept in, beside its folders, for a later `--report-only`.
@@ -198,11 +257,6 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
             allowed: "scene files, or folders holding *.toml scenes".into(),
         });
     }
-    let jobs = if opts.jobs == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        opts.jobs
-    };
     let start = std::time::Instant::now();
     let time_file = opts.out.join(SECONDS_FILE);
     let seconds = if opts.report_only {
@@ -210,15 +264,7 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
             .ok()
             .and_then(|t| t.trim().parse::<f64>().ok())
     } else {
-        run_all(
-            files,
-            &opts.out,
-            &opts.backend,
-            jobs,
-            opts.replicas,
-            opts.force,
-            observer,
-        )?;
+        run_all(files, opts, observer)?;
         let s = start.elapsed().as_secs_f64();
         crate::output::write(&time_file, &format!("{s:.1}\n"))?;
         Some(s)

@@ -25,7 +25,7 @@ fn main() {
         a_scene_without_the_cap_runs_a_pipeline_without_it_with_the_same_result,
         a_scene_too_large_for_the_adapter_is_refused_with_the_numbers,
         an_unknown_adapter_name_is_a_clear_error,
-        a_gpu_sweep_on_one_device_equals_each_scene_run_alone,
+        gpu_sweeps_packed_or_not_equal_each_scene_run_alone,
         an_ensemble_of_five_scenes_equals_each_scene_run_alone,
     ]);
 }
@@ -282,9 +282,10 @@ fn an_unknown_adapter_name_is_a_clear_error() -> Outcome {
 }
 
 /// Four scenes with different kernels (k = 0.5 and 2, the cap compiled out, the front-end
-/// shrink), swept two at a time on one shared device, give each scene's own single-scene GPU
-/// run byte for byte.
-fn a_gpu_sweep_on_one_device_equals_each_scene_run_alone() -> Outcome {
+/// shrink), swept on one shared device twice, as GPU ensembles (three packs, one submission a
+/// batch: what `cbdem sweep --backend gpu` does) and two at a time each its own engine
+/// (`--no-ensemble`), give each scene's own single-scene GPU run byte for byte.
+fn gpu_sweeps_packed_or_not_equal_each_scene_run_alone() -> Outcome {
     adapter()?;
     let dir = std::env::temp_dir().join(format!("cbdem-gpu-sweep-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -307,12 +308,22 @@ fn a_gpu_sweep_on_one_device_equals_each_scene_run_alone() -> Outcome {
         adapter: None,
         path: None,
     };
-    let swept = dir.join("swept");
-    let outcomes = cbdem::sweep::run_all(&files, &swept, &gpu, 2, 0, false, &Silent).unwrap();
+    let mut swept = Vec::new();
+    for ensemble in [true, false] {
+        let out = dir.join(if ensemble { "ensemble" } else { "engines" });
+        let opts = cbdem::sweep::SweepOptions {
+            jobs: 2,
+            ensemble,
+            ..cbdem::sweep::SweepOptions::new(&out, gpu.clone())
+        };
+        let outcomes = cbdem::sweep::run_all(&files, &opts, &Silent).unwrap();
+        for o in &outcomes {
+            o.result.as_ref().expect("the scene ran");
+        }
+        swept.push((out, outcomes));
+    }
     let mut compactions = 0;
-    for (f, o) in files.iter().zip(&outcomes) {
-        let summary = o.result.as_ref().expect("the scene ran");
-        compactions += summary.compactions;
+    for (k, f) in files.iter().enumerate() {
         let setup = Setup::new(Scene::load(f).unwrap(), false).unwrap();
         let mut engine = cbdem::backend::engine(&setup, &gpu, &Silent).unwrap();
         let alone = dir.join("alone").join(&setup.scene.name);
@@ -320,14 +331,25 @@ fn a_gpu_sweep_on_one_device_equals_each_scene_run_alone() -> Outcome {
         let opts = cbdem::run_folder::RunOptions::frames(0);
         cbdem::run_folder::run_to_folder(&setup, engine.as_mut(), steps, &alone, opts, &Silent)
             .unwrap();
-        for file in ["events.csv", "stress_strain.csv"] {
-            let a = std::fs::read(swept.join(&setup.scene.name).join(file)).unwrap();
-            let b = std::fs::read(alone.join(file)).unwrap();
+        for (out, outcomes) in &swept {
+            let summary = outcomes[k].result.as_ref().unwrap();
             assert!(
-                a == b,
-                "{} {file}: the sweep's differs from the run alone",
-                setup.scene.name
+                summary.backend.contains("ensemble") == out.ends_with("ensemble"),
+                "{} ran on {}",
+                setup.scene.name,
+                summary.backend
             );
+            for file in ["events.csv", "stress_strain.csv"] {
+                let a = std::fs::read(out.join(&setup.scene.name).join(file)).unwrap();
+                let b = std::fs::read(alone.join(file)).unwrap();
+                assert!(
+                    a == b,
+                    "{} {file}: the sweep in {} differs from the run alone",
+                    setup.scene.name,
+                    out.display()
+                );
+            }
+            compactions += summary.compactions;
         }
     }
     assert!(compactions > 0, "the scenes compacted");
@@ -370,7 +392,8 @@ fn an_ensemble_of_five_scenes_equals_each_scene_run_alone() -> Outcome {
     ];
     let lengths = [250u64, 250, 250, 250, 170];
     let gpu_ctx = Arc::new(cbdem::gpu::GpuContext::new(None).unwrap());
-    let members = cbdem::gpu::ensemble::ensemble(gpu_ctx.clone(), &setups).unwrap();
+    let refs: Vec<&Setup> = setups.iter().collect();
+    let members = cbdem::gpu::ensemble::ensemble(gpu_ctx.clone(), &refs).unwrap();
     let together: Vec<(Vec<String>, State<f64>, u64)> = std::thread::scope(|t| {
         let runs: Vec<_> = members
             .into_iter()

@@ -82,15 +82,11 @@ fn two_sweep_scenes_with_one_name_are_refused_naming_both_files() {
         precision: Precision::F64,
         threads: 1,
     };
-    let e = match cbdem::sweep::run_all(
-        &[a, b],
-        &dir.join("out"),
-        &backend,
-        1,
-        0,
-        false,
-        &cbdem::observe::Silent,
-    ) {
+    let opts = cbdem::sweep::SweepOptions {
+        jobs: 1,
+        ..cbdem::sweep::SweepOptions::new(dir.join("out"), backend)
+    };
+    let e = match cbdem::sweep::run_all(&[a, b], &opts, &cbdem::observe::Silent) {
         Ok(_) => panic!("a sweep with two scenes named \"same\" ran"),
         Err(e) => e.to_string(),
     };

@@ -137,6 +137,14 @@ pub enum Command {
         /// driver: the fast CPU path in f64 and f32 and the reference in f64, on 1 and 2 threads.
         #[arg(long, num_args = 1..)]
         scenes: Vec<PathBuf>,
+        /// Time the sweep of these scenes (files or folders) whole, four ways in one run: the
+        /// fast CPU path in f64 and f32 a scene per core, the GPU each scene its own engine,
+        /// and GPU ensembles; the folders go under DIR/bench_sweep (see --out).
+        #[arg(long, num_args = 1.., conflicts_with = "scenes")]
+        sweep: Vec<PathBuf>,
+        /// Where --sweep writes its folders.
+        #[arg(long, default_value = "out")]
+        out: PathBuf,
         #[arg(long, value_enum, default_value = "cpu")]
         backend: Backend,
         #[arg(long)]
@@ -213,5 +221,9 @@ pub enum Command {
         /// With --emit: at most this many array tasks at once (Slurm's %K; 0: no limit).
         #[arg(long, default_value_t = 0, requires = "emit")]
         max_running: usize,
+        /// On the GPU, run each scene as its own engine instead of packing the scenes one
+        /// workgroup reaches into ensembles (each batch of all of them one submission).
+        #[arg(long)]
+        no_ensemble: bool,
     },
 }

@@ -64,7 +64,7 @@ impl Shared {
 /// Packs `setups` (one pack per set of switches, in first-seen order) onto `gpu` and returns
 /// one engine per scene, in the order given. The scenes must fit the fused reach
 /// ([`fits`]) and run the dynamic loading (no quasi-static cap).
-pub fn ensemble(gpu: Arc<GpuContext>, setups: &[Setup]) -> Result<Vec<Member>> {
+pub fn ensemble(gpu: Arc<GpuContext>, setups: &[&Setup]) -> Result<Vec<Member>> {
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for (i, s) in setups.iter().enumerate() {
         match groups
@@ -78,7 +78,7 @@ pub fn ensemble(gpu: Arc<GpuContext>, setups: &[Setup]) -> Result<Vec<Member>> {
     let mut packs = Vec::with_capacity(groups.len());
     let mut seats: Vec<Option<Seat>> = setups.iter().map(|_| None).collect();
     for (p, g) in groups.iter().enumerate() {
-        let members: Vec<&Setup> = g.iter().map(|&i| &setups[i]).collect();
+        let members: Vec<&Setup> = g.iter().map(|&i| setups[i]).collect();
         packs.push(Pack::upload(&gpu, &members, BATCH)?);
         for (index, &i) in g.iter().enumerate() {
             let setup = Arc::new(setups[i].clone());
