@@ -134,6 +134,9 @@ struct Event {
 struct EventMeta {
     count: atomic<u32>,
     overflow: atomic<u32>,
+    // Compressive steps `fused_steps` completed in the batch: lavapipe ends a dispatch that
+    // runs too long without a word, so the host checks this against the batch's length.
+    fused_rows: atomic<u32>,
 }
 
 struct Measure {

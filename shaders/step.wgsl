@@ -38,6 +38,9 @@ fn fused_steps(@builtin(local_invocation_index) t: u32) {
         storageBarrier();
         workgroupBarrier();
     }
+    if t == 0u {
+        atomicAdd(&event_meta.fused_rows, 1u);
+    }
 }
 
 @compute @workgroup_size(MEASURE_THREADS)

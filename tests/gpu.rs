@@ -27,6 +27,7 @@ fn main() {
         an_unknown_adapter_name_is_a_clear_error,
         gpu_sweeps_packed_or_not_equal_each_scene_run_alone,
         an_ensemble_of_five_scenes_equals_each_scene_run_alone,
+        a_fused_dispatch_cut_short_is_an_error_not_garbage,
     ]);
 }
 
@@ -434,5 +435,36 @@ fn an_ensemble_of_five_scenes_equals_each_scene_run_alone() -> Outcome {
     let batches = together.iter().map(|t| t.2).max().unwrap();
     println!("5 scenes, 3 packs: {batches} batches, {compactions} compactions");
     assert_eq!(batches, 250u64.div_ceil(20));
+    Ok(())
+}
+
+/// A fused dispatch of 400 time steps of the 618-element front-end scene: lavapipe cuts it
+/// short (measured: it stops after about 300, the same place each time), and the engine must
+/// say so instead of handing out the rows of a half-run step. Where the adapter runs it whole
+/// (a real GPU), it must equal the dispatch path.
+fn a_fused_dispatch_cut_short_is_an_error_not_garbage() -> Outcome {
+    use cbdem::gpu::layout::GpuPath;
+    adapter()?;
+    let setup = scene("[readings]\nshrink = \"front_end\"\n", 400);
+    let mut fused = GpuEngine::with_path(&setup, None, Some(GpuPath::Fused)).unwrap();
+    fused.set_horizon(20);
+    let mut events = Vec::new();
+    match fused.compressive_step(&setup, 1, &mut events) {
+        Err(e) => {
+            let e = e.to_string();
+            println!("{e}");
+            assert!(
+                e.contains("cut a fused dispatch short") && e.contains("--gpu-path dispatches"),
+                "{e}"
+            );
+            assert!(e.contains("400 time steps each"), "{e}");
+        }
+        Ok(()) => {
+            let mut f = GpuEngine::with_path(&setup, None, Some(GpuPath::Fused)).unwrap();
+            let mut d = GpuEngine::with_path(&setup, None, Some(GpuPath::Dispatches)).unwrap();
+            let (a, b) = (advance(&setup, &mut f, 20), advance(&setup, &mut d, 20));
+            assert!(a == b, "a whole fused run differs from the dispatch path");
+        }
+    }
     Ok(())
 }

@@ -109,7 +109,7 @@ impl GpuEngine {
         q.write_buffer(
             &self.buffers.event_meta,
             0,
-            bytemuck::cast_slice(&[0u32, 0u32]),
+            bytemuck::cast_slice(&[0u32; 3]),
         );
         let mut enc = self.gpu.device.create_command_encoder(&Default::default());
         record::record_batch(
@@ -121,7 +121,15 @@ impl GpuEngine {
             substeps,
         );
         q.submit([enc.finish()]);
-        let events = readback::read_events(&self.gpu, &self.buffers, first, count)?;
+        let (events, fused_rows) = readback::read_events(&self.gpu, &self.buffers, first, count)?;
+        if self.path == GpuPath::Fused && fused_rows as u64 != count {
+            return Err(Error::Gpu(format!(
+                "the adapter cut a fused dispatch short: {fused_rows} of {count} compressive steps \
+                 ({substeps} time steps each) completed in compressive steps {first}..{}; \
+                 run with --gpu-path dispatches",
+                first + count - 1
+            )));
+        }
         let measures = readback::read_vec(&self.gpu, &self.buffers.measures, count as usize)?;
         let results = readback::decode_batch(
             setup,

@@ -82,14 +82,15 @@ pub fn read_state(gpu: &GpuContext, buffers: &GpuState) -> Result<State<f32>> {
     })
 }
 
-/// The events a batch appended, in the CPU's order; an overflowed buffer is an error.
+/// The events a batch appended, in the CPU's order, and the compressive steps the fused path
+/// completed (0 on the dispatch path); an overflowed buffer is an error.
 pub fn read_events(
     gpu: &GpuContext,
     buffers: &GpuState,
     first: u64,
     count: u64,
-) -> Result<Vec<GpuEvent>> {
-    let meta: Vec<u32> = read_vec(gpu, &buffers.event_meta, 2)?;
+) -> Result<(Vec<GpuEvent>, u32)> {
+    let meta: Vec<u32> = read_vec(gpu, &buffers.event_meta, 3)?;
     if meta[1] != 0 {
         return Err(Error::Gpu(format!(
             "the event buffer overflowed: {} events in compressive steps {first}..{}, capacity {}",
@@ -100,7 +101,7 @@ pub fn read_events(
     }
     let mut raw: Vec<GpuEvent> = read_vec(gpu, &buffers.events, meta[0] as usize)?;
     sort_events(&mut raw);
-    Ok(raw)
+    Ok((raw, meta[2]))
 }
 
 /// The append order depends on scheduling; the CPU logs breaks, then compactions, by index.

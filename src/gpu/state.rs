@@ -220,7 +220,7 @@ impl GpuState {
             event_capacity as u64 * std::mem::size_of::<GpuEvent>() as u64,
             rw,
         );
-        let event_meta = empty("event meta", 8, rw);
+        let event_meta = empty("event meta", 12, rw);
         let measures = empty("measures", rows * std::mem::size_of::<Measure>() as u64, rw);
         let step_ctx = empty(
             "step ctx",

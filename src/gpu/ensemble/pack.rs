@@ -237,7 +237,7 @@ impl Pack {
         );
         let adj_buf = init("ensemble bond lists", bytemuck::cast_slice(&adj), read_only);
         let events = empty("ensemble events", event_capacity as u64 * event_bytes, rw);
-        let event_meta = empty("ensemble event meta", 8, rw);
+        let event_meta = empty("ensemble event meta", 12, rw);
         let measures = empty(
             "ensemble measures",
             n * rows * std::mem::size_of::<Measure>() as u64,
@@ -360,7 +360,7 @@ impl Pack {
         }
         let rows = table.iter().map(|m| m.rows).max().unwrap_or(0);
         q.write_buffer(&self.members, 0, bytemuck::cast_slice(&table));
-        q.write_buffer(&self.event_meta, 0, bytemuck::cast_slice(&[0u32, 0u32]));
+        q.write_buffer(&self.event_meta, 0, bytemuck::cast_slice(&[0u32; 3]));
         q.write_buffer(&self.progress, 0, &vec![0u8; table.len() * 4]);
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("ensemble batch"),
