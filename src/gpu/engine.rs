@@ -205,14 +205,11 @@ impl Engine for GpuEngine {
     }
 
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
-        let m = self
+        let step = self
             .current
             .as_ref()
-            .expect("guard after a compressive step")
-            .measure;
-        let d = setup.lattice.d;
-        let vmax = 0.01 * d / setup.scene.loading.dt;
-        if m.bad != 0 || m.max_u as f64 > d || m.max_v as f64 > vmax {
+            .expect("guard after a compressive step");
+        if step.needs_state_check(setup) {
             // Find the element and the quantity on the host.
             let st = self.state_f32()?;
             check_state(setup, &st, cs)?;

@@ -117,6 +117,18 @@ pub struct StepResult {
     pub measure: Measure,
 }
 
+impl StepResult {
+    /// Whether the step's reductions call for the host's full state check
+    /// ([`crate::engine::check_state`]): a non-finite value, or |u| or |v| past what any
+    /// loading of the scene reaches (the GPU's cheap stand-in for checking every element).
+    pub fn needs_state_check(&self, setup: &Setup) -> bool {
+        let m = &self.measure;
+        let d = setup.lattice.d;
+        let vmax = 0.01 * d / setup.scene.loading.dt;
+        m.bad != 0 || m.max_u as f64 > d || m.max_v as f64 > vmax
+    }
+}
+
 /// What the rows count from the events: each element's compactions and the broken bonds.
 pub struct Tally {
     pub compactions: Vec<u32>,
