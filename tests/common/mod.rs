@@ -66,7 +66,18 @@ pub fn run(trials: Vec<Trial>) -> ! {
             eprintln!("GPU adapter: {adapter}");
         }
     }
-    libtest_mimic::run(&args, trials).exit()
+    let failed = libtest_mimic::run(&args, trials).has_failed();
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    // Leave without the C exit handlers: Mesa's (lavapipe) now and then free twice at exit
+    // while its worker threads still run ("double free or corruption", SIGABRT after every
+    // trial passed: seen once in a clean-clone .ci/run), which would fail a passing run.
+    unsafe { _exit(if failed { 101 } else { 0 }) }
+}
+
+extern "C" {
+    fn _exit(status: i32) -> !;
 }
 
 /// `trials![a, b]`: one trial per function, named after it (`#[macro_use] mod common;`).
