@@ -261,6 +261,8 @@ pub fn drive(
             break;
         }
     }
+    // No more steps: an ensemble member stops holding the others up while its run is written.
+    engine.finish();
     if plan.frame_every > 0 && stopped.is_some() {
         if let Some(row) = rows.last() {
             let t = Instant::now();

@@ -105,6 +105,9 @@ pub trait Engine {
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
         check_state(setup, &self.state_f64(), cs)
     }
+    /// The loading is over: no compressive step follows, though the state may still be read
+    /// (an ensemble member leaves the lockstep here, so the others run on while it writes).
+    fn finish(&mut self) {}
     /// The GPU device the backend runs on, for the frame renderer to share (None: the CPU).
     fn gpu_context(&self) -> Option<std::sync::Arc<crate::gpu::GpuContext>> {
         None

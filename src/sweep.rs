@@ -79,9 +79,10 @@ pub fn replica_base(name: &str) -> &str {
 /// labelled with the scene's name), and each failure.
 ///
 /// On the CPU, `jobs` scenes at a time (the longest first), each on one thread. On a GPU every
-/// scene submits to one shared device: with `ensemble`, the scenes one workgroup reaches run
-/// as GPU ensembles ([`crate::gpu::ensemble`]: each batch of all of them one submission, up to
-/// [`ENSEMBLE_SCENES`] at a time), the others `jobs` at a time, each its own engine and buffers.
+/// scene submits to one shared device: with `ensemble`, the scenes that suit an ensemble on
+/// this adapter ([`crate::gpu::ensemble::suits`]) run as GPU ensembles (each batch of all of
+/// them one submission, up to [`ENSEMBLE_SCENES`] at a time, each scene on a thread of its own
+/// whatever `jobs` says), the others `jobs` at a time, each its own engine and buffers.
 pub fn run_all(
     files: &[PathBuf],
     opts: &SweepOptions,
@@ -154,9 +155,14 @@ pub fn run_all(
     if let (Some(gpu), true) = (&device, opts.ensemble) {
         let (packed, rest): (Vec<usize>, Vec<usize>) = alone
             .iter()
-            .partition(|&&i| crate::gpu::ensemble::fits(&setups[i]));
+            .partition(|&&i| crate::gpu::ensemble::suits(&setups[i], &gpu.info));
         alone = rest;
         for chunk in packed.chunks(ENSEMBLE_SCENES) {
+            if crate::interrupt::requested() {
+                // Each scene is reported "not run" below without packing anything.
+                alone.extend_from_slice(chunk);
+                continue;
+            }
             let members: Vec<&Setup> = chunk.iter().map(|&i| &setups[i]).collect();
             match crate::gpu::ensemble::ensemble(gpu.clone(), &members) {
                 Ok(engines) => std::thread::scope(|t| {

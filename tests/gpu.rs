@@ -28,6 +28,7 @@ fn main() {
         gpu_sweeps_packed_or_not_equal_each_scene_run_alone,
         an_ensemble_of_five_scenes_equals_each_scene_run_alone,
         a_fused_dispatch_cut_short_is_an_error_not_garbage,
+        an_ensemble_member_cut_short_fails_alone,
     ]);
 }
 
@@ -464,6 +465,83 @@ fn a_fused_dispatch_cut_short_is_an_error_not_garbage() -> Outcome {
             let mut d = GpuEngine::with_path(&setup, None, Some(GpuPath::Dispatches)).unwrap();
             let (a, b) = (advance(&setup, &mut f, 20), advance(&setup, &mut d, 20));
             assert!(a == b, "a whole fused run differs from the dispatch path");
+        }
+    }
+    Ok(())
+}
+
+/// Two members: the front-end scene at 400 time steps per compressive step, which lavapipe
+/// cuts short, and k = 2 at 50. The cut member fails with the words that say so; the other
+/// runs on to the end and equals its run alone. A sweep would not pack the first on a CPU
+/// adapter (`suits`), and its loop-iteration bound is past lavapipe's 65,535. On an adapter
+/// that runs the long dispatch whole, both must equal their runs alone.
+fn an_ensemble_member_cut_short_fails_alone() -> Outcome {
+    use std::sync::Arc;
+    adapter()?;
+    let long = scene("[readings]\nshrink = \"front_end\"\n", 400);
+    let short = fast("[cap]\nk = 2.0\n");
+    let gpu_ctx = Arc::new(cbdem::gpu::GpuContext::new(None).unwrap());
+    let cpu_adapter = gpu_ctx.info.device_type == wgpu::DeviceType::Cpu;
+    assert!(cbdem::gpu::ensemble::loop_iterations(&long) > 65_535);
+    assert_eq!(
+        cbdem::gpu::ensemble::suits(&long, &gpu_ctx.info),
+        !cpu_adapter
+    );
+    assert!(cbdem::gpu::ensemble::suits(&short, &gpu_ctx.info));
+    let members = cbdem::gpu::ensemble::ensemble(gpu_ctx.clone(), &[&long, &short]).unwrap();
+    let n = 60;
+    type Course = Result<(Vec<String>, State<f64>), String>;
+    let results: Vec<Course> = std::thread::scope(|t| {
+        let runs: Vec<_> = members
+            .into_iter()
+            .zip([&long, &short])
+            .map(|(mut m, s)| {
+                t.spawn(move || {
+                    m.set_horizon(n);
+                    let mut out = Vec::new();
+                    for cs in 1..=n {
+                        let mut events = Vec::new();
+                        m.compressive_step(s, cs, &mut events)
+                            .map_err(|e| e.to_string())?;
+                        out.push(format!("{:?} {:?}", m.measure(s, cs), events));
+                    }
+                    Ok((out, m.state_f64()))
+                })
+            })
+            .collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    for (s, r) in [&long, &short].into_iter().zip(&results) {
+        let cut = cpu_adapter && std::ptr::eq(s, &long);
+        match r {
+            Err(e) if cut => {
+                println!("{e}");
+                assert!(e.contains("cut an ensemble dispatch short"), "{e}");
+                assert!(
+                    e.contains("400 time steps each") && e.contains("--no-ensemble"),
+                    "{e}"
+                );
+            }
+            Ok((rows, state)) if !cut => {
+                let mut alone = GpuEngine::on(gpu_ctx.clone(), s, None).unwrap();
+                let (a_rows, a_state) = course(s, &mut alone, n);
+                assert_eq!(
+                    rows, &a_rows,
+                    "{}: rows differ from the run alone",
+                    s.scene.name
+                );
+                assert!(
+                    state == &a_state,
+                    "{}: state differs from the run alone",
+                    s.scene.name
+                );
+            }
+            other => panic!(
+                "{}: expected {}, got {:?}",
+                s.scene.name,
+                if cut { "the cut error" } else { "a whole run" },
+                other.as_ref().map(|_| "a whole run")
+            ),
         }
     }
     Ok(())

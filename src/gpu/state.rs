@@ -92,7 +92,7 @@ impl GpuParams {
 }
 
 /// Events one batch may append: more raise the overflow flag, which is an error, never a silent loss.
-pub(super) fn event_capacity(gpu: &GpuContext, n_elements: u32, n_bonds: u32) -> u32 {
+fn event_capacity(gpu: &GpuContext, n_elements: u32, n_bonds: u32) -> u32 {
     let event_bytes = std::mem::size_of::<GpuEvent>() as u64;
     ((n_elements + n_bonds) as u64)
         .max(65536)

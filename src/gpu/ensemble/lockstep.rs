@@ -37,6 +37,8 @@ struct Seat {
     steps_done: u64,
     ready: VecDeque<StepResult>,
     tally: Tally,
+    /// This member's batch failed (its dispatch cut short): it alone stops, with these words.
+    error: Option<String>,
 }
 
 struct Table {
@@ -56,8 +58,14 @@ struct Shared {
 
 impl Shared {
     fn lock(&self) -> MutexGuard<'_, Table> {
-        // A member that panicked leaves the table as consistent as any other exit.
-        self.table.lock().unwrap_or_else(|p| p.into_inner())
+        self.table.lock().unwrap_or_else(|p| {
+            // A member panicked holding the table, perhaps in the middle of a batch whose
+            // results it had not shared out: no member can trust the buffers any more.
+            let mut t = p.into_inner();
+            t.failed
+                .get_or_insert_with(|| "a member of the GPU ensemble panicked mid-batch".into());
+            t
+        })
     }
 }
 
@@ -65,6 +73,15 @@ impl Shared {
 /// one engine per scene, in the order given. The scenes must fit the fused reach
 /// ([`fits`]) and run the dynamic loading (no quasi-static cap).
 pub fn ensemble(gpu: Arc<GpuContext>, setups: &[&Setup]) -> Result<Vec<Member>> {
+    if let Some(s) = setups.iter().find(|s| !fits(s)) {
+        return Err(Error::Gpu(format!(
+            "{} cannot run in a GPU ensemble: it is quasi-static or past one workgroup's reach \
+             ({} elements, at most {})",
+            s.scene.name,
+            s.lattice.len(),
+            super::FUSED_REACH
+        )));
+    }
     let mut groups: Vec<Vec<usize>> = Vec::new();
     for (i, s) in setups.iter().enumerate() {
         match groups
@@ -91,6 +108,7 @@ pub fn ensemble(gpu: Arc<GpuContext>, setups: &[&Setup]) -> Result<Vec<Member>> 
                 steps_done: 0,
                 ready: VecDeque::new(),
                 tally: Tally::new(setup.lattice.len()),
+                error: None,
                 setup,
             });
         }
@@ -119,10 +137,36 @@ pub fn ensemble(gpu: Arc<GpuContext>, setups: &[&Setup]) -> Result<Vec<Member>> 
         .collect())
 }
 
-/// Whether a scene runs as an ensemble member: the dynamic loading, within the reach of one
-/// workgroup (as [`crate::gpu::GpuEngine::choose_path`] picks the fused path).
+/// Whether a scene can run as an ensemble member: the dynamic loading, within the reach of
+/// one workgroup (as [`crate::gpu::GpuEngine::choose_path`] picks the fused path). Members
+/// must each be driven from a thread of their own: a batch waits for all of them.
 pub fn fits(setup: &Setup) -> bool {
     !setup.switches.cap_quasi_static && setup.lattice.len() <= super::FUSED_REACH
+}
+
+/// Whether a scene that [`fits`] should join an ensemble on this adapter. On a CPU adapter
+/// (lavapipe) a dispatch ends early once an invocation has run some 65,535 loop iterations
+/// (measured: the cut point of the 618-element front-end scene moves with the work per time
+/// step, the same place each time), so there a member's compressive step must stay well
+/// inside that: [`loop_iterations`] at most half of it.
+pub fn suits(setup: &Setup, info: &wgpu::AdapterInfo) -> bool {
+    fits(setup) && (info.device_type != wgpu::DeviceType::Cpu || loop_iterations(setup) <= 32_768)
+}
+
+/// An upper bound on the loop iterations one invocation of the ensemble kernel runs in one
+/// compressive step: per time step its share of the bonds (with the front-end search over
+/// both ends' neighbours) and of the elements (the cap over its bonds, a tie's loads, the
+/// gather, the walls), then the measure.
+pub fn loop_iterations(setup: &Setup) -> u64 {
+    let threads = crate::gpu::shaders::ENSEMBLE_WORKGROUP as u64;
+    let model = &setup.lattice;
+    let (ne, nb) = (model.len() as u64, model.bonds.len() as u64);
+    let deg = 6;
+    let sw = &setup.switches;
+    let per_bond = 1 + if sw.shrink_front_end { 2 * deg } else { 0 };
+    let per_elem = 1 + 4 * deg + 8;
+    let per_step = 1 + nb.div_ceil(threads) * per_bond + ne.div_ceil(threads) * per_elem;
+    per_step * setup.scene.loading.substeps as u64 + ne.div_ceil(threads) + 8
 }
 
 impl Table {
@@ -175,10 +219,15 @@ impl Table {
             let Some(w) = s.want.take().and(wants[s.pack][s.index]) else {
                 continue;
             };
-            let (events, rows) = std::mem::take(&mut results[s.pack][s.index]);
-            let decoded = decode_batch(&s.setup, w.first, w.steps_done, events, rows, &mut s.tally);
-            s.ready.extend(decoded);
-            s.steps_done += w.count * s.setup.scene.loading.substeps as u64;
+            match std::mem::replace(&mut results[s.pack][s.index], Ok(Default::default())) {
+                Ok((events, rows)) => {
+                    let decoded =
+                        decode_batch(&s.setup, w.first, w.steps_done, events, rows, &mut s.tally);
+                    s.ready.extend(decoded);
+                    s.steps_done += w.count * s.setup.scene.loading.substeps as u64;
+                }
+                Err(e) => s.error = Some(e),
+            }
         }
         Ok(())
     }
@@ -206,14 +255,21 @@ impl Member {
     }
 }
 
-impl Drop for Member {
-    fn drop(&mut self) {
+impl Member {
+    /// Leaves the lockstep: batches no longer wait for this member (its buffers stay readable).
+    fn leave(&self) {
         let mut t = self.shared.lock();
         let s = &mut t.seats[self.id];
         s.active = false;
         s.want = None;
         drop(t);
         self.shared.turn.notify_all();
+    }
+}
+
+impl Drop for Member {
+    fn drop(&mut self) {
+        self.leave();
     }
 }
 
@@ -237,6 +293,14 @@ impl Engine for Member {
                 return Err(Error::Gpu(f.clone()));
             }
             let s = &mut t.seats[self.id];
+            if let Some(e) = &s.error {
+                return Err(Error::Gpu(e.clone()));
+            }
+            if !s.active {
+                return Err(Error::Gpu(format!(
+                    "compressive step {cs} asked of an ensemble member whose loading has finished"
+                )));
+            }
             if s.ready.front().is_some_and(|d| d.cs == cs) {
                 let d = s.ready.pop_front().expect("just looked");
                 events.extend_from_slice(&d.events);
@@ -316,6 +380,10 @@ impl Engine for Member {
         s.tally = Tally::of(st);
         self.current = None;
         Ok(())
+    }
+
+    fn finish(&mut self) {
+        self.leave();
     }
 
     fn gpu_context(&self) -> Option<Arc<GpuContext>> {

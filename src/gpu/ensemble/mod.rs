@@ -12,7 +12,7 @@
 pub mod lockstep;
 pub mod pack;
 
-pub use lockstep::{ensemble, fits, Member};
+pub use lockstep::{ensemble, fits, loop_iterations, suits, Member};
 
 /// Elements one workgroup takes on: the fused path's reach (as [`crate::gpu::GpuEngine::choose_path`]).
 pub const FUSED_REACH: usize = 8192;

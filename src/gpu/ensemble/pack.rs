@@ -20,7 +20,7 @@ use crate::gpu::layout::{
 };
 use crate::gpu::readback::{self, read_range, read_vec};
 use crate::gpu::record::step_contexts_at;
-use crate::gpu::state::{event_capacity, pack_statics};
+use crate::gpu::state::pack_statics;
 use crate::setup::Setup;
 use crate::state::{BondForce, ElemFlags, Kin, State, StepContacts, WALL_EVENT};
 
@@ -36,6 +36,9 @@ pub struct Place {
     pub substeps: u32,
     pub params: GpuParams,
 }
+
+/// One member's events and measure rows of a batch, or why its dispatch did not complete.
+pub type MemberBatch = std::result::Result<(Vec<GpuEvent>, Vec<Measure>), String>;
 
 /// What one member runs in a batch: compressive steps `first..first + count`, after
 /// `steps_done` time steps.
@@ -137,15 +140,15 @@ impl Pack {
                 params: GpuParams::of(&model, 0),
             });
             slots += rows * substeps as u64;
-            want_events +=
-                event_capacity(gpu, model.elements() as u32, model.bonds() as u32) as u64;
+            want_events += (model.elements() + model.bonds()) as u64;
         }
         let event_bytes = std::mem::size_of::<GpuEvent>() as u64;
         let limit = gpu
             .limits
             .max_storage_buffer_binding_size
             .min(gpu.limits.max_buffer_size);
-        let event_capacity = want_events.min(limit / event_bytes) as u32;
+        // As for one scene: room for every element and bond to have an event in one batch.
+        let event_capacity = want_events.max(65_536).min(limit / event_bytes) as u32;
         for p in &mut places {
             p.params.event_capacity = event_capacity;
         }
@@ -158,6 +161,10 @@ impl Pack {
             (
                 "element kinematics",
                 elems.len() as u64 * std::mem::size_of::<Kin<f32>>() as u64,
+            ),
+            (
+                "element statics",
+                elems.len() as u64 * std::mem::size_of::<crate::gpu::layout::ElemStatic>() as u64,
             ),
             (
                 "step contexts",
@@ -380,11 +387,10 @@ impl Pack {
 
     /// After the batch's submission: each member's events (sorted as a scene's, in its own
     /// indices) and measure rows (`wants[m].count` of them).
-    pub fn read_batch(
-        &self,
-        gpu: &GpuContext,
-        wants: &[Option<Want>],
-    ) -> Result<Vec<(Vec<GpuEvent>, Vec<Measure>)>> {
+    /// A member whose dispatch the adapter cut short gets its own error (the others' results
+    /// stand: their ranges of the buffers are untouched); an overflowed event buffer fails
+    /// the whole pack.
+    pub fn read_batch(&self, gpu: &GpuContext, wants: &[Option<Want>]) -> Result<Vec<MemberBatch>> {
         let meta: Vec<u32> = read_vec(gpu, &self.event_meta, 2)?;
         if meta[1] != 0 {
             return Err(Error::Gpu(format!(
@@ -393,17 +399,6 @@ impl Pack {
             )));
         }
         let done: Vec<u32> = read_vec(gpu, &self.progress, self.places.len())?;
-        for (m, (w, d)) in wants.iter().zip(&done).enumerate() {
-            let rows = w.map_or(0, |w| w.count) as u32;
-            if *d != rows {
-                return Err(Error::Gpu(format!(
-                    "the adapter cut an ensemble dispatch short: member {m} of the pack completed \
-                     {d} of its {rows} compressive steps in a batch ({} time steps each); run the \
-                     sweep with --no-ensemble",
-                    self.places[m].substeps
-                )));
-            }
-        }
         let raw: Vec<GpuEvent> = read_vec(gpu, &self.events, meta[0] as usize)?;
         let all_rows: Vec<Measure> =
             read_vec(gpu, &self.measures, self.places.len() * self.rows as usize)?;
@@ -436,7 +431,23 @@ impl Pack {
         for (events, _) in &mut out {
             readback::sort_events(events);
         }
-        Ok(out)
+        Ok(out
+            .into_iter()
+            .enumerate()
+            .map(|(m, r)| {
+                let rows = wants[m].map_or(0, |w| w.count) as u32;
+                if done[m] == rows {
+                    Ok(r)
+                } else {
+                    Err(format!(
+                        "the adapter cut an ensemble dispatch short: {} of {rows} compressive \
+                         steps ({} time steps each) completed in a batch; run the sweep with \
+                         --no-ensemble",
+                        done[m], self.places[m].substeps
+                    ))
+                }
+            })
+            .collect())
     }
 
     /// Member `m`'s state, in its own indices.
