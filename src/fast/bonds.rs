@@ -120,7 +120,6 @@ fn bond_loop<T: Real, F: Feat>(
     let (xn, ut, slip, st) = (&mut xn[..n], &mut ut[..n], &mut slip[..n], &mut st[..n]);
     let (fx, fy) = (&mut fx[..n], &mut fy[..n]);
     let mut broke = 0u32;
-    let mut n_broken = 0u32;
     for k in 0..n {
         // bond_forces
         let dux = uxj[k] - uxi[k];
@@ -167,41 +166,27 @@ fn bond_loop<T: Real, F: Feat>(
         );
         let broken = state != status::INTACT;
         let fn2 = sel(broken, fn_c, fn1);
-        // A sliding bond's new slip (a division) is left to the pass below: only broken bonds
-        // slide, and computing it for every lane of the vector costs a quarter of the loop's
-        // divisions.
-        let fs2 = if f.shear() {
+        let (fs2, slip2) = if f.shear() {
             let limit = mu_p * fn2;
             let slide = broken & (fs1.abs() > limit);
-            sel(slide, sel(fs1 > T::ZERO, limit, -limit), fs1)
+            let fs2 = sel(slide, sel(fs1 > T::ZERO, limit, -limit), fs1);
+            (fs2, sel(slide, u_t - fs2 / ks, slip0))
         } else {
-            fs1
+            (fs1, slip0)
         };
         let now = tb | sb;
         st[k] = state | sel(now, status::BROKE_NOW, 0);
         broke += now as u32;
-        n_broken += broken as u32;
         fn_[k] = fn2;
         fs[k] = fs2;
         nx[k] = n0;
         ny[k] = n1;
         xn[k] = x;
         ut[k] = u_t;
+        slip[k] = slip2;
         // integrate's per-bond force on the second element.
         fx[k] = fn2 * n0 + fs2 * n1;
         fy[k] = fn2 * n1 - fs2 * n0;
-    }
-    if f.shear() && n_broken > 0 {
-        // The twin's slide, recomputed from what the loop stored (the same operations on the
-        // same values), and its slip: `ut − fs / ks` with the clamped fs.
-        for k in 0..n {
-            if st[k] & status::STATE_MASK != status::INTACT {
-                let fs1 = ks * (ut[k] - slip[k]);
-                if fs1.abs() > mu_p * fn_[k] {
-                    slip[k] = ut[k] - fs[k] / ks;
-                }
-            }
-        }
     }
     broke
 }
