@@ -134,8 +134,8 @@ struct Event {
 struct EventMeta {
     count: atomic<u32>,
     overflow: atomic<u32>,
-    // Compressive steps `fused_steps` completed in the batch: lavapipe ends a dispatch that
-    // runs too long without a word, so the host checks this against the batch's length.
+    // Compressive steps `fused_steps` completed in the batch: lavapipe ends every loop of an
+    // invocation after 65,535 iterations in all, without a word, so the host checks this.
     fused_rows: atomic<u32>,
 }
 

@@ -31,9 +31,9 @@ var<private> params: Params;
 @group(0) @binding(0) var<storage, read> members: array<Member>;
 @group(0) @binding(12) var<storage, read> member_steps: array<StepCtx>;
 // Compressive steps each member has completed in the batch (a count, so a row cut short
-// anywhere in the batch shows): lavapipe ends a dispatch that
-// runs too long without a word (measured: a few hundred time steps of the 618-element model
-// in one workgroup), so the host checks every member got to the end of every row.
+// anywhere in the batch shows): lavapipe ends every loop of an invocation after 65,535
+// iterations in all, without a word (a few hundred time steps of the 618-element front-end
+// scene in one workgroup), so the host checks every member got to the end of every row.
 @group(0) @binding(13) var<storage, read_write> progress: array<u32>;
 @group(1) @binding(0) var<uniform> batch_row: BatchRow;
 

@@ -145,10 +145,11 @@ pub fn fits(setup: &Setup) -> bool {
 }
 
 /// Whether a scene that [`fits`] should join an ensemble on this adapter. On a CPU adapter
-/// (lavapipe) a dispatch ends early once an invocation has run some 65,535 loop iterations
-/// (measured: the cut point of the 618-element front-end scene moves with the work per time
-/// step, the same place each time), so there a member's compressive step must stay well
-/// inside that: [`loop_iterations`] at most half of it.
+/// (lavapipe) loops end after 65,535 iterations, one count shared by every loop of an
+/// invocation (Mesa gallivm's `LP_MAX_TGSI_LOOP_ITERATIONS`; measured: the cut point of the
+/// 618-element front-end scene moves with the work per time step, the same place each time),
+/// so there a member's compressive step must stay well inside that: [`loop_iterations`] at
+/// most half of it.
 pub fn suits(setup: &Setup, info: &wgpu::AdapterInfo) -> bool {
     fits(setup) && (info.device_type != wgpu::DeviceType::Cpu || loop_iterations(setup) <= 32_768)
 }
