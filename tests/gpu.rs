@@ -29,6 +29,7 @@ fn main() {
         an_ensemble_of_five_scenes_equals_each_scene_run_alone,
         a_fused_dispatch_cut_short_is_an_error_not_garbage,
         an_ensemble_member_cut_short_fails_alone,
+        an_ensemble_member_resumes_from_its_saved_state,
     ]);
 }
 
@@ -544,5 +545,65 @@ fn an_ensemble_member_cut_short_fails_alone() -> Outcome {
             ),
         }
     }
+    Ok(())
+}
+
+/// Rows `from..=to` of a member's run and its state at the end.
+fn steps(m: &mut dyn Engine, s: &Setup, from: u64, to: u64) -> (Vec<String>, State<f64>) {
+    m.set_horizon(to);
+    let mut out = Vec::new();
+    for cs in from..=to {
+        let mut events = Vec::new();
+        m.compressive_step(s, cs, &mut events).unwrap();
+        out.push(format!("{:?} {:?}", m.measure(s, cs), events));
+    }
+    (out, m.state_f64())
+}
+
+/// The second member of a pack (its bonds and codes offset in the packed buffers) saves its
+/// state at the end of a batch; a new ensemble restores it there and runs on. Its rows and
+/// final state are those of the run that never stopped.
+fn an_ensemble_member_resumes_from_its_saved_state() -> Outcome {
+    use std::sync::Arc;
+    adapter()?;
+    let scene = |name: &str, k: f64| {
+        let text = format!(
+            "name = \"{name}\"\n[lattice]\nrows = 13\ncolumns = 48\n[walls]\nstep_y = 1.632e-7\n\
+             step_x = 4.904e-8\n[loading]\ncompressive_steps = 250\n[cap]\nk = {k}\n"
+        );
+        Setup::new(Scene::parse(&text, name).unwrap(), false).unwrap()
+    };
+    let (first, second) = (scene("k2", 2.0), scene("k05", 0.5));
+    let (save_at, end) = (160u64, 250u64);
+    let gpu_ctx = Arc::new(cbdem::gpu::GpuContext::new(None).unwrap());
+    let mut members = cbdem::gpu::ensemble::ensemble(gpu_ctx.clone(), &[&first, &second]).unwrap();
+    let mut m2 = members.pop().unwrap();
+    let mut m1 = members.pop().unwrap();
+    let (saved, whole) = std::thread::scope(|t| {
+        let f = &first;
+        let other = t.spawn(move || steps(&mut m1, f, 1, end));
+        steps(&mut m2, &second, 1, save_at);
+        let saved = m2
+            .saved_state()
+            .expect("the state at a batch's end")
+            .unwrap();
+        let whole = steps(&mut m2, &second, save_at + 1, end);
+        other.join().unwrap();
+        (saved, whole)
+    });
+    let (state, time_steps) = saved;
+    assert_eq!(time_steps, second.time_steps(save_at));
+    let mut members = cbdem::gpu::ensemble::ensemble(gpu_ctx, &[&first, &second]).unwrap();
+    let mut resumed = members.pop().unwrap();
+    drop(members);
+    resumed
+        .restore(&second, save_at, time_steps, &state)
+        .unwrap();
+    let again = steps(&mut resumed, &second, save_at + 1, end);
+    assert_eq!(again.0, whole.0, "the resumed member's rows");
+    assert!(again.1 == whole.1, "the resumed member's final state");
+    let compacted = whole.1.flags.iter().filter(|f| f.compactions > 0).count();
+    println!("resumed at {save_at} of {end}: {compacted} elements compacted by the end");
+    assert!(compacted > 0, "the member compacted");
     Ok(())
 }
