@@ -30,6 +30,7 @@ fn main() {
         a_fused_dispatch_cut_short_is_an_error_not_garbage,
         an_ensemble_member_cut_short_fails_alone,
         an_ensemble_member_resumes_from_its_saved_state,
+        the_paper_scene_set_as_one_ensemble_equals_its_runs_alone,
     ]);
 }
 
@@ -605,5 +606,83 @@ fn an_ensemble_member_resumes_from_its_saved_state() -> Outcome {
     let compacted = whole.1.flags.iter().filter(|f| f.compactions > 0).count();
     println!("resumed at {save_at} of {end}: {compacted} elements compacted by the end");
     assert!(compacted > 0, "the member compacted");
+    Ok(())
+}
+
+/// The paper's scene set (scenarios/paper: k = 0.5 to 2, strips of per-element k, cement,
+/// the yield-4 and both-effects sets, the small and the large model), each shortened to 40
+/// compressive steps with walls 400× faster per step so that it compacts, as one ensemble
+/// (the scenes that suit one on this adapter): every member equals its run alone.
+fn the_paper_scene_set_as_one_ensemble_equals_its_runs_alone() -> Outcome {
+    use std::sync::Arc;
+    adapter()?;
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper");
+    let files = cbdem::sweep::scene_files(&[dir.into()]).unwrap();
+    assert_eq!(files.len(), 14, "the paper's scene set");
+    let n = 40;
+    let gpu_ctx = Arc::new(cbdem::gpu::GpuContext::new(None).unwrap());
+    let setups: Vec<Setup> = files
+        .iter()
+        .map(|f| {
+            let mut v: toml::Value = std::fs::read_to_string(f).unwrap().parse().unwrap();
+            let t = v.as_table_mut().unwrap();
+            let table = |t: &mut toml::Table, k: &str| -> toml::Table {
+                t.remove(k)
+                    .and_then(|x| x.as_table().cloned())
+                    .unwrap_or_default()
+            };
+            let mut loading = table(t, "loading");
+            loading.insert("compressive_steps".into(), (n as i64).into());
+            t.insert("loading".into(), loading.into());
+            let mut walls = table(t, "walls");
+            walls.insert("step_y".into(), 8.16e-7.into());
+            walls.insert("step_x".into(), 2.452e-7.into());
+            t.insert("walls".into(), walls.into());
+            let text = toml::to_string(&v).unwrap();
+            Setup::new(Scene::parse(&text, "paper").unwrap(), false).unwrap()
+        })
+        .filter(|s| cbdem::gpu::ensemble::suits(s, &gpu_ctx.info))
+        .collect();
+    let refs: Vec<&Setup> = setups.iter().collect();
+    let members = cbdem::gpu::ensemble::ensemble(gpu_ctx.clone(), &refs).unwrap();
+    let together: Vec<(Vec<String>, State<f64>)> = std::thread::scope(|t| {
+        let runs: Vec<_> = members
+            .into_iter()
+            .zip(&setups)
+            .map(|(mut m, s)| t.spawn(move || course(s, &mut m, n)))
+            .collect();
+        runs.into_iter().map(|r| r.join().unwrap()).collect()
+    });
+    let mut compacted = 0;
+    for (s, (rows, state)) in setups.iter().zip(&together) {
+        let mut alone = GpuEngine::on(gpu_ctx.clone(), s, None).unwrap();
+        let (a_rows, a_state) = course(s, &mut alone, n);
+        assert_eq!(
+            rows, &a_rows,
+            "{}: rows differ from the run alone",
+            s.scene.name
+        );
+        assert!(
+            state == &a_state,
+            "{}: state differs from the run alone",
+            s.scene.name
+        );
+        compacted += (a_state.flags.iter().any(|f| f.compactions > 0)) as usize;
+    }
+    let names: Vec<&str> = setups.iter().map(|s| s.scene.name.as_str()).collect();
+    println!(
+        "{} paper scenes in one ensemble ({}), {compacted} of them compacting",
+        setups.len(),
+        names.join(", ")
+    );
+    assert!(
+        setups.len() >= 12,
+        "only {} paper scenes suit an ensemble here",
+        setups.len()
+    );
+    assert!(
+        compacted >= setups.len() / 2,
+        "{compacted} scenes compacted"
+    );
     Ok(())
 }
