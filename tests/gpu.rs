@@ -363,14 +363,7 @@ fn gpu_sweeps_packed_or_not_equal_each_scene_run_alone() -> Outcome {
 /// Everything a run hands the driver: each compressive step's row and events, and the state at
 /// the end.
 fn course(setup: &Setup, engine: &mut dyn Engine, n: u64) -> (Vec<String>, State<f64>) {
-    engine.set_horizon(n);
-    let mut out = Vec::new();
-    for cs in 1..=n {
-        let mut events = Vec::new();
-        engine.compressive_step(setup, cs, &mut events).unwrap();
-        out.push(format!("{:?} {:?}", engine.measure(setup, cs), events));
-    }
-    (out, engine.state_f64())
+    steps(engine, setup, 1, n)
 }
 
 /// Five scenes in one ensemble: three packs (k = 0.5 and 2 share their switches; the cap

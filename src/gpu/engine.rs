@@ -19,7 +19,7 @@ use super::readback::{self, StepResult, Tally};
 use super::record;
 use super::state::GpuState;
 use crate::checkpoint::AnyState;
-use crate::engine::{check_state, Engine, Event};
+use crate::engine::{Engine, Event};
 use crate::error::{Error, Result};
 use crate::measure::Row;
 use crate::setup::Setup;
@@ -205,16 +205,10 @@ impl Engine for GpuEngine {
     }
 
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
-        let step = self
-            .current
+        self.current
             .as_ref()
-            .expect("guard after a compressive step");
-        if step.needs_state_check(setup) {
-            // Find the element and the quantity on the host.
-            let st = self.state_f32()?;
-            check_state(setup, &st, cs)?;
-        }
-        Ok(())
+            .expect("guard after a compressive step")
+            .guard(setup, cs, || self.state_f32())
     }
 
     fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {

@@ -96,6 +96,30 @@ pub fn bindings_of(group: u32) -> impl Iterator<Item = &'static Binding> {
     BINDINGS.iter().filter(move |b| b.group == group)
 }
 
+/// The bind group of `group` in `table`, each binding the whole of the buffer `buffer` names.
+pub fn bind_group<'a>(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    table: &[Binding],
+    group: u32,
+    label: &str,
+    buffer: impl Fn(&str) -> &'a wgpu::Buffer,
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = table
+        .iter()
+        .filter(|b| b.group == group)
+        .map(|b| wgpu::BindGroupEntry {
+            binding: b.binding,
+            resource: buffer(b.name).as_entire_binding(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &entries,
+    })
+}
+
 fn group_layout(
     device: &wgpu::Device,
     table: &[Binding],

@@ -127,6 +127,20 @@ impl StepResult {
         let vmax = 0.01 * d / setup.scene.loading.dt;
         m.bad != 0 || m.max_u as f64 > d || m.max_v as f64 > vmax
     }
+
+    /// The run guard of a GPU engine: the host's full check of the state `read` fetches, only
+    /// where [`StepResult::needs_state_check`] calls for it.
+    pub fn guard(
+        &self,
+        setup: &Setup,
+        cs: u64,
+        read: impl FnOnce() -> Result<State<f32>>,
+    ) -> Result<()> {
+        if self.needs_state_check(setup) {
+            crate::engine::check_state(setup, &read()?, cs)?;
+        }
+        Ok(())
+    }
 }
 
 /// What the rows count from the events: each element's compactions and the broken bonds.

@@ -4,7 +4,7 @@
 use wgpu::util::DeviceExt;
 
 use super::context::GpuContext;
-use super::kernels::{bindings_of, Kernels, STATE_GROUP};
+use super::kernels::{bind_group, Kernels, BINDINGS, STATE_GROUP};
 use super::layout::{BondStatic, ElemStatic, GpuEvent, GpuParams, GpuStepCtx, Measure, CTX_STRIDE};
 use super::shaders;
 use crate::error::{Error, Result};
@@ -38,6 +38,44 @@ pub struct GpuState {
     pub n_elements: u32,
     pub n_bonds: u32,
     pub event_capacity: u32,
+}
+
+/// How the state arrays the kernels write are created: bound as storage, read back, written.
+pub(crate) const STATE_USAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
+    .union(wgpu::BufferUsages::COPY_SRC)
+    .union(wgpu::BufferUsages::COPY_DST);
+
+/// A buffer holding `contents`; 16 zero bytes for none (an empty array still needs a buffer to bind).
+pub(crate) fn buffer_with(
+    device: &wgpu::Device,
+    label: &str,
+    contents: &[u8],
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some(label),
+        contents: if contents.is_empty() {
+            &[0; 16]
+        } else {
+            contents
+        },
+        usage,
+    })
+}
+
+/// A buffer of `size` bytes, at least 16, its contents left to the first write.
+pub(crate) fn buffer_of(
+    device: &wgpu::Device,
+    label: &str,
+    size: u64,
+    usage: wgpu::BufferUsages,
+) -> wgpu::Buffer {
+    device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size: size.max(16),
+        usage,
+        mapped_at_creation: false,
+    })
 }
 
 /// The GPU's static data of bonds and elements, packed from the model's arrays: the one place
@@ -174,36 +212,12 @@ impl GpuState {
         check_fits(gpu, n_elements, n_bonds, step_slots)?;
         let event_capacity = event_capacity(gpu, n_elements, n_bonds);
         let device = &gpu.device;
-        let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
-        };
-        let rw = wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_SRC
-            | wgpu::BufferUsages::COPY_DST;
-        let empty = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: size.max(16),
-                usage,
-                mapped_at_creation: false,
-            })
-        };
-        // Read-only statics; an empty array still needs a buffer to bind.
-        let statics = |label: &str, contents: &[u8]| {
-            init(
-                label,
-                if contents.is_empty() {
-                    &[0; 16]
-                } else {
-                    contents
-                },
-                wgpu::BufferUsages::STORAGE,
-            )
-        };
+        let init =
+            |label: &str, contents: &[u8], usage| buffer_with(device, label, contents, usage);
+        let rw = STATE_USAGE;
+        let empty = |label: &str, size: u64, usage| buffer_of(device, label, size, usage);
+        let statics =
+            |label: &str, contents: &[u8]| init(label, contents, wgpu::BufferUsages::STORAGE);
         let (bonds, elems) = pack_statics(model);
         let params = init(
             "params",
@@ -250,17 +264,14 @@ impl GpuState {
                 _ => panic!("binding {name} has no buffer"),
             }
         };
-        let entries: Vec<wgpu::BindGroupEntry> = bindings_of(STATE_GROUP)
-            .map(|b| wgpu::BindGroupEntry {
-                binding: b.binding,
-                resource: buffer(b.name).as_entire_binding(),
-            })
-            .collect();
-        let state_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("state"),
-            layout: &kernels.state_layout,
-            entries: &entries,
-        });
+        let state_group = bind_group(
+            device,
+            &kernels.state_layout,
+            &BINDINGS,
+            STATE_GROUP,
+            "state",
+            buffer,
+        );
         // The step-context group's one binding, `ctx`: one slot's worth of the buffer.
         let step_ctx_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("step ctx"),

@@ -13,7 +13,7 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 use super::pack::{Pack, Want};
 use crate::checkpoint::AnyState;
-use crate::engine::{check_state, Engine, Event};
+use crate::engine::{Engine, Event};
 use crate::error::{Error, Result};
 use crate::gpu::context::GpuContext;
 use crate::gpu::engine::BATCH;
@@ -336,14 +336,10 @@ impl Engine for Member {
     }
 
     fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
-        let step = self
-            .current
+        self.current
             .as_ref()
-            .expect("guard after a compressive step");
-        if step.needs_state_check(setup) {
-            check_state(setup, &self.state_f32()?, cs)?;
-        }
-        Ok(())
+            .expect("guard after a compressive step")
+            .guard(setup, cs, || self.state_f32())
     }
 
     fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {

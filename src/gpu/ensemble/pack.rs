@@ -10,17 +10,17 @@
 //! [`Pack::read_batch`]) and forth on the way in ([`Pack::write_state`]), so that a member's
 //! state, events and rows are, bit for bit, those of its own single-scene run.
 
-use wgpu::util::DeviceExt;
-
 use crate::error::{Error, Result};
 use crate::gpu::context::GpuContext;
-use crate::gpu::kernels::{EnsembleKernels, ENSEMBLE_BINDINGS, STATE_GROUP, STEP_CTX_GROUP};
+use crate::gpu::kernels::{
+    bind_group, EnsembleKernels, ENSEMBLE_BINDINGS, STATE_GROUP, STEP_CTX_GROUP,
+};
 use crate::gpu::layout::{
     GpuEvent, GpuMember, GpuParams, GpuStepCtx, Measure, CTX_STRIDE, EVENT_COMPACTION,
 };
 use crate::gpu::readback::{self, read_range, read_vec};
 use crate::gpu::record::step_contexts_at;
-use crate::gpu::state::pack_statics;
+use crate::gpu::state::{buffer_of, buffer_with, pack_statics, STATE_USAGE};
 use crate::setup::Setup;
 use crate::state::{BondForce, ElemFlags, Kin, State, StepContacts, WALL_EVENT};
 
@@ -189,30 +189,10 @@ impl Pack {
         }
         let device = &gpu.device;
         let kernels = EnsembleKernels::new(device, switches);
-        let rw = wgpu::BufferUsages::STORAGE
-            | wgpu::BufferUsages::COPY_SRC
-            | wgpu::BufferUsages::COPY_DST;
-        let init = |label: &str, contents: &[u8], usage: wgpu::BufferUsages| {
-            // An empty array still needs a buffer to bind.
-            let contents = if contents.is_empty() {
-                &[0; 16]
-            } else {
-                contents
-            };
-            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents,
-                usage,
-            })
-        };
-        let empty = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: size.max(16),
-                usage,
-                mapped_at_creation: false,
-            })
-        };
+        let rw = STATE_USAGE;
+        let init =
+            |label: &str, contents: &[u8], usage| buffer_with(device, label, contents, usage);
+        let empty = |label: &str, size: u64, usage| buffer_of(device, label, size, usage);
         let read_only = wgpu::BufferUsages::STORAGE;
         let members = empty(
             "members",
@@ -286,22 +266,15 @@ impl Pack {
                 _ => panic!("binding {name} has no ensemble buffer"),
             }
         };
-        let entries: Vec<wgpu::BindGroupEntry> = ENSEMBLE_BINDINGS
-            .iter()
-            .filter(|b| b.group == STATE_GROUP)
-            .map(|b| wgpu::BindGroupEntry {
-                binding: b.binding,
-                resource: buffer(b.name).as_entire_binding(),
-            })
-            .collect();
-        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("ensemble"),
-            layout: &kernels.layout,
-            entries: &entries,
-        });
-        debug_assert!(ENSEMBLE_BINDINGS
-            .iter()
-            .any(|b| b.group == STEP_CTX_GROUP && b.name == "batch_row"));
+        let group = bind_group(
+            device,
+            &kernels.layout,
+            &ENSEMBLE_BINDINGS,
+            STATE_GROUP,
+            "ensemble",
+            buffer,
+        );
+        // The row group's one binding, `batch_row`: one row's slot of the buffer.
         let row_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ensemble batch row"),
             layout: &kernels.row_layout,
