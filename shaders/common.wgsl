@@ -67,7 +67,8 @@ struct BondForce {
     xn: f32,
     ut: f32,
     slip: f32,
-    pad: f32,
+    // The elastic Fs before a slide: written by the CPU reference alone (an exploratory reading).
+    fs_elastic: f32,
 }
 
 struct BondStatic {

@@ -77,6 +77,19 @@ pub fn engine_on(
         None => GpuEngine::with_path(setup, adapter.as_deref(), path),
     };
     let quasi = setup.switches.cap_quasi_static;
+    // A reading under exploration lives in the CPU reference alone: every other engine refuses
+    // it by name (the quasi-static host loop too: its cap ratio knows the ported readings only).
+    if let Some(reading) = setup.scene.readings.twin_only() {
+        let refuse =
+            |backend: &'static str| Err(crate::error::Error::TwinOnly { reading, backend });
+        match backend {
+            Backend::CpuReference { .. } if quasi => return refuse("quasi-static cap check"),
+            Backend::CpuReference { .. } => {}
+            Backend::Cpu { .. } => return refuse("fast CPU path (--backend cpu)"),
+            Backend::Gpu { .. } => return refuse("GPU backend"),
+            Backend::Auto { .. } => return refuse("auto backend (GPU or fast CPU path)"),
+        }
+    }
     let cpu = |precision: Precision, threads: usize, fast: bool| -> Box<dyn Engine> {
         match (precision, quasi, fast) {
             (Precision::F64, false, true) => Box::new(FastEngine::<f64>::new(setup, threads)),

@@ -352,7 +352,7 @@ pub fn to_f64<T: Real>(s: &State<T>) -> State<f64> {
                 xn: b.xn.to_f64(),
                 ut: b.ut.to_f64(),
                 slip: b.slip.to_f64(),
-                _pad: 0.0,
+                fs_elastic: b.fs_elastic.to_f64(),
             })
             .collect(),
         bond_status: s.bond_status.clone(),

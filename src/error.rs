@@ -83,6 +83,15 @@ pub enum Error {
         quantity: String,
         value: String,
     },
+    /// A reading under exploration that only the CPU reference implements.
+    #[error(
+        "{reading} is implemented in the CPU reference only (a reading under exploration): \
+         the {backend} refuses it; run with --backend cpu-reference"
+    )]
+    TwinOnly {
+        reading: String,
+        backend: &'static str,
+    },
     #[error("GPU: {0}")]
     Gpu(String),
     /// A frame's drawing (plotters) or encoding (PNG, GIF) failed.

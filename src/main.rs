@@ -133,12 +133,30 @@ fn real_main() -> Result<()> {
             cli::print::check(&Setup::new(Scene::load(&scene)?, false)?);
             Ok(())
         }
-        Command::Tip { dir } => {
+        Command::Tip { dir, plot, element } => {
             let setup = output::resolved::setup_of(&dir)?;
-            let records = tip::records(&setup, &output::events::read(&dir)?);
+            let events = output::events::read(&dir)?;
+            let records = tip::records(&setup, &events);
             let summary = tip::summarize(&setup, &records);
             println!("{} (k = {})", setup.scene.name, setup.scene.cap.k);
             print!("{}", tip::describe(&summary, &records));
+            if plot {
+                let t = cbdem::analysis::tip_paths::tip_paths(&setup, &events, element)?;
+                print!("{}", t.describe());
+                let png = dir.join("tip_paths.png");
+                let title = format!(
+                    "{}: the band tip (element {}), k = {}",
+                    setup.scene.name, t.element, t.k
+                );
+                cbdem::render::tip_plot::tip_paths_png(&png, &title, &t)?;
+                let json = dir.join("tip_paths.json");
+                let text = serde_json::to_string(&t).expect("tip paths serialise");
+                std::fs::write(&json, text).map_err(|source| cbdem::Error::Output {
+                    path: json.clone(),
+                    source,
+                })?;
+                println!("wrote {} and {}", png.display(), json.display());
+            }
             Ok(())
         }
         Command::Render {
@@ -237,10 +255,18 @@ fn real_main() -> Result<()> {
         Command::Readings {
             dirs,
             doc,
+            gamma_k,
             sweep_seconds,
         } => {
-            let path = readings_report::write(&dirs, &doc, sweep_seconds)?;
-            println!("{}", path.display());
+            if let Some(png) = gamma_k {
+                for p in cbdem::analysis::gamma_k::write(&dirs, &png, sweep_seconds)? {
+                    println!("{}", p.display());
+                }
+            }
+            if let Some(doc) = doc {
+                let path = readings_report::write(&dirs, &doc, sweep_seconds)?;
+                println!("{}", path.display());
+            }
             Ok(())
         }
         Command::Convergence {

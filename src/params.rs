@@ -81,7 +81,7 @@ impl Derived {
             (None, _) if scene.walls.kw_factor.is_some() => {
                 scene.walls.kw_factor.unwrap_or(1.0) * kn
             }
-            (None, WallStiffness::Kn) => kn,
+            (None, WallStiffness::Kn | WallStiffness::WallElements) => kn,
             (None, WallStiffness::TwoKn) => 2.0 * kn,
         };
         let d = m.d;

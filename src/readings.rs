@@ -102,6 +102,43 @@ pub enum WallStiffness {
     /// with their wall in its normal direction, free along it; the wall force
     /// is the reaction that holds them.
     BoundaryLayer,
+    /// Each wall is a row of fixed, unbonded, frictionless wall elements of diameter d, 0.8·d
+    /// apart along the wall, as MatDEM's box builder makes its boxes (docs/model.md §10),
+    /// driven as the plane walls are. A contact with a wall element is a compression-only
+    /// spring Kw along the line of centres, so it pushes a boundary element sideways as well;
+    /// the cap (with `cap_on_walls`) sees its force as it sees any contact's. Each row is
+    /// centred on its wall (so the model stays mirror-symmetric) and placed to touch the
+    /// boundary elements nearest to one of its elements, so the others start with a gap
+    /// (`crate::cpu::wall_elements`). CPU reference only (an exploratory reading).
+    WallElements,
+}
+
+/// Whose failure force Ff a bond's cap is judged with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum CapStrength {
+    /// Each end with its own Ff (a seed's bond to a regular element compacts the seed alone).
+    #[default]
+    OwnElement,
+    /// Both ends with the weaker end's Ff, min(Ff_i, Ff_j), as MatDEM breaks a bond at the
+    /// weaker of its elements' strengths. A bond at that cap shrinks each end the shrink
+    /// reading allows: under `shrink = every_element` both ends, so a seed's regular
+    /// neighbours yield at the seed's 0.1·Ff. A wall contact keeps the element's own Ff.
+    /// CPU reference only (an exploratory reading).
+    WeakerEnd,
+}
+
+/// Which shear force the cap is judged on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum CapShearForce {
+    /// |Fs| after this time step's shear break and sliding (docs/model.md §4).
+    #[default]
+    AfterSlide,
+    /// The elastic |Fs| = Ks·|Xs| of this time step before a break or slide scales it back,
+    /// as in MatDEM's contact update where sliding and breaking never happen in the same time
+    /// step. CPU reference only (an exploratory reading).
+    BeforeSlide,
 }
 
 /// All readings (docs/model.md §9). The default reading is the combination that reproduced
@@ -118,6 +155,8 @@ pub struct Readings {
     pub wall_stiffness: WallStiffness,
     pub trigger: Trigger,
     pub ks: ShearStiffness,
+    pub cap_strength: CapStrength,
+    pub cap_shear_force: CapShearForce,
 }
 
 impl Default for Readings {
@@ -131,6 +170,25 @@ impl Default for Readings {
             wall_stiffness: WallStiffness::default(),
             trigger: Trigger::default(),
             ks: ShearStiffness::default(),
+            cap_strength: CapStrength::default(),
+            cap_shear_force: CapShearForce::default(),
         }
+    }
+}
+
+impl Readings {
+    /// The first reading of this set that lives in the CPU reference alone, as its scene key and
+    /// value (the fast path and the GPU refuse a scene that has one).
+    pub fn twin_only(&self) -> Option<String> {
+        if self.wall_stiffness == WallStiffness::WallElements {
+            return Some("readings.wall_stiffness = \"wall_elements\"".into());
+        }
+        if self.cap_strength == CapStrength::WeakerEnd {
+            return Some("readings.cap_strength = \"weaker_end\"".into());
+        }
+        if self.cap_shear_force == CapShearForce::BeforeSlide {
+            return Some("readings.cap_shear_force = \"before_slide\"".into());
+        }
+        None
     }
 }

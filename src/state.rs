@@ -78,8 +78,10 @@ pub struct BondForce<T> {
     pub ut: T,
     /// Slip offset: the shear displacement is `ut − slip` (changes only while the contact slides) (m).
     pub slip: T,
-    /// Padding to 8 scalars.
-    pub _pad: T,
+    /// The elastic Fs of this time step before a shear break or slide scales it back (N); written
+    /// only under the reading `cap_shear_force = "before_slide"` (CPU reference only), else 0.
+    /// It also pads the struct to 8 scalars.
+    pub fs_elastic: T,
 }
 
 // SAFETY: each struct is repr(C) and made only of `T` (f32 or f64), so it has
@@ -157,6 +159,12 @@ pub struct Model<T> {
     pub elem_gap: Vec<[T; 4]>,
     /// Bit w set: the element is driven by wall w (boundary-layer reading only).
     pub elem_fixed: Vec<u32>,
+    /// Per element and wall, its geometry against the wall's two nearest wall elements
+    /// (reading `wall_stiffness = "wall_elements"` only, else empty; see
+    /// [`crate::cpu::wall_elements::geometry`]).
+    pub wall_elems: Vec<[[T; 5]; 4]>,
+    /// The element diameter d (m), for the wall elements' contacts.
+    pub wall_elem_d: T,
 }
 
 /// The state that evolves.
@@ -235,7 +243,24 @@ impl<T: Real> Model<T> {
                 }
             })
             .collect();
+        let wall_elems =
+            if scene.readings.wall_stiffness == crate::readings::WallStiffness::WallElements {
+                crate::cpu::wall_elements::geometry(
+                    &lattice.pos,
+                    &lattice.wall_gaps(),
+                    [lattice.width, lattice.height],
+                    lattice.d,
+                    std::array::from_fn(|w| scene.wall_exists(w)),
+                )
+                .into_iter()
+                .map(|e| e.map(|g| g.map(T::of)))
+                .collect()
+            } else {
+                Vec::new()
+            };
         Model {
+            wall_elems,
+            wall_elem_d: T::of(lattice.d),
             params: Params {
                 kn: T::of(derived.kn),
                 ks: T::of(derived.ks),

@@ -70,8 +70,8 @@ pub fn element_phase<T: Real>(
         let i = first + k;
         cpu::wall_contacts(i, model, sw, ctx, kin, flags, contacts);
         compacted +=
-            cpu::yield_check(i, model, sw, ctx, bond, bond_status, flags, contacts) as usize;
-        cpu::integrate(i, model, sw, ctx, bond, kin, contacts);
+            cpu::yield_check(i, model, sw, ctx, bond, bond_status, kin, flags, contacts) as usize;
+        cpu::integrate(i, model, sw, ctx, bond, flags, kin, contacts);
         cpu::shrink(flags);
     }
     compacted

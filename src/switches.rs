@@ -8,7 +8,8 @@ use serde::Serialize;
 
 use crate::params::Derived;
 use crate::readings::{
-    CapCheck, RepeatCompaction, Shrink, TensionShearLimit, Trigger, WallStiffness,
+    CapCheck, CapShearForce, CapStrength, RepeatCompaction, Shrink, TensionShearLimit, Trigger,
+    WallStiffness,
 };
 use crate::scene::Scene;
 
@@ -42,6 +43,12 @@ pub struct Switches {
     pub shrink_front_end: bool,
     /// Reading: only intact bonds trigger a compaction.
     pub intact_trigger: bool,
+    /// Reading: walls of fixed wall elements (CPU reference only; not in [`Switches::list`]).
+    pub wall_elements: bool,
+    /// Reading: a bond's cap uses the weaker end's Ff (CPU reference only).
+    pub cap_weaker_end: bool,
+    /// Reading: the cap sees the shear force before sliding (CPU reference only).
+    pub cap_pre_slide: bool,
     /// Reading: the quasi-static cap check. Not a kernel feature (the kernels never check the cap
     /// then; the host loop of src/quasi_static.rs does), so not in [`Switches::list`].
     pub cap_quasi_static: bool,
@@ -72,6 +79,9 @@ impl Switches {
             shrink_front_end: cap && r.shrink == Shrink::FrontEnd,
             intact_trigger: cap && r.trigger == Trigger::IntactBonds,
             cap_quasi_static: cap && r.cap_check == CapCheck::QuasiStatic,
+            wall_elements: r.wall_stiffness == WallStiffness::WallElements,
+            cap_weaker_end: cap && r.cap_strength == CapStrength::WeakerEnd,
+            cap_pre_slide: cap && r.cap_shear_force == CapShearForce::BeforeSlide,
         }
     }
 

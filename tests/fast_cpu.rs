@@ -81,7 +81,19 @@ fn state_bits(s: &State<f64>) -> Vec<u64> {
         v.extend([f.compactions, f.armed, f.event, f.runner].map(u64::from));
     }
     for b in &s.bond {
-        v.extend([b.fn_, b.fs, b.n[0], b.n[1], b.xn, b.ut, b.slip, b._pad].map(f64::to_bits));
+        v.extend(
+            [
+                b.fn_,
+                b.fs,
+                b.n[0],
+                b.n[1],
+                b.xn,
+                b.ut,
+                b.slip,
+                b.fs_elastic,
+            ]
+            .map(f64::to_bits),
+        );
     }
     v.extend(s.bond_status.iter().map(|&x| x as u64));
     v

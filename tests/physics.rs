@@ -221,6 +221,7 @@ fn cap_reached(k: f64, fn_: f64, fs: f64) -> bool {
         &ctx(),
         &st.bond,
         &st.bond_status,
+        &st.kin[0],
         flags,
         contacts,
     )

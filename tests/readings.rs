@@ -159,6 +159,7 @@ fn front_end_marks_the_end_ahead_of_the_band() {
             &CTX,
             &st.bond,
             &st.bond_status,
+            &st.kin[i],
             &mut f,
             contacts,
         );
@@ -189,6 +190,7 @@ fn only_intact_bonds_trigger_under_that_reading() {
             &CTX,
             &st.bond,
             &st.bond_status,
+            &st.kin[i],
             flags,
             contacts,
         );
@@ -213,6 +215,7 @@ fn the_runner_up_contact_and_its_cap_ratio_are_recorded() {
         &CTX,
         &st.bond,
         &st.bond_status,
+        &st.kin[1],
         flags,
         contacts
     ));

@@ -118,6 +118,9 @@ fn all(on: bool) -> cbdem::switches::Switches {
         shrink_front_end: on,
         intact_trigger: on,
         cap_quasi_static: on,
+        wall_elements: on,
+        cap_weaker_end: on,
+        cap_pre_slide: on,
     }
 }
 
@@ -174,7 +177,7 @@ fn rust_structs_match_the_wgsl_layout() {
     check_layout!(m, "Kin", Kin<f32>, [u => "u", u_comp => "u_comp", v => "v", a => "a"]);
     check_layout!(m, "StepContacts", StepContacts<f32>, [wall => "wall", ev_fn => "ev_fn", ev_fs => "ev_fs", runner_r => "runner_r", _pad => "pad"]);
     check_layout!(m, "ElemFlags", ElemFlags, [compactions => "compactions", armed => "armed", event => "event", runner => "runner"]);
-    check_layout!(m, "BondForce", BondForce<f32>, [fn_ => "fn_", fs => "fs", n => "n", xn => "xn", ut => "ut", slip => "slip", _pad => "pad"]);
+    check_layout!(m, "BondForce", BondForce<f32>, [fn_ => "fn_", fs => "fs", n => "n", xn => "xn", ut => "ut", slip => "slip", fs_elastic => "fs_elastic"]);
     check_layout!(m, "BondStatic", layout::BondStatic, [i => "i", j => "j", r0 => "r0", l0 => "l0", overlap0 => "overlap0"]);
     check_layout!(m, "ElemStatic", layout::ElemStatic, [gap => "gap", ff => "ff", inv_k => "inv_k", adj_start => "adj_start", adj_end => "adj_end", fixed => "fixed", pad0 => "pad0", pad1 => "pad1", pad2 => "pad2"]);
     check_layout!(m, "Params", layout::GpuParams, [kn => "kn", ks => "ks", fb => "fb", fs0 => "fs0", mu_p => "mu_p", kw => "kw", eta => "eta", mass => "mass", dt => "dt", shrink => "shrink", gravity => "gravity", inv_k => "inv_k", max_compactions => "max_compactions", n_elements => "n_elements", n_bonds => "n_bonds", event_capacity => "event_capacity"]);

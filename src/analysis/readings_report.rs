@@ -35,7 +35,7 @@ pub struct RunMeasure {
     pub compactions: u64,
 }
 
-fn measure(f: &RunFacts, dir: &Path) -> Result<RunMeasure> {
+pub fn measure(f: &RunFacts, dir: &Path) -> Result<RunMeasure> {
     let tips = records(&f.setup, &f.events);
     let b = &f.band;
     Ok(RunMeasure {
@@ -97,8 +97,13 @@ fn gamma(runs: &[RunMeasure]) -> Option<(f64, f64)> {
     )
 }
 
-/// The six observations of shared reference set (README table), judged on the runs of one
-/// combination at k = 0.5, 1, 2 (replicas pooled).
+/// How many of [`judge`]'s verdicts are the band geometry, the paper's central result; the
+/// rest are the secondary observations. The ranking is lexicographic: geometry first.
+pub const GEOMETRY: usize = 3;
+
+/// The six observations of the reference set (README table), judged on the runs of one
+/// combination at k = 0.5, 1, 2 (replicas pooled): first the band geometry (straight at 0.5,
+/// 45° arms and limbs at 2, k = 1 between), then the secondary observations.
 pub fn judge(by_k: &[Vec<RunMeasure>; 3], bound: f64) -> Vec<Verdict> {
     let g: Vec<Option<(f64, f64)>> = by_k.iter().map(|r| gamma(r)).collect();
     let arm: Vec<Option<(f64, f64)>> = by_k
@@ -117,11 +122,13 @@ pub fn judge(by_k: &[Vec<RunMeasure>; 3], bound: f64) -> Vec<Verdict> {
             fmt_ms(arm[0], by_k[0].len())
         ),
     });
-    // 2. 45° limbs that reflect at the walls at k = 2.
+    // 2. 45° arms and limbs at k = 2 (replica means within 45 ± 10°).
     let turns: usize = by_k[2].iter().map(|r| r.wall_turns).sum();
-    let chevron = g[2].is_some_and(|(m, _)| (35.0..=60.0).contains(&m)) && turns > 0;
+    let limb2 = mean_spread(&by_k[2].iter().map(|m| m.limb_gamma).collect::<Vec<_>>());
+    let in45 = |x: Option<(f64, f64)>| x.is_some_and(|(m, _)| (35.0..=55.0).contains(&m));
+    let chevron = in45(limb2) && in45(arm[2]);
     v.push(Verdict {
-        name: "45° limbs reflecting at the walls at k = 2",
+        name: "45° arms and limbs at k = 2",
         ok: chevron,
         value: format!(
             "limbs {}, arms {}, turns at a wall {:.1} per run",
@@ -130,10 +137,10 @@ pub fn judge(by_k: &[Vec<RunMeasure>; 3], bound: f64) -> Vec<Verdict> {
             turns as f64 / by_k[2].len().max(1) as f64
         ),
     });
-    // 3. k = 1 between them, with k = 0.5 and k = 2 apart by more than their spread.
+    // 3. k = 1 between them, apart from each by more than the replicas' spread (and 3°).
     let between = match (g[0], g[1], g[2]) {
-        (Some((a, sa)), Some((b, _)), Some((c, sc))) => {
-            a - c > (sa + sc).max(5.0) && b < a && b > c
+        (Some((a, sa)), Some((b, sb)), Some((c, sc))) => {
+            a - b > (sa + sb).max(3.0) && b - c > (sb + sc).max(3.0)
         }
         _ => false,
     };
@@ -190,6 +197,115 @@ pub fn judge(by_k: &[Vec<RunMeasure>; 3], bound: f64) -> Vec<Verdict> {
     v
 }
 
+/// Whether a combination's k = 2 angle holds when the settling time changes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Robustness {
+    /// Within the replicas' spread plus 5° at 25 and at 100 substeps.
+    Holds,
+    /// Outside it at one of them: the substeps named.
+    Fragile(Vec<u32>),
+    /// Not run at 25 and 100 substeps.
+    Untested,
+}
+
+impl Robustness {
+    fn rank(&self) -> u8 {
+        match self {
+            Robustness::Holds => 2,
+            Robustness::Untested => 1,
+            Robustness::Fragile(_) => 0,
+        }
+    }
+
+    fn describe(&self) -> String {
+        match self {
+            Robustness::Holds => "holds at 25 and 100 substeps".into(),
+            Robustness::Fragile(n) => format!(
+                "fragile: moves at {} substeps",
+                n.iter()
+                    .map(|x| x.to_string())
+                    .collect::<Vec<_>>()
+                    .join(" and ")
+            ),
+            Robustness::Untested => "not run at 25 and 100 substeps".into(),
+        }
+    }
+}
+
+/// The k = 2 angle of `base` at 25 and 100 substeps (runs `<base>_s25_k2`, `<base>_s100_k2`)
+/// against its own at 50.
+fn robustness(
+    at50: &[RunMeasure],
+    settling: &BTreeMap<String, Vec<(u32, Vec<RunMeasure>)>>,
+    base: &str,
+) -> Robustness {
+    let Some((g50, s50)) = gamma(at50) else {
+        return Robustness::Untested;
+    };
+    let Some(scan) = settling.get(base) else {
+        return Robustness::Untested;
+    };
+    let mut fragile = Vec::new();
+    for n in [25, 100] {
+        let Some((_, rs)) = scan.iter().find(|(m, _)| *m == n) else {
+            return Robustness::Untested;
+        };
+        match gamma(rs) {
+            Some((g, s)) if (g - g50).abs() <= s.max(s50) + 5.0 => {}
+            _ => fragile.push(n),
+        }
+    }
+    if fragile.is_empty() {
+        Robustness::Holds
+    } else {
+        Robustness::Fragile(fragile)
+    }
+}
+
+/// Runs of each combination at k = 0.5, 1, 2 (replicas pooled).
+pub type ByK = BTreeMap<String, [Vec<RunMeasure>; 3]>;
+
+/// Combinations with their verdicts, best first.
+pub type Ranked = Vec<(String, Vec<Verdict>)>;
+
+/// The combinations judged and ranked, best first, with each one's settling robustness.
+///
+/// Lexicographic: band geometry first, then the secondary observations; within a tier a k = 2
+/// angle that holds at 25 and 100 substeps (`settling`, by combination: its k = 2 runs at each
+/// substep count) before an untested one, and that before a fragile one; ties by the size of
+/// the k effect (γ at 0.5 minus γ at 2).
+pub fn rank(
+    runs: &ByK,
+    settling: &BTreeMap<String, Vec<(u32, Vec<RunMeasure>)>>,
+    bound: f64,
+) -> (Ranked, BTreeMap<String, Robustness>) {
+    let mut ranked: Ranked = runs
+        .iter()
+        .map(|(c, by_k)| (c.clone(), judge(by_k, bound)))
+        .collect();
+    let geometry = |v: &[Verdict]| v[..GEOMETRY].iter().filter(|x| x.ok).count();
+    let secondary = |v: &[Verdict]| v[GEOMETRY..].iter().filter(|x| x.ok).count();
+    let effect = |c: &str| {
+        let by_k = &runs[c];
+        match (gamma(&by_k[0]), gamma(&by_k[2])) {
+            (Some(a), Some(b)) => a.0 - b.0,
+            _ => f64::NEG_INFINITY,
+        }
+    };
+    let robust: BTreeMap<String, Robustness> = runs
+        .keys()
+        .map(|c| (c.clone(), robustness(&runs[c][2], settling, c)))
+        .collect();
+    ranked.sort_by(|a, b| {
+        geometry(&b.1)
+            .cmp(&geometry(&a.1))
+            .then(secondary(&b.1).cmp(&secondary(&a.1)))
+            .then(robust[&b.0].rank().cmp(&robust[&a.0].rank()))
+            .then(effect(&b.0).total_cmp(&effect(&a.0)))
+    });
+    (ranked, robust)
+}
+
 /// Splits `<combination>_k<k>[_r<seed>]` into its parts.
 pub fn parse_name(name: &str) -> Option<(String, usize, Option<u32>)> {
     let (rest, seed) = match name.rsplit_once("_r") {
@@ -206,7 +322,7 @@ pub fn parse_name(name: &str) -> Option<(String, usize, Option<u32>)> {
 /// Writes the report to `doc` (and final frames beside it in `readings/`) from the run folders
 /// found in `dirs`.
 pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result<PathBuf> {
-    let mut runs: BTreeMap<String, [Vec<RunMeasure>; 3]> = BTreeMap::new();
+    let mut runs: ByK = BTreeMap::new();
     let mut unperturbed: BTreeMap<(String, usize), PathBuf> = BTreeMap::new();
     let mut bound = f64::NAN;
     for d in dirs {
@@ -237,6 +353,18 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
             runs.entry(combo).or_default()[k].push(measure(&f, &dir)?);
         }
     }
+    // `<combination>_s<N>` at k = 2 is the combination at N substeps (the settling scan).
+    let mut settling: BTreeMap<String, Vec<(u32, Vec<RunMeasure>)>> = BTreeMap::new();
+    for (c, by_k) in &runs {
+        if let Some((base, n)) = c.rsplit_once("_s") {
+            if let (Ok(n), false) = (n.parse::<u32>(), by_k[2].is_empty()) {
+                settling
+                    .entry(base.to_string())
+                    .or_default()
+                    .push((n, by_k[2].clone()));
+            }
+        }
+    }
     runs.retain(|_, by_k| by_k.iter().all(|r| !r.is_empty()));
     if runs.is_empty() {
         return Err(Error::Invalid {
@@ -245,24 +373,9 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
             allowed: "folders holding finished runs named <combination>_k0.5, _k1 and _k2 (a sweep of scenarios/search); none found, so no report was written".into(),
         });
     }
-    let mut ranked: Vec<(String, Vec<Verdict>)> = runs
-        .iter()
-        .map(|(c, by_k)| (c.clone(), judge(by_k, bound)))
-        .collect();
-    let score = |v: &[Verdict]| v.iter().filter(|x| x.ok).count();
-    // Most observations first; ties by the size of the k effect (γ at 0.5 minus γ at 2).
-    let effect = |c: &str| {
-        let by_k = &runs[c];
-        match (gamma(&by_k[0]), gamma(&by_k[2])) {
-            (Some(a), Some(b)) => a.0 - b.0,
-            _ => f64::NEG_INFINITY,
-        }
-    };
-    ranked.sort_by(|a, b| {
-        score(&b.1)
-            .cmp(&score(&a.1))
-            .then(effect(&b.0).total_cmp(&effect(&a.0)))
-    });
+    let (ranked, robust) = rank(&runs, &settling, bound);
+    let geometry = |v: &[Verdict]| v[..GEOMETRY].iter().filter(|x| x.ok).count();
+    let secondary = |v: &[Verdict]| v[GEOMETRY..].iter().filter(|x| x.ok).count();
 
     let img_dir = doc.parent().unwrap_or(Path::new(".")).join("readings");
     std::fs::create_dir_all(&img_dir).map_err(|source| Error::Output {
@@ -274,12 +387,15 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
     let _ = write!(
         md,
         "{} combinations of readings (docs/model.md §9) × k = 0.5, 1, 2 on the small model (618 elements, four seeds in a \
-         diamond, 18,000 compressive steps of 50 time steps, CPU f64), written by `cbdem readings`. A combination's score \
-         is the number of the six observations of the paper's reference set it reproduces (criteria in \
-         `src/analysis/readings_report.rs`: straight = limb γ ≥ 80° and arm γ ≥ 70° at k = 0.5; chevron = limb γ within \
-         35°–60° with a turn at a wall at k = 2; between = γ(0.5) − γ(2) beyond the replicas' spread and 5°, γ(1) in \
-         between; boundary first at every k; central onset within 24–32 MPa at every k and within 10 % across k; the \
-         trigger bond's settled Fn at or below Ff − ε·R0·Kn). Where a combination ran replicas (perturbations of \
+         diamond, 18,000 compressive steps of 50 time steps, CPU f64), written by `cbdem readings`. The ranking is \
+         lexicographic: first the band geometry, the paper's central result (judged on replica means: straight = limb \
+         γ ≥ 80° and arm γ ≥ 70° at k = 0.5; chevron = arm γ and limb γ both within 45 ± 10° at k = 2; between = γ(1) \
+         apart from γ(0.5) and from γ(2) by more than the replicas' spreads and 3°), then the secondary observations \
+         (boundary first at every k; central onset within 24–32 MPa at every k and within 10 % across k; the trigger \
+         bond's settled Fn at or below Ff − ε·R0·Kn), then, within a tier, whether the k = 2 angle holds within the \
+         spread plus 5° at 25 and 100 substeps (runs `<combination>_s25_k2`, `_s100_k2`), then the size of the k \
+         effect (criteria in `src/analysis/readings_report.rs`). A combination that gets the angle but loses a \
+         secondary observation ranks above one that keeps every secondary observation at 66°. Where a combination ran replicas (perturbations of \
          1e-6·d, `cbdem sweep --replicas`), angles are mean ± half the range.",
         ranked.len()
     );
@@ -291,17 +407,39 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
     }
     md += "\n\nγ is the angle to σ1: 90° is a band perpendicular to σ1. *Limbs*: length-weighted mean γ of the band skeleton's straight limbs. \
            *Arms*: γ of the first 48 non-seed compactions about the seeds. *Front*: share of the front's single steps along a horizontal bond.\n\n";
-    md += "## Ranking\n\n| rank | combination | score | ";
+    md += "## Ranking\n\n| rank | combination | geometry | secondary | settling | ";
     for v in &ranked.first().map(|r| r.1.clone()).unwrap_or_default() {
         let _ = write!(md, "{} | ", v.name);
     }
-    md += "\n|---|---|---|---|---|---|---|---|---|\n";
+    md += "\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (n, (c, v)) in ranked.iter().enumerate() {
-        let _ = write!(md, "| {} | `{c}` | {} | ", n + 1, score(v));
+        let _ = write!(
+            md,
+            "| {} | `{c}` | {}/{GEOMETRY} | {}/{} | {} | ",
+            n + 1,
+            geometry(v),
+            secondary(v),
+            v.len() - GEOMETRY,
+            robust[c].describe()
+        );
         for x in v {
             let _ = write!(md, "{} {} | ", if x.ok { "✔" } else { "✘" }, x.value);
         }
         md += "\n";
+    }
+    let first_tier: Vec<&str> = ranked
+        .iter()
+        .filter(|(_, v)| geometry(v) == GEOMETRY)
+        .map(|(c, _)| c.as_str())
+        .collect();
+    if first_tier.is_empty() {
+        md += "\nNo combination reaches the first tier (all three geometry observations).\n";
+    } else {
+        let _ = writeln!(
+            md,
+            "\nFirst tier (all three geometry observations): {}.",
+            first_tier.join(", ")
+        );
     }
     md += "\n## Angles, onset and tip per run\n\n| combination | k | runs | limbs γ | arms γ | limbs | turns at wall | front horizontal | central onset (MPa) | boundary first | trigger horizontal | runner-up within 5 % | both ends shrank | settled Fn (N) | compactions |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (c, _) in &ranked {

@@ -100,6 +100,15 @@ pub enum Command {
     Tip {
         /// A run's output folder.
         dir: PathBuf,
+        /// Also replay the run on the CPU (f64) to the tip element's compaction and draw the
+        /// force-state paths of its bonds with the cap, beside the σyy field (tip_paths.png
+        /// and tip_paths.json in the folder).
+        #[arg(long)]
+        plot: bool,
+        /// With --plot: the tip element (default: the first regular element away from the walls
+        /// to compact).
+        #[arg(long, requires = "plot")]
+        element: Option<usize>,
     },
     /// Remake frames (and band.gif) from a finished run's snapshots.
     Render {
@@ -173,8 +182,12 @@ pub enum Command {
         #[arg(required = true)]
         dirs: Vec<PathBuf>,
         /// Markdown file to write (final frames go to a `readings/` folder beside it).
-        #[arg(long)]
-        doc: PathBuf,
+        #[arg(long, required_unless_present = "gamma_k")]
+        doc: Option<PathBuf>,
+        /// Also (or only) plot γ(k), one line per reading, from runs named `<reading>_k<k>` at any
+        /// k: this PNG, with its table as .md and .csv beside it.
+        #[arg(long, value_name = "PNG")]
+        gamma_k: Option<PathBuf>,
         /// Wall time of the sweep to state in the report (s).
         #[arg(long)]
         sweep_seconds: Option<f64>,

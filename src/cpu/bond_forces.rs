@@ -51,6 +51,9 @@ pub fn bond_forces<T: Real>(
     } else {
         T::ZERO
     };
+    if sw.cap_pre_slide {
+        out.fs_elastic = out.fs;
+    }
     out.n = n;
     out.xn = xn;
     out.ut = ut;

@@ -3,7 +3,7 @@
 //! One invocation per element, after [`super::yield_check`].
 
 use crate::real::Real;
-use crate::state::{BondForce, Kin, Model, StepContacts, StepCtx};
+use crate::state::{BondForce, ElemFlags, Kin, Model, StepContacts, StepCtx};
 use crate::switches::Switches;
 
 /// Velocity Verlet in MatDEM's order (docs/model.md §5), rotated so that one time
@@ -15,6 +15,10 @@ use crate::switches::Switches;
 ///
 /// Forces are gathered over the element's bonds in their fixed order (no
 /// atomics), so the sum does not depend on threads or workgroups.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "one argument per array the kernel binds"
+)]
 #[inline(always)]
 pub fn integrate<T: Real>(
     i: usize,
@@ -22,6 +26,7 @@ pub fn integrate<T: Real>(
     sw: &Switches,
     ctx: &StepCtx<T>,
     bonds: &[BondForce<T>],
+    flags: &ElemFlags,
     kin: &mut Kin<T>,
     contacts: &mut StepContacts<T>,
 ) {
@@ -56,6 +61,12 @@ pub fn integrate<T: Real>(
     if sw.wall_springs {
         f[0] += contacts.wall[0] - contacts.wall[1];
         f[1] += contacts.wall[2] - contacts.wall[3];
+    }
+    if sw.wall_elements {
+        // The wall elements also push along their walls (`contacts.wall` holds the normal parts).
+        let we = super::wall_elements::forces(i, model, ctx, kin, flags);
+        f[0] += we[2][1] + we[3][1];
+        f[1] += we[0][1] + we[1][1];
     }
     f[0] -= p.eta * kin.v[0];
     f[1] -= p.eta * kin.v[1];

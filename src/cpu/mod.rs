@@ -14,6 +14,7 @@ pub mod front_end;
 pub mod integrate;
 pub mod shrink;
 pub mod wall_contacts;
+pub mod wall_elements;
 pub mod yield_check;
 
 pub use bond_forces::bond_forces;

@@ -24,6 +24,13 @@ pub fn wall_contacts<T: Real>(
     if !sw.wall_springs {
         return;
     }
+    if sw.wall_elements {
+        let f = super::wall_elements::forces(i, model, ctx, kin, flags);
+        for w in 0..4 {
+            contacts.wall[w] = f[w][0];
+        }
+        return;
+    }
     let p = &model.params;
     let gap = model.elem_gap[i];
     let dr = radius_loss(flags.compactions, p.shrink);

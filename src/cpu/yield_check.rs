@@ -3,7 +3,7 @@
 //! One invocation per element, after every bond's [`super::break_check`] (docs/model.md §4).
 
 use crate::real::Real;
-use crate::state::{status, BondForce, ElemFlags, Model, StepContacts, StepCtx, WALL_EVENT};
+use crate::state::{status, BondForce, ElemFlags, Kin, Model, StepContacts, StepCtx, WALL_EVENT};
 use crate::switches::Switches;
 
 /// The cap of element i is Fn² + (|Fs|·(1/k_i))² ≥ Ff_i² on a contact with
@@ -25,6 +25,7 @@ pub fn yield_check<T: Real>(
     ctx: &StepCtx<T>,
     bonds: &[BondForce<T>],
     bond_status: &[u32],
+    kin: &Kin<T>,
     flags: &mut ElemFlags,
     contacts: &mut StepContacts<T>,
 ) -> bool {
@@ -53,23 +54,45 @@ pub fn yield_check<T: Real>(
         let f = bonds[b];
         let intact = bond_status[b] & status::STATE_MASK == status::INTACT;
         if f.fn_ > T::ZERO && (!sw.intact_trigger || intact) {
-            let s = if sw.cap_shear { f.fs * inv_k } else { T::ZERO };
-            let q = f.fn_ * f.fn_ + s * s;
+            let fs = if sw.cap_pre_slide { f.fs_elastic } else { f.fs };
+            let s = if sw.cap_shear { fs * inv_k } else { T::ZERO };
+            let q_raw = f.fn_ * f.fn_ + s * s;
+            // Reading `cap_strength = "weaker_end"`: the contact's cap is min(Ff_i, Ff_j); its
+            // left side is rescaled to this element's Ff, so that ranking and the cap test
+            // below compare ratios. Where i is the weaker end nothing changes, bit for bit.
+            let (q, ff2_c) = if sw.cap_weaker_end {
+                let j = model.bond_ends[b][(1 - (e & 1)) as usize] as usize;
+                let ff_j = model.elem_ff[j];
+                if ff_j < ff {
+                    (q_raw * (ff2 / (ff_j * ff_j)), ff_j * ff_j)
+                } else {
+                    (q_raw, ff2)
+                }
+            } else {
+                (q_raw, ff2)
+            };
             rank(q, 1 + b as u32, &mut top_q, &mut top);
             if q >= ff2 {
                 at_cap = true;
-                if q > best_q && may_shrink(i, e, q, ff2, model, sw, bonds, bond_status) {
+                if q > best_q && may_shrink(i, e, q_raw, ff2_c, model, sw, bonds, bond_status) {
                     best_q = q;
                     best = 1 + b as u32;
                     best_fn = f.fn_;
-                    best_fs = f.fs.abs();
+                    best_fs = fs.abs();
                 }
             }
         }
     }
     if sw.cap_on_walls {
+        // With wall elements the cap sees each wall element's contact force; a wall's largest.
+        let walls = if sw.wall_elements {
+            let f = super::wall_elements::forces(i, model, ctx, kin, flags);
+            std::array::from_fn(|w| f[w][2])
+        } else {
+            contacts.wall
+        };
         for w in 0..4 {
-            let fw = contacts.wall[w];
+            let fw = walls[w];
             let q = fw * fw;
             if fw > T::ZERO {
                 rank(q, WALL_EVENT | w as u32, &mut top_q, &mut top);
@@ -167,17 +190,18 @@ fn more_loaded<T: Real>(
     let b = (e >> 1) as usize;
     let j = model.bond_ends[b][(1 - (e & 1)) as usize] as usize;
     let f = bonds[b];
-    let ff_j = model.elem_ff[j];
+    let ff_j = if sw.cap_weaker_end {
+        model.elem_ff[j].min(model.elem_ff[i])
+    } else {
+        model.elem_ff[j]
+    };
+    let fs = if sw.cap_pre_slide { f.fs_elastic } else { f.fs };
     let inv_k_j = if sw.per_element_k {
         model.elem_inv_k[j]
     } else {
         model.params.inv_k
     };
-    let s = if sw.cap_shear {
-        f.fs * inv_k_j
-    } else {
-        T::ZERO
-    };
+    let s = if sw.cap_shear { fs * inv_k_j } else { T::ZERO };
     let q_j = f.fn_ * f.fn_ + s * s;
     let lhs = q_i * (ff_j * ff_j);
     let rhs = q_j * ff2_i;

@@ -132,7 +132,7 @@ impl<T: Real> FastModel<T> {
                 xn: b.xn[k],
                 ut: b.ut[k],
                 slip: b.slip[k],
-                _pad: T::ZERO,
+                fs_elastic: T::ZERO,
             };
             bond_status[tb as usize] = b.status[k];
         }

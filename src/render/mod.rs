@@ -9,6 +9,7 @@ pub mod order;
 pub mod overlay;
 pub mod plot;
 pub mod replay;
+pub mod tip_plot;
 
 pub use frame::{ColorBy, FrameStyle, Frames};
 

@@ -75,7 +75,7 @@ impl Shared {
 pub fn ensemble(gpu: Arc<GpuContext>, setups: &[&Setup]) -> Result<Vec<Member>> {
     if let Some(s) = setups.iter().find(|s| !fits(s)) {
         return Err(Error::Gpu(format!(
-            "{} cannot run in a GPU ensemble: it is quasi-static or past one workgroup's reach \
+            "{} cannot run in a GPU ensemble: it is quasi-static, has a reading of the CPU reference alone, or is past one workgroup's reach \
              ({} elements, at most {})",
             s.scene.name,
             s.lattice.len(),
@@ -141,7 +141,9 @@ pub fn ensemble(gpu: Arc<GpuContext>, setups: &[&Setup]) -> Result<Vec<Member>> 
 /// one workgroup (as [`crate::gpu::GpuEngine::choose_path`] picks the fused path). Members
 /// must each be driven from a thread of their own: a batch waits for all of them.
 pub fn fits(setup: &Setup) -> bool {
-    !setup.switches.cap_quasi_static && setup.lattice.len() <= super::FUSED_REACH
+    !setup.switches.cap_quasi_static
+        && setup.scene.readings.twin_only().is_none()
+        && setup.lattice.len() <= super::FUSED_REACH
 }
 
 /// Whether a scene that [`fits`] should join an ensemble on this adapter. On a CPU adapter
