@@ -141,7 +141,8 @@ fn real_main() -> Result<()> {
             println!("{} (k = {})", setup.scene.name, setup.scene.cap.k);
             print!("{}", tip::describe(&summary, &records));
             if plot {
-                let t = cbdem::analysis::tip_paths::tip_paths(&setup, &events, element)?;
+                let rows = output::stress_strain::read(&dir)?;
+                let t = cbdem::analysis::tip_paths::tip_paths(&setup, &rows, &events, element)?;
                 print!("{}", t.describe());
                 let png = dir.join("tip_paths.png");
                 let title = format!(

@@ -104,3 +104,28 @@ fn k1_must_stand_apart_from_both_ends_by_more_than_the_spread() {
     let (ranked, _) = rank(&runs, &BTreeMap::new(), BOUND);
     assert!(!ranked[0].1[1].ok, "{}", ranked[0].1[1].value);
 }
+
+#[test]
+fn gamma_k_run_names_take_any_k_and_replicas() {
+    use cbdem::analysis::gamma_k::parse;
+    assert_eq!(parse("default_k0.75_r2"), Some(("default".into(), 0.75)));
+    assert_eq!(
+        parse("wall_elements_k2"),
+        Some(("wall_elements".into(), 2.0))
+    );
+    assert_eq!(
+        parse("every_step_kinf_r3"),
+        Some(("every_step".into(), f64::INFINITY))
+    );
+    assert_eq!(parse("default_s25_k2"), Some(("default_s25".into(), 2.0)));
+    for bad in [
+        "default",
+        "_k2",
+        "default_k",
+        "default_k-1",
+        "default_k0",
+        "default_kx",
+    ] {
+        assert_eq!(parse(bad), None, "{bad}");
+    }
+}

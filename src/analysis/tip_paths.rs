@@ -1,9 +1,9 @@
 //! The paper's Fig. 6 from cbdem's own runs: the force-state paths (|Fs| against Fn) of the
 //! bonds that compete at the band tip, and the σyy field around it.
 //!
-//! The tip is the first compaction of a regular element away from the walls (the first tip
-//! record, [`super::tip::records`]): the element A that the load reaches once the seeds have
-//! compacted. Its bonds to uncompacted neighbours are the paper's competitors: AC along the
+//! The tip is the element of the central onset ([`super::onset::central_onset`]): the first
+//! element of the seed-connected band past the seeds, A, that the load reaches once the seeds
+//! have compacted (not one of the boundary compactions that come first). Its bonds to uncompacted neighbours are the paper's competitors: AC along the
 //! rows (horizontal) and AB across them (±60°). The run is replayed on the CPU (the fast path
 //! where the scene allows it, the reference otherwise, f64: bit for bit the run itself when
 //! that ran on the CPU in f64) up to A's compaction, and each of A's bonds is sampled at the
@@ -11,11 +11,12 @@
 
 use serde::Serialize;
 
+use super::onset::central_onset;
 use super::tip::records;
 use crate::backend::{engine, Backend, Precision};
 use crate::engine::Event;
 use crate::error::{Error, Result};
-use crate::measure::element_stress;
+use crate::measure::{element_stress, Row};
 use crate::observe::Silent;
 use crate::setup::Setup;
 use crate::state::State;
@@ -60,25 +61,29 @@ pub struct TipPaths {
     pub compactions: Vec<u32>,
 }
 
-/// Compressive steps before A's compaction that the paths cover.
-pub const WINDOW: u64 = 2000;
-
-/// Replays the run of `setup` (its events `events`) to the compaction of `element` (default:
-/// the first tip record) and samples A's bonds.
-pub fn tip_paths(setup: &Setup, events: &[Event], element: Option<usize>) -> Result<TipPaths> {
+/// Replays the run of `setup` (its stress–strain rows and events) to the compaction of
+/// `element` (default: the central onset's element) and samples A's bonds.
+pub fn tip_paths(
+    setup: &Setup,
+    rows: &[Row],
+    events: &[Event],
+    element: Option<usize>,
+) -> Result<TipPaths> {
     let recs = records(setup, events);
+    let element = element.or_else(|| central_onset(setup, rows, events).element);
     let rec = match element {
         Some(i) => recs.iter().find(|r| r.element == i),
-        None => recs.first(),
+        None => None,
     }
     .ok_or_else(|| Error::Invalid {
         field: "tip --element".into(),
         value: element.map_or("(first)".into(), |i| i.to_string()),
-        allowed: "an element whose compaction has a tip record (a regular element away from the walls that compacted in this run)".into(),
+        allowed: "an element whose compaction has a tip record (a regular element away from the walls that compacted in this run); without --element, the run's central onset, which this run does not have".into(),
     })?;
     let a = rec.element;
     let cs_a = rec.compressive_step;
-    let from = cs_a.saturating_sub(WINDOW).max(1);
+    // The whole history, from the unloaded lattice: the paper's paths start at the origin.
+    let from = 1;
     let backend = if setup.scene.readings.twin_only().is_some() {
         Backend::CpuReference {
             precision: Precision::F64,

@@ -105,8 +105,8 @@ pub enum Command {
         /// and tip_paths.json in the folder).
         #[arg(long)]
         plot: bool,
-        /// With --plot: the tip element (default: the first regular element away from the walls
-        /// to compact).
+        /// With --plot: the tip element (default: the central onset's, the first element of the
+        /// seed-connected band past the seeds).
         #[arg(long, requires = "plot")]
         element: Option<usize>,
     },

@@ -110,6 +110,9 @@ pub fn check(setup: &Setup) {
         .map(|s| s.0)
         .collect();
     println!("  kernel features on: {}", on.join(", "));
+    if let Some(r) = setup.scene.readings.twin_only() {
+        println!("  {r}: a reading under exploration, in the CPU reference only (--backend cpu-reference)");
+    }
 }
 
 /// `cbdem info`: every adapter wgpu finds, with the limits that bound a scene.

@@ -114,6 +114,10 @@ pub fn forces<T: Real>(
     let mut out = [[T::ZERO; 3]; 4];
     for w in 0..4 {
         let [d0, d1, h0, c0, c1] = g[w];
+        // An element rows away from the wall never reaches its wall elements.
+        if h0 > T::of(1.5) * d {
+            continue;
+        }
         for (dk, ck) in [(d0, c0), (d1, c1)] {
             let excess = ck
                 + T::of(2.0) * dk * dt[w]

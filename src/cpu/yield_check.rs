@@ -33,6 +33,12 @@ pub fn yield_check<T: Real>(
         return false;
     }
     flags.event = 0;
+    // Off the check's time steps nothing below is written unless `repeat_after_relief` re-arms
+    // the element, so the twin skips the contact loop there (the WGSL evaluates and discards
+    // it: the same values either way).
+    if !ctx.check_cap && !sw.repeat_after_relief {
+        return false;
+    }
     let ff = model.elem_ff[i];
     let ff2 = ff * ff;
     let inv_k = if sw.per_element_k {

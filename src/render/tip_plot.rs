@@ -15,7 +15,7 @@ const FIELD_HALF: f64 = 7.0;
 pub fn tip_paths_png(path: &Path, title: &str, t: &TipPaths) -> Result<()> {
     png_plot(path, (1800, 800), |root| {
         root.fill(&WHITE)?;
-        root.titled(title, ("sans-serif", 30))?;
+        let root = root.titled(title, ("sans-serif", 30))?;
         let (left, right) = root.split_horizontally(900);
         paths(&left.margin(10, 10, 10, 10), t)?;
         field(&right.margin(10, 10, 10, 10), t)
@@ -59,7 +59,8 @@ fn paths(area: &Area, t: &TipPaths) -> DrawResult {
         .flat_map(|b| b.path.iter().map(|p| p[1]))
         .fold(0.0, f64::max);
     let x_max = 1.15 * t.ff;
-    let y_max = (1.5 * fs_max).max(0.35 * t.ff);
+    // High enough for the Coulomb line to show where it starts (Fs0 at Fn = 0).
+    let y_max = (1.5 * fs_max).max(1.3 * t.fs0);
     let mut chart = ChartBuilder::on(area)
         .caption(
             format!(
