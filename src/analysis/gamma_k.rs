@@ -232,11 +232,13 @@ fn draw(root: &Area, cells: &[Cell]) -> DrawResult {
             "front steps along a horizontal bond",
             "share (%)",
             |c| c.horizontal.map(|(m, s)| (100.0 * m, 100.0 * s)),
-            (0.0, 100.0),
+            (0.0, 130.0),
             false,
         ),
     ];
-    for (area, (title, ylab, get, yr, paper)) in panels.iter().zip(specs) {
+    for (n_panel, (area, (title, ylab, get, yr, paper))) in panels.iter().zip(specs).enumerate() {
+        // One legend for the three panels, in the share panel's empty top.
+        let legend = n_panel == 2;
         let mut chart = ChartBuilder::on(area)
             .caption(title, ("sans-serif", 24))
             .margin(15)
@@ -254,6 +256,7 @@ fn draw(root: &Area, cells: &[Cell]) -> DrawResult {
             .x_desc("cap aspect ratio k (log scale)")
             .y_desc(ylab)
             .x_labels(0)
+            .y_label_formatter(&|v| format!("{v:.0}"))
             .label_style(("sans-serif", 17))
             .axis_desc_style(("sans-serif", 19))
             .draw()?;
@@ -267,13 +270,19 @@ fn draw(root: &Area, cells: &[Cell]) -> DrawResult {
         }
         if paper {
             let pts: Vec<(f64, f64)> = PAPER.iter().map(|&(k, g)| (k.log2(), g)).collect();
+            chart.draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(2)))?;
+            chart.draw_series(pts.iter().map(|&p| Cross::new(p, 9, BLACK.stroke_width(3))))?;
+        }
+        if legend {
             chart
-                .draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(2)))?
-                .label("the paper (90 / 65 / 45°)")
+                .draw_series(LineSeries::new(
+                    std::iter::empty::<(f64, f64)>(),
+                    BLACK.stroke_width(2),
+                ))?
+                .label("the paper's γ (90 / 65 / 45°), crosses")
                 .legend(|(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2))
                 });
-            chart.draw_series(pts.iter().map(|&p| Cross::new(p, 9, BLACK.stroke_width(3))))?;
         }
         for (n, r) in readings.iter().enumerate() {
             let colour = Palette99::pick(n).to_rgba();
@@ -283,15 +292,15 @@ fn draw(root: &Area, cells: &[Cell]) -> DrawResult {
                 .filter_map(|c| get(c).map(|(m, s)| (x_of(c.k, inf_at), m, s)))
                 .collect();
             line.sort_by(|a, b| a.0.total_cmp(&b.0));
-            chart
-                .draw_series(LineSeries::new(
-                    line.iter().map(|p| (p.0, p.1)),
-                    colour.stroke_width(3),
-                ))?
-                .label(r.clone())
-                .legend(move |(x, y)| {
+            let series = chart.draw_series(LineSeries::new(
+                line.iter().map(|p| (p.0, p.1)),
+                colour.stroke_width(3),
+            ))?;
+            if legend {
+                series.label(r.clone()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(3))
                 });
+            }
             chart.draw_series(
                 line.iter()
                     .map(|p| Circle::new((p.0, p.1), 5, colour.filled())),
@@ -303,13 +312,15 @@ fn draw(root: &Area, cells: &[Cell]) -> DrawResult {
                 )
             }))?;
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::LowerLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .draw()?;
+        if legend {
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 15))
+                .draw()?;
+        }
     }
     Ok(())
 }
