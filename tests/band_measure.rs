@@ -2,6 +2,7 @@
 //! geometry: lattice sites near polylines, compacted in the order in which a band would grow from
 //! the seeds, without running the simulator.
 
+use cbdem::analysis::limbs::{limbs, Limb, Limbs};
 use cbdem::analysis::run_band::{analyze, band_elements, BandReport};
 use cbdem::engine::{Event, EventKind};
 use cbdem::measure::Row;
@@ -730,4 +731,231 @@ fn the_central_onset_comes_after_the_wall_drops_and_is_told_apart_from_them() {
     assert_eq!(o2.boundary_drops[1].sigma_yy_before, sigma(10));
     assert_eq!(o2.boundary_drops[2].sigma_yy_before, sigma(15));
     assert_eq!(o2.sigma_yy, Some(28e6));
+}
+
+/// A mirror line of the model: the vertical or the horizontal line through its centre (an odd
+/// number of rows mirrors up–down onto itself).
+#[derive(Clone, Copy, Debug)]
+enum Mirror {
+    LeftRight,
+    UpDown,
+}
+
+impl Mirror {
+    fn element(self, s: &Setup, i: usize) -> usize {
+        let lat = &s.lattice;
+        let [r, c] = lat.row_col[i];
+        let (r, c) = (r as usize, c as usize);
+        match self {
+            Mirror::LeftRight => lat.index(r, lat.row_len(r) - 1 - c),
+            Mirror::UpDown => {
+                assert!(
+                    lat.rows % 2 == 1,
+                    "an even number of rows has no up–down mirror"
+                );
+                lat.index(lat.rows - 1 - r, c)
+            }
+        }
+    }
+
+    fn point(self, s: &Setup, p: [f64; 2]) -> [f64; 2] {
+        match self {
+            Mirror::LeftRight => [s.lattice.width * 1e3 - p[0], p[1]],
+            Mirror::UpDown => [p[0], s.lattice.height * 1e3 - p[1]],
+        }
+    }
+
+    /// Signed distance of `p` from the mirror line (mm).
+    fn side(self, s: &Setup, p: [f64; 2]) -> f64 {
+        match self {
+            Mirror::LeftRight => p[0] - 0.5 * s.lattice.width * 1e3,
+            Mirror::UpDown => p[1] - 0.5 * s.lattice.height * 1e3,
+        }
+    }
+
+    fn set(self, s: &Setup, set: &[usize]) -> Vec<usize> {
+        let mut out: Vec<usize> = set.iter().map(|&i| self.element(s, i)).collect();
+        out.sort();
+        out
+    }
+
+    /// `set` with its mirror image.
+    fn with(self, s: &Setup, set: &[usize]) -> Vec<usize> {
+        let mut out = self.set(s, set);
+        out.extend(set);
+        out.sort();
+        out.dedup();
+        out
+    }
+}
+
+/// The limbs of the band `set` at the initial lattice positions.
+fn limbs_of(s: &Setup, set: &[usize]) -> Limbs {
+    let pos: Vec<[f64; 2]> = (0..s.lattice.len()).map(|i| mm(s, i)).collect();
+    let walls = [0.0, s.lattice.width * 1e3, 0.0, s.lattice.height * 1e3];
+    limbs(s, set, &pos, walls)
+}
+
+fn print_limbs(what: &str, l: &Limbs) {
+    println!("{what}: mean γ {:?}", l.mean_gamma_deg);
+    for x in &l.limbs {
+        println!(
+            "  γ {:6.2}  slope {:7.2}  ({:6.2}, {:5.2}) to ({:6.2}, {:5.2})  {} elements",
+            x.gamma_deg, x.slope_deg, x.start[0], x.start[1], x.end[0], x.end[1], x.elements
+        );
+    }
+}
+
+/// The limbs `b` are the limbs `a` mirrored by `m`: as many, and each of `a` has a partner in
+/// `b` with its ends mirrored (within 0.1 mm, either way round), its γ and its slope negated
+/// (within 1°), and as many elements.
+fn assert_mirror_images(s: &Setup, m: Mirror, a: &Limbs, b: &Limbs, what: &str) {
+    let d = |p: [f64; 2], q: [f64; 2]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
+    assert_eq!(
+        a.limbs.len(),
+        b.limbs.len(),
+        "{what} ({m:?}): {a:#?}\n{b:#?}"
+    );
+    for (k, x) in a.limbs.iter().enumerate() {
+        let (p, q) = (m.point(s, x.start), m.point(s, x.end));
+        let partner = b.limbs.iter().any(|y| {
+            let ends = (d(y.start, p) <= 0.1 && d(y.end, q) <= 0.1)
+                || (d(y.start, q) <= 0.1 && d(y.end, p) <= 0.1);
+            let slope = (y.slope_deg + x.slope_deg).rem_euclid(180.0);
+            ends && (y.gamma_deg - x.gamma_deg).abs() <= 1.0
+                && slope.min(180.0 - slope) <= 1.0
+                && y.elements == x.elements
+        });
+        assert!(
+            partner,
+            "{what} ({m:?}): limb {k} {x:?} has no mirror image among {:#?}",
+            b.limbs
+        );
+    }
+}
+
+/// The limbs of a set that is its own mirror image under `m`: each limb's mirror image is one of
+/// them, and as many lie on either side of the mirror line (`at_least` on each).
+fn assert_symmetric(s: &Setup, m: Mirror, l: &Limbs, at_least: usize, what: &str) {
+    assert_mirror_images(s, m, l, l, what);
+    let side = |x: &Limb| {
+        m.side(
+            s,
+            [0.5 * (x.start[0] + x.end[0]), 0.5 * (x.start[1] + x.end[1])],
+        )
+    };
+    let on = |sign: f64| l.limbs.iter().filter(|x| side(x) * sign > 0.1).count();
+    assert_eq!(on(-1.0), on(1.0), "{what} ({m:?}): {:#?}", l.limbs);
+    assert!(on(1.0) >= at_least, "{what} ({m:?}): {:#?}", l.limbs);
+}
+
+#[test]
+fn mirrored_synthetic_sets_give_mirrored_limbs() {
+    let s = tall();
+    // A chevron with a thick stretch, in the left half: its mirror image's limbs are its limbs
+    // mirrored, and the two together have the same limbs on both halves.
+    let chevron = [
+        [44.0, 6.0],
+        [36.0, 16.0],
+        [30.0, 8.0],
+        [18.0, 14.0],
+        [6.0, 14.0],
+    ];
+    let mut left = near(&s, &chevron, 0.5);
+    left.extend(near(&s, &chevron[2..4], 1.0));
+    left.sort();
+    left.dedup();
+    let right = Mirror::LeftRight.set(&s, &left);
+    let (l, r) = (limbs_of(&s, &left), limbs_of(&s, &right));
+    print_limbs("chevron", &l);
+    print_limbs("its mirror image", &r);
+    assert!(l.limbs.len() >= 4, "{:?}", l.limbs);
+    assert_mirror_images(&s, Mirror::LeftRight, &l, &r, "chevron");
+    let both = limbs_of(&s, &Mirror::LeftRight.with(&s, &left));
+    print_limbs("both chevrons", &both);
+    assert_symmetric(&s, Mirror::LeftRight, &both, 4, "both chevrons");
+    // A W across the centre, its own mirror image: a path through the mirror line.
+    let w = [
+        [10.0, 18.0],
+        [30.0, 5.0],
+        [48.0, 15.0],
+        [66.0, 5.0],
+        [86.0, 18.0],
+    ];
+    let w = limbs_of(&s, &Mirror::LeftRight.with(&s, &near(&s, &w, 0.5)));
+    print_limbs("W", &w);
+    assert_symmetric(&s, Mirror::LeftRight, &w, 2, "W");
+    // Up–down: a zigzag across the lower half and its mirror image in the upper half.
+    let zigzag = [
+        [4.0, 3.0],
+        [20.0, 9.0],
+        [34.0, 4.0],
+        [60.0, 10.0],
+        [90.0, 5.0],
+    ];
+    let zigzags = limbs_of(&s, &Mirror::UpDown.with(&s, &near(&s, &zigzag, 0.5)));
+    print_limbs("zigzags", &zigzags);
+    assert_symmetric(&s, Mirror::UpDown, &zigzags, 4, "zigzags");
+}
+
+#[test]
+fn mirror_images_of_random_bands_give_mirror_image_limbs() {
+    let mut rng = Lcg(7);
+    for (s, cases) in [(small(), 60), (tall(), 60)] {
+        let (w, h) = (s.lattice.width * 1e3, s.lattice.height * 1e3);
+        for case in 0..cases {
+            // Three to five vertices anywhere, bands one to three elements thick.
+            let poly: Vec<[f64; 2]> = (0..3 + rng.next(3))
+                .map(|_| {
+                    [
+                        1.0 + rng.next(1000) as f64 * (w - 2.0) / 1000.0,
+                        1.0 + rng.next(1000) as f64 * (h - 2.0) / 1000.0,
+                    ]
+                })
+                .collect();
+            let half = 0.5 + rng.next(3) as f64 * 0.4;
+            let set = near(&s, &poly, half);
+            let l = limbs_of(&s, &set);
+            for m in [Mirror::LeftRight, Mirror::UpDown] {
+                let what = format!("case {case} {poly:?} ± {half} mm");
+                assert_mirror_images(&s, m, &l, &limbs_of(&s, &m.set(&s, &set)), &what);
+                let both = limbs_of(&s, &m.with(&s, &set));
+                assert_symmetric(&s, m, &both, 0, &format!("{what} with its mirror image"));
+            }
+        }
+    }
+}
+
+#[test]
+fn the_small_k2_band_has_the_same_limbs_on_both_halves() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/small_k2.toml"
+    ))
+    .unwrap();
+    let s = Setup::new(Scene::parse(&text, "small_k2").unwrap(), false).unwrap();
+    // The elements compacted at the end of `cbdem run scenarios/small_k2.toml` (default reading).
+    let fixture = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/small_k2_compacted.txt"
+    ))
+    .unwrap();
+    let compacted: Vec<usize> = fixture.lines().map(|l| l.trim().parse().unwrap()).collect();
+    assert_eq!(compacted.len(), 334);
+    for m in [Mirror::LeftRight, Mirror::UpDown] {
+        assert_eq!(
+            m.set(&s, &compacted),
+            compacted,
+            "the fixture is its own {m:?} mirror"
+        );
+    }
+    let mut compactions = vec![0u32; s.lattice.len()];
+    for &i in &compacted {
+        compactions[i] = 1;
+    }
+    let band = band_elements(&s, &compactions, &[]);
+    let l = limbs_of(&s, &band);
+    print_limbs("small_k2", &l);
+    assert_symmetric(&s, Mirror::LeftRight, &l, 4, "small_k2");
+    assert_symmetric(&s, Mirror::UpDown, &l, 4, "small_k2");
 }

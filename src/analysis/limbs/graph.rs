@@ -47,6 +47,48 @@ impl Graph {
         }
     }
 
+    /// Mean squared distance of the interior nodes of branch `b` from the line through its ends.
+    fn off_line(&self, b: &[usize]) -> f64 {
+        let (p, q) = (self.pos[b[0]], self.pos[b[b.len() - 1]]);
+        let v = [q[0] - p[0], q[1] - p[1]];
+        let len = (v[0] * v[0] + v[1] * v[1]).sqrt().max(1e-12);
+        let inner = &b[1..b.len() - 1];
+        inner
+            .iter()
+            .map(|&n| {
+                let w = [self.pos[n][0] - p[0], self.pos[n][1] - p[1]];
+                ((w[0] * v[1] - w[1] * v[0]) / len).powi(2)
+            })
+            .sum::<f64>()
+            / inner.len().max(1) as f64
+    }
+
+    /// Merges the interior nodes of branch `b2` into those of `b1` (as many, between the same
+    /// junctions), each pair at its weighted mean.
+    fn overlay(&mut self, b1: &[usize], b2: &[usize]) {
+        let b2: Vec<usize> = if b2[0] == b1[0] {
+            b2.to_vec()
+        } else {
+            b2.iter().rev().copied().collect()
+        };
+        for (&n, &m) in b1.iter().zip(&b2).skip(1).take(b1.len() - 2) {
+            let (wn, wm) = (self.elems[n].len() as f64, self.elems[m].len() as f64);
+            let w = (wn + wm).max(1.0);
+            self.pos[n] = [
+                (self.pos[n][0] * wn + self.pos[m][0] * wm) / w,
+                (self.pos[n][1] * wn + self.pos[m][1] * wm) / w,
+            ];
+            let (e, f) = (self.extent[n], self.extent[m]);
+            self.extent[n] = [
+                e[0].min(f[0]),
+                e[1].min(f[1]),
+                e[2].max(f[2]),
+                e[3].max(f[3]),
+            ];
+            self.remove(m, n);
+        }
+    }
+
     /// Maximal paths between nodes of degree ≠ 2, then the pure cycles (first node repeated last).
     pub(super) fn branches(&self) -> Vec<Vec<usize>> {
         let key = |a: usize, b: usize| (a.min(b), a.max(b));
@@ -127,16 +169,16 @@ impl Graph {
                 b.len() >= 2 && a != z && junction(self, a) && junction(self, z)
             })
             .map(|(k, b)| (self.path_len(b), k))
-            .filter(|&(len, _)| len < SHORT_BRANCH * d)
+            .filter(|&(len, _)| lt(len, SHORT_BRANCH * d))
             .collect();
         short.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
         let mut ext = self.extent.clone();
         let mut contracted = false;
-        for (_, k) in short {
-            let b = &br[k];
-            let mut e = ext[find(&mut rep, b[0])];
+        // The cluster of `b`'s nodes once contracted, and its extent.
+        let join = |rep: &mut Vec<usize>, ext: &mut Vec<[f64; 4]>, b: &[usize]| {
+            let mut e = ext[find(rep, b[0])];
             for &n in b {
-                let f = ext[find(&mut rep, n)];
+                let f = ext[find(rep, n)];
                 e = [
                     e[0].min(f[0]),
                     e[1].min(f[1]),
@@ -144,18 +186,46 @@ impl Graph {
                     e[3].max(f[3]),
                 ];
             }
-            if ((e[2] - e[0]).powi(2) + (e[3] - e[1]).powi(2)).sqrt() > SHORT_BRANCH * d {
-                continue;
-            }
             for &n in b {
-                let (ra, rn) = (find(&mut rep, b[0]), find(&mut rep, n));
+                let (ra, rn) = (find(rep, b[0]), find(rep, n));
                 if ra != rn {
                     rep[rn.max(ra)] = rn.min(ra);
-                    contracted = true;
                 }
             }
-            let r = find(&mut rep, b[0]);
+            let r = find(rep, b[0]);
             ext[r] = e;
+            r
+        };
+        let span = |e: [f64; 4]| ((e[2] - e[0]).powi(2) + (e[3] - e[1]).powi(2)).sqrt();
+        // Branches of one length (mirror images) contract together: each that fits, but none
+        // whose cluster the others then widen too far, so that neither goes first.
+        let mut x = 0;
+        while x < short.len() {
+            let len0 = short[x].0;
+            let group: Vec<usize> = short[x..]
+                .iter()
+                .take_while(|s| s.0 <= len0 + TIE)
+                .map(|s| s.1)
+                .collect();
+            x += group.len();
+            let fit = |k: &usize| {
+                let (mut rep, mut ext) = (rep.clone(), ext.clone());
+                let r = join(&mut rep, &mut ext, &br[*k]);
+                le(span(ext[r]), SHORT_BRANCH * d)
+            };
+            let fits: Vec<usize> = group.into_iter().filter(fit).collect();
+            let (mut rep2, mut ext2) = (rep.clone(), ext.clone());
+            for &k in &fits {
+                join(&mut rep2, &mut ext2, &br[k]);
+            }
+            for k in fits {
+                let r = find(&mut rep2, br[k][0]);
+                if le(span(ext2[r]), SHORT_BRANCH * d) {
+                    let b = &br[k];
+                    contracted |= b.iter().any(|&n| find(&mut rep, n) != find(&mut rep, b[0]));
+                    join(&mut rep, &mut ext, b);
+                }
+            }
         }
         if contracted {
             let n = self.pos.len();
@@ -204,7 +274,7 @@ impl Graph {
         let mut spurs = Vec::new();
         for b in &br {
             let (a, z) = (b[0], *b.last().unwrap());
-            if b.len() < 2 || self.path_len(b) >= SHORT_BRANCH * d {
+            if b.len() < 2 || !lt(self.path_len(b), SHORT_BRANCH * d) {
                 continue;
             }
             if self.deg(a) == 1 && junction(self, z) {
@@ -231,50 +301,120 @@ impl Graph {
                 groups.entry((a.min(z), a.max(z))).or_default().push(k);
             }
         }
-        let mut changed = false;
+        // Every bubble is decided on the graph as it stands, before any changes: deciding one
+        // after another has changed its neighbour would tell mirror images apart.
+        let mut overlays = Vec::new();
+        let mut cuts = Vec::new();
+        let mut moves = Vec::new();
         for (&(a, z), ks) in &groups {
-            let short = ks.iter().all(|&k| self.path_len(&br[k]) < BUBBLE * d);
+            let short = ks.iter().all(|&k| lt(self.path_len(&br[k]), BUBBLE * d));
             if !short || (a != z && ks.len() < 2) {
                 continue;
             }
-            // Keep the branch with most elements (a loop back to one junction keeps none).
+            // Keep the branch with most elements (a loop back to one junction keeps none), of
+            // equals the nearest to the line between the junctions, then the shortest; two
+            // still equal (mirror images of each other) merge node by node into their middle
+            // line.
             let keep = if a == z {
                 None
             } else {
-                ks.iter()
+                let most = ks.iter().map(|&k| self.interior_elems(&br[k])).max();
+                let mut best: Vec<usize> = ks
+                    .iter()
                     .copied()
-                    .max_by_key(|&k| (self.interior_elems(&br[k]), usize::MAX - k))
+                    .filter(|&k| Some(self.interior_elems(&br[k])) == most)
+                    .collect();
+                let keys: [&dyn Fn(usize) -> f64; 2] =
+                    [&|k| self.off_line(&br[k]), &|k| self.path_len(&br[k])];
+                for key in keys {
+                    let least = best.iter().map(|&k| key(k)).fold(f64::INFINITY, f64::min);
+                    best.retain(|&k| le(key(k), least));
+                }
+                if let [k1, k2] = best[..] {
+                    if br[k1].len() == br[k2].len() && br[k1].len() > 2 {
+                        overlays.push((k1, k2));
+                        best.retain(|&k| k != k2);
+                    }
+                }
+                Some(best[0])
             };
             for &k in ks {
-                if Some(k) == keep {
+                if Some(k) == keep || overlays.iter().any(|o| o.1 == k) {
                     continue;
                 }
                 let b = &br[k];
                 if b.len() == 2 {
-                    self.adj[a].remove(&z);
-                    self.adj[z].remove(&a);
-                } else {
-                    for &n in &b[1..b.len() - 1] {
-                        if self.alive[n] {
-                            self.remove(n, a);
-                        }
-                    }
+                    cuts.push((a, z));
                 }
-                changed = true;
+                // Each node's elements pass to the nearest node of the kept branch (not all to
+                // one junction, which mirror images would not share); of equally near, to a
+                // junction, else to the one with more elements, else (on a mirror line between
+                // two mirror images) to none.
+                for &n in &b[1..b.len() - 1] {
+                    let heir = keep.map_or(Some(a), |kk| {
+                        let near = |m: usize| dist(self.pos[m], self.pos[n]);
+                        let least = br[kk]
+                            .iter()
+                            .map(|&m| near(m))
+                            .fold(f64::INFINITY, f64::min);
+                        let key = |m: usize| (self.deg(m) >= 3, self.elems[m].len());
+                        let near: Vec<usize> = br[kk]
+                            .iter()
+                            .copied()
+                            .filter(|&m| le(near(m), least))
+                            .collect();
+                        let best = near.iter().map(|&m| key(m)).max();
+                        let best: Vec<usize> =
+                            near.into_iter().filter(|&m| Some(key(m)) == best).collect();
+                        (best.len() == 1).then(|| best[0])
+                    });
+                    moves.push((n, heir, a));
+                }
             }
         }
+        let changed = !(overlays.is_empty() && cuts.is_empty() && moves.is_empty());
+        for (k1, k2) in overlays {
+            self.overlay(&br[k1], &br[k2]);
+        }
+        for (a, z) in cuts {
+            self.adj[a].remove(&z);
+            self.adj[z].remove(&a);
+        }
+        for (n, heir, a) in moves {
+            if heir.is_none() {
+                self.elems[n].clear();
+            }
+            self.remove(n, heir.unwrap_or(a));
+        }
         changed
+    }
+}
+
+/// The skeleton column of the site at `[row, col]` of a lattice `columns` wide, numbered from
+/// the centre column (0) outwards, negative to the left. In half diameters from the left wall a
+/// site lies at h = 2·col + 1 (even rows) or 2·col + 2 (odd rows), the centre at h = columns.
+/// Left of the centre column each column pairs an odd-row site with the even-row site ½ d to
+/// its right, right of it the mirror image, so that mirrored sites lie in mirrored columns; the
+/// centre column (the sites within d of the centre, ½ d for an odd number of columns) is its own
+/// mirror image.
+pub(super) fn column(columns: usize, [row, col]: [u32; 2]) -> i64 {
+    let h = 2 * col as i64 + 1 + (row as i64 % 2);
+    let c = columns as i64;
+    let w = 2 - c % 2;
+    if (h - c).abs() <= w {
+        0
+    } else if h < c {
+        h / 2 - (c - w) / 2
+    } else {
+        (c - w) / 2 - (2 * c - h) / 2
     }
 }
 
 /// Skeleton graph of the band elements `members`; `pos` is every element's position (mm).
 pub(super) fn skeleton(setup: &Setup, members: &[usize], pos: &[[f64; 2]]) -> Graph {
     let lat = &setup.lattice;
-    let column = |i: usize| {
-        let [r, c] = lat.row_col[i];
-        c as usize + (r as usize % 2)
-    };
-    let mut by_col: BTreeMap<usize, Vec<(u32, usize)>> = BTreeMap::new();
+    let column = |i: usize| column(lat.columns, lat.row_col[i]);
+    let mut by_col: BTreeMap<i64, Vec<(u32, usize)>> = BTreeMap::new();
     for &i in members {
         by_col
             .entry(column(i))

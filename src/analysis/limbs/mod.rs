@@ -1,9 +1,11 @@
 //! The band's skeleton cut into straight limbs: a zigzag gives its limbs, a thick straight band one.
 //!
-//! 1. Skeleton nodes by lattice column. Column b holds the even-row site at x = (b + ½) d and
-//!    the odd-row site at x = b·d, so consecutive rows of one column are lattice neighbours. In
-//!    each column the band elements split into runs of consecutive rows; each run is one node at
-//!    the mean (current) position of its elements.
+//! 1. Skeleton nodes by lattice column. Each column holds an even-row and an odd-row site ½ d
+//!    apart, so consecutive rows of one column are lattice neighbours: left of the centre the
+//!    odd-row site at x = b·d with the even-row site to its right, right of the centre the mirror
+//!    image, and between them a centre column of the sites within d of the centre (½ d for an
+//!    odd number of columns). In each column the band elements split into runs of consecutive
+//!    rows; each run is one node at the mean (current) position of its elements.
 //!    A thick band thus gives one node per column on its centre line, and so does any band not
 //!    steeper than about 70° from the horizontal (a 45° band advances one column per row); a
 //!    nearly vertical stretch (γ below about 20°) collapses into a few tall nodes.
@@ -14,7 +16,9 @@
 //!    X has one junction of degree 4 at its crossing, even about a seed cluster); spurs
 //!    shorter than 3.5 d from a junction to an end are removed (bumps of a thick band's edge); of
 //!    branches joining the same two junctions, all shorter than 5 d (a bubble), only the one with
-//!    most elements stays, and a loop shorter than 5 d back to one junction goes.
+//!    most elements stays (of equals the nearest to the line between the junctions, then the
+//!    shortest), the others' nodes passing their elements to its nearest node, and a loop
+//!    shorter than 5 d back to one junction goes.
 //! 3. Branches run between nodes of degree ≠ 2 (ends, junctions). At each junction branches are
 //!    paired greedily, straightest first, when the path through them turns by less than 30°
 //!    and their ports (below) lie within 1.5 d of one line (directions taken from the port to the
@@ -25,20 +29,48 @@
 //!    enters it at its port, the mean position of the junction's elements beside the branch's
 //!    next node, and a path through a junction passes the mean of its two ports.
 //! 4. Each path (its node positions) is split into pieces by Douglas–Peucker with a tolerance of
-//!    1 d; then, until nothing changes, a piece shorter than 2 d is dissolved into its neighbours
-//!    and two consecutive pieces merge when their principal directions differ by less than 15° or
-//!    their union still lies within 1 d of its principal axis; last, each corner moves by up to
-//!    three nodes to where the two pieces beside it fit their lines best (least squares), twice
-//!    over. Each piece is a limb: the principal axis of the elements of its nodes (junction nodes
-//!    left out: there several limbs share columns, so they lie on none; where those elements lie
-//!    less than twice as long as wide, the principal axis of its nodes), its ends the projections
-//!    of its end nodes, its elements those of its nodes (a corner node counted in the first of
-//!    its limbs, a junction in none). Paths shorter than 1.5 d give no limb; a ring without
-//!    junctions is opened at its first node.
+//!    1 d; then, until nothing changes, the shortest piece, if shorter than 2 d, is dissolved
+//!    into its neighbours and two consecutive pieces merge when their principal directions
+//!    differ by less than 15° or their union still lies within 1 d of its principal axis (the
+//!    most nearly parallel first); last, each corner moves by up to three nodes to where the two
+//!    pieces beside it fit their lines best (least squares), twice over. Each piece is a limb:
+//!    the principal axis of the elements of its nodes (junction nodes left out: there several
+//!    limbs share columns, so they lie on none; where those elements lie less than twice as long
+//!    as wide, the principal axis of its nodes), its ends the projections of its end nodes, its
+//!    elements those of its nodes (a corner node counted in the limb whose axis passes nearer
+//!    it, a junction in none). Paths shorter than 1.5 d give no limb.
 //! 5. A turn is where consecutive limbs of a path meet: the intersection of their axes (the shared
 //!    node when that lies over 3 d away), the turn angle between their directions along the path
 //!    (0° = straight on), and whether it lies within 2.5 d of the bottom or top wall (its centre
 //!    at most the third row from the wall).
+//!
+//! Mirror images (left–right or up–down about the model's centre) give mirror-image limbs, so
+//! that a symmetric band is measured alike on both halves. Nothing may depend on the order in
+//! which nodes, branches or a path's nodes come (left to right, bottom to top), nor on rounding:
+//! - A column pairing one way throughout (odd-row site left) would be its own mirror image only
+//!   shifted by ½ d: the skeleton of a band's mirror image would have other nodes.
+//! - Choices among equals are made by geometry (nearest, shortest, most elements) or for all of
+//!   them at once: branches of one length contract together (none whose cluster the others then
+//!   widen too far), pieces of one length dissolve together and pairs equally parallel merge
+//!   together, bubbles are all decided on the graph before any changes, and two bubble branches
+//!   still equal merge node by node into their middle line. A node equally near two heirs (on a
+//!   mirror line) passes its elements to none; a corner equally near two axes counts in both.
+//!   Values within 10⁻⁹ (mm, mm², °; two angles within 10⁻⁶°) count as equal, a threshold
+//!   included: rounding tells mirror images apart, and lattice distances fall on thresholds
+//!   (a spur of 3.5 d).
+//! - Every step along a path reads the same from either end: Douglas–Peucker splits at the
+//!   farthest point nearest the chord's middle (at both of two equally near), a dissolved
+//!   piece's middle node rounds towards the path's middle, corners move from both ends inwards
+//!   (two beside one piece together, each within its half), a corner stays where two equally
+//!   good places lie either side. Where a principal direction is undefined (three nodes in a
+//!   triangle) the chord stands in for it; two ports are in line about the line through both.
+//! - A path runs from the end whose distances from the centre, read along it, are the lesser
+//!   sequence; a ring opens where that sequence is least, except that a ring that is its own
+//!   mirror image opens where the mirror line crosses it, and one that a mirror turns half round
+//!   (loops chained through junctions), which no opening splits alike, is cut into its halves.
+//!
+//! Limits: a path whose ends are equally far (such sequences equal) keeps its direction, which
+//! changes only the order of its limbs' ends.
 
 mod geometry;
 mod graph;
@@ -50,7 +82,7 @@ use paths::*;
 
 use serde::Serialize;
 
-use super::arms::{axis, gamma_deg, slope_deg};
+use super::arms::{axis, gamma_deg, slope_deg, Axis};
 use crate::setup::Setup;
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
@@ -99,6 +131,22 @@ const MERGE_DEG: f64 = 15.0;
 const SHORT_PIECE: f64 = 2.0;
 const MIN_LIMB: f64 = 1.5;
 const WALL_REACH: f64 = 2.5;
+/// Lengths, offsets and costs (mm, mm²) closer than this are equal: mirror images differ by
+/// rounding only.
+const TIE: f64 = 1e-9;
+/// Angles (°) closer than this are equal (near 0° an angle from a cosine keeps fewer digits).
+const TIE_DEG: f64 = 1e-6;
+
+/// `x < t`, and below `x ≤ t`, where values within `TIE` of the threshold count as on it: the
+/// lattice's distances fall on thresholds (a spur of 3.5 d), where rounding alone would tell
+/// mirror images apart.
+fn lt(x: f64, t: f64) -> bool {
+    x < t - TIE
+}
+
+fn le(x: f64, t: f64) -> bool {
+    x <= t + TIE
+}
 
 /// Limbs of the band `members` (element indices) at positions `pos` (mm, every element),
 /// with the walls at `walls_mm` (left, right, bottom, top).
@@ -119,14 +167,19 @@ pub fn limbs(setup: &Setup, members: &[usize], pos: &[[f64; 2]], walls_mm: [f64;
         ..Limbs::default()
     };
     let ports = Ports::new(setup, &g, pos);
-    for path in paths(&g, &ports, &br, d) {
+    let centre = [
+        0.5 * (walls_mm[0] + walls_mm[1]),
+        0.5 * (walls_mm[2] + walls_mm[3]),
+    ];
+    let runs = paths(&g, &ports, &br, d);
+    for path in runs.into_iter().flat_map(|p| canonical(&g, p, centre)) {
         if path.len() < 2 {
             continue;
         }
         let closed = path.len() > 2 && path[0] == *path.last().unwrap();
         let pts = ports.along(&g, &path);
         let bp = pieces(&pts, d);
-        let mut lims: Vec<(Limb, [f64; 2], [f64; 2])> = Vec::new();
+        let mut fitted: Vec<Option<Fitted>> = Vec::new();
         for k in 0..bp.len() - 1 {
             let (a, b) = (bp[k], bp[k + 1]);
             // A junction is where limbs meet, on none of them: left out of the fit where the
@@ -144,9 +197,10 @@ pub fn limbs(setup: &Setup, members: &[usize], pos: &[[f64; 2]], walls_mm: [f64;
             // A piece as thick as it is long (a short stretch of a thick band) takes the line
             // of its nodes (the skeleton) instead.
             let Some(ax) = axis(&fit)
-                .filter(|e| e.lmin <= 0.25 * e.lmax)
-                .or_else(|| axis(&pts[a..=b]))
+                .filter(|e| le(e.lmin, 0.25 * e.lmax))
+                .or_else(|| line_axis(&pts[a..=b]))
             else {
+                fitted.push(None);
                 continue;
             };
             let chord = [pts[b][0] - pts[a][0], pts[b][1] - pts[a][1]];
@@ -159,27 +213,58 @@ pub fn limbs(setup: &Setup, members: &[usize], pos: &[[f64; 2]], walls_mm: [f64;
                 [ax.c[0] + t * u[0], ax.c[1] + t * u[1]]
             };
             let (start, end) = (proj(pts[a]), proj(pts[b]));
-            let last = k + 2 == bp.len();
-            let upto = if last && !closed { b + 1 } else { b };
-            let elements = path[a..upto]
-                .iter()
-                .filter(|&&n| g.deg(n) < 3)
-                .map(|&n| g.elems[n].len())
-                .sum();
-            lims.push((
+            fitted.push(Some((
                 Limb {
                     start,
                     end,
                     gamma_deg: gamma_deg(u),
                     slope_deg: slope_deg(u),
                     length_mm: dist(start, end),
-                    elements,
+                    elements: 0,
                 },
                 ax.c,
-                pts[b],
-            ));
+                u,
+            )));
         }
-        if lims.len() == 1 && lims[0].0.length_mm < MIN_LIMB * d {
+        // A corner node's elements count in the limb whose axis passes nearer it, in both where
+        // they pass equally near (as at a corner on a mirror line): counting it in the first
+        // along the path would count mirror images differently.
+        let np = fitted.len();
+        let off = |k: usize, p: [f64; 2]| {
+            fitted[k].as_ref().map_or(f64::INFINITY, |(_, c, u)| {
+                ((p[0] - c[0]) * u[1] - (p[1] - c[1]) * u[0]).abs()
+            })
+        };
+        // Whether the node `x` (an end of piece `k`) counts in piece `k`.
+        let counts = |x: usize, k: usize| {
+            let at_start = x == bp[k];
+            let other = if at_start {
+                (k > 0 || closed).then(|| (k + np - 1) % np)
+            } else {
+                (k + 1 < np || closed).then(|| (k + 1) % np)
+            };
+            match other {
+                None => true,
+                Some(o) if o == k => at_start,
+                Some(o) => off(k, pts[x]) <= off(o, pts[x]) + TIE,
+            }
+        };
+        let mut lims: Vec<(Limb, [f64; 2], [f64; 2])> = Vec::new();
+        for k in 0..np {
+            let Some((mut limb, c, _)) = fitted[k].clone() else {
+                continue;
+            };
+            let (a, b) = (bp[k], bp[k + 1]);
+            let ends = [a, b].into_iter().filter(|&x| counts(x, k));
+            limb.elements = (a + 1..b)
+                .chain(ends)
+                .map(|x| path[x])
+                .filter(|&n| g.deg(n) < 3)
+                .map(|n| g.elems[n].len())
+                .sum();
+            lims.push((limb, c, pts[b]));
+        }
+        if lims.len() == 1 && lt(lims[0].0.length_mm, MIN_LIMB * d) {
             continue;
         }
         for w in lims.windows(2) {
@@ -188,14 +273,14 @@ pub fn limbs(setup: &Setup, members: &[usize], pos: &[[f64; 2]], walls_mm: [f64;
             let u1 = unit(l1);
             let u2 = unit(l2);
             let at = intersect(c1, u1, c2, u2)
-                .filter(|x| dist(*x, joint) <= 3.0 * d)
+                .filter(|x| le(dist(*x, joint), 3.0 * d))
                 .unwrap_or(joint);
             let angle = (u1[0] * u2[0] + u1[1] * u2[1])
                 .clamp(-1.0, 1.0)
                 .acos()
                 .to_degrees();
             let at_wall =
-                at[1] - walls_mm[2] < WALL_REACH * d || walls_mm[3] - at[1] < WALL_REACH * d;
+                lt(at[1] - walls_mm[2], WALL_REACH * d) || lt(walls_mm[3] - at[1], WALL_REACH * d);
             out.turns.push(Turn {
                 at,
                 angle_deg: angle,
@@ -217,6 +302,94 @@ pub fn limbs(setup: &Setup, members: &[usize], pos: &[[f64; 2]], walls_mm: [f64;
     out.longest_mm = out.limbs.iter().map(|l| l.length_mm).fold(0.0, f64::max);
     out
 }
+
+/// `path` run from the model's `centre` outwards, so that mirror images run alike: of its two
+/// ways, the one whose nodes' distances from the centre, in order, are the lesser sequence. A
+/// ring opens likewise where that sequence is least, but a ring that is its own mirror image
+/// (about a line through the centre) where it reads as mirror images both ways round (where
+/// the mirror line crosses it), so that it splits alike either way. A ring that a mirror maps
+/// onto itself turned half round (loops from junctions, chained through them) no opening
+/// splits alike: it is cut into its two halves, mirror images of each other.
+fn canonical(g: &Graph, mut path: Vec<usize>, centre: [f64; 2]) -> Vec<Vec<usize>> {
+    let far = |n: usize| dist(g.pos[n], centre);
+    // Whether the path read as `a` comes before the path read as `b` (distances within TIE
+    // count as equal).
+    let before = |a: &[usize], b: &[usize]| {
+        for (&x, &y) in a.iter().zip(b) {
+            let (dx, dy) = (far(x), far(y));
+            if lt(dx, dy) {
+                return true;
+            }
+            if lt(dy, dx) {
+                return false;
+            }
+        }
+        false
+    };
+    let reversed = |p: &[usize]| -> Vec<usize> { p.iter().rev().copied().collect() };
+    let n = path.len();
+    if n < 3 || path[0] != path[n - 1] {
+        if before(&reversed(&path), &path) {
+            path.reverse();
+        }
+        return vec![path];
+    }
+    path.pop();
+    let n = n - 1;
+    // Whether nodes `a` and `b` are mirror images about the vertical (axis 0) or horizontal (1)
+    // line through the centre: mirrored, of as many elements and links.
+    let mirrors = |a: usize, b: usize, axis: usize| {
+        let mut m = g.pos[a];
+        m[axis] = 2.0 * centre[axis] - m[axis];
+        le(dist(g.pos[b], m), 0.0) && g.elems[a].len() == g.elems[b].len() && g.deg(a) == g.deg(b)
+    };
+    let at = |k: usize| path[k % n];
+    // Read both ways round from node k, mirror images.
+    let reflected =
+        |k: usize, axis: usize| (0..=n / 2).all(|i| mirrors(at(k + i), at(k + n - i), axis));
+    // Read from node k and from the node half round, mirror images.
+    let turned = |k: usize, axis: usize| {
+        n.is_multiple_of(2) && (0..n / 2).all(|i| mirrors(at(k + i), at(k + n / 2 + i), axis))
+    };
+    let starts = |test: &dyn Fn(usize, usize) -> bool| {
+        [0, 1]
+            .into_iter()
+            .map(|axis| (0..n).filter(|&k| test(k, axis)).collect::<Vec<_>>())
+            .find(|ks| !ks.is_empty())
+    };
+    let (starts, halves) = match starts(&reflected) {
+        Some(ks) => (ks, false),
+        None => match starts(&turned) {
+            Some(ks) => (ks, true),
+            None => ((0..n).collect(), false),
+        },
+    };
+    let mut best: Option<Vec<usize>> = None;
+    for k in starts {
+        let mut fwd = path.clone();
+        fwd.rotate_left(k);
+        let mut bwd = reversed(&fwd);
+        bwd.rotate_right(1);
+        for cand in [fwd, bwd] {
+            if best.as_ref().is_none_or(|b| before(&cand, b)) {
+                best = Some(cand);
+            }
+        }
+    }
+    let mut ring = best.unwrap();
+    ring.push(ring[0]);
+    if halves {
+        let (a, b) = (ring[..=n / 2].to_vec(), ring[n / 2..].to_vec());
+        return [a, b]
+            .into_iter()
+            .flat_map(|h| canonical(g, h, centre))
+            .collect();
+    }
+    vec![ring]
+}
+
+/// A piece's limb (its elements counted later) and axis (centre, direction).
+type Fitted = (Limb, [f64; 2], [f64; 2]);
 
 fn unit(l: &Limb) -> [f64; 2] {
     let v = [l.end[0] - l.start[0], l.end[1] - l.start[1]];

@@ -5,21 +5,23 @@ use std::collections::BTreeMap;
 use super::*;
 use graph::Graph;
 
-/// Unit direction leaving `p0` (the first node's port) along `nodes` (to the node `LEAVE` d away).
+/// Unit direction leaving `p0` (the first node's port) along `nodes`: to the node `LEAVE` d
+/// away, else to the farthest (a loop's last node is its first), else none (no default that a
+/// mirror image would not share).
 pub(super) fn leaving(g: &Graph, p0: [f64; 2], nodes: &[usize], d: f64) -> [f64; 2] {
-    let mut target = g.pos[*nodes.last().unwrap()];
-    for &n in &nodes[1..] {
-        if dist(g.pos[n], p0) >= LEAVE * d {
-            target = g.pos[n];
-            break;
-        }
-    }
+    let away = |n: usize| dist(g.pos[n], p0);
+    let far = nodes.iter().map(|&n| away(n)).fold(0.0, f64::max);
+    let target = nodes[1..]
+        .iter()
+        .find(|&&n| !lt(away(n), LEAVE * d))
+        .or_else(|| nodes.iter().find(|&&n| le(far, away(n))))
+        .map_or(p0, |&n| g.pos[n]);
     let v = [target[0] - p0[0], target[1] - p0[1]];
     let len = (v[0] * v[0] + v[1] * v[1]).sqrt();
     if len > 0.0 {
         [v[0] / len, v[1] / len]
     } else {
-        [1.0, 0.0]
+        [0.0, 0.0]
     }
 }
 
@@ -137,9 +139,13 @@ pub(super) fn paths(g: &Graph, ports: &Ports, br: &[Vec<usize>], d: f64) -> Vec<
                 let c = -(ua[0] * ub[0] + ua[1] * ub[1]);
                 let turn = c.clamp(-1.0, 1.0).acos().to_degrees();
                 // Two parallel bands entering one thick junction at different heights do not
-                // continue each other: the ports must lie on one line.
-                let offset = ((pb[0] - pa[0]) * ua[1] - (pb[1] - pa[1]) * ua[0]).abs();
-                if turn < PAIR_TURN && offset <= PAIR_OFFSET * d {
+                // continue each other: the ports must lie on one line, the line through the
+                // junction along both (not along the first of the two, which would make the
+                // pair's order, and so a mirror image, matter).
+                let w = [ua[0] - ub[0], ua[1] - ub[1]];
+                let wl = (w[0] * w[0] + w[1] * w[1]).sqrt().max(1e-12);
+                let offset = ((pb[0] - pa[0]) * w[1] - (pb[1] - pa[1]) * w[0]).abs() / wl;
+                if lt(turn, PAIR_TURN) && le(offset, PAIR_OFFSET * d) {
                     pairs.push((turn, (a.0, a.1), (b.0, b.1)));
                 }
             }
@@ -153,7 +159,7 @@ pub(super) fn paths(g: &Graph, ports: &Ports, br: &[Vec<usize>], d: f64) -> Vec<
             // A fork that continues equally well along two branches continues along neither.
             let rival = pairs.iter().enumerate().any(|(y, &(t2, c, e))| {
                 y != x
-                    && t2 - turn < AMBIGUOUS
+                    && lt(t2 - turn, AMBIGUOUS)
                     && free(&c)
                     && free(&e)
                     && (c == a || c == b || e == a || e == b)
