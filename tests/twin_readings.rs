@@ -6,7 +6,7 @@ use cbdem::cpu;
 use cbdem::observe::Silent;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
-use cbdem::state::{status, State, StepCtx};
+use cbdem::state::{status, Model, State, StepCtx};
 
 fn small(extra: &str) -> Setup {
     let text = format!(
@@ -23,6 +23,28 @@ fn ctx(disp: [f64; 4]) -> StepCtx<f64> {
         wall_disp_next: disp,
         check_cap: true,
     }
+}
+
+/// The twin's yield check of element i on the state as it stands, at a checking time step.
+fn yield_check_at(s: &Setup, model: &Model<f64>, st: &mut State<f64>, i: usize) -> bool {
+    let State {
+        kin,
+        contacts,
+        flags,
+        bond,
+        bond_status,
+    } = st;
+    cpu::yield_check(
+        i,
+        model,
+        &s.switches,
+        &ctx([0.0; 4]),
+        bond,
+        bond_status,
+        &kin[i],
+        &mut flags[i],
+        &mut contacts[i],
+    )
 }
 
 #[test]
@@ -112,26 +134,7 @@ fn under_the_weaker_end_rule_a_seeds_neighbours_yield_at_its_ff() {
             .unwrap();
         let other = model.bond_ends[b][1] as usize;
         st.bond[b].fn_ = 0.2 * s.derived.ff;
-        let check = |st: &mut State<f64>, i: usize| {
-            let State {
-                kin,
-                contacts,
-                flags,
-                bond,
-                bond_status,
-            } = st;
-            cpu::yield_check(
-                i,
-                &model,
-                &s.switches,
-                &ctx([0.0; 4]),
-                bond,
-                bond_status,
-                &kin[i],
-                &mut flags[i],
-                &mut contacts[i],
-            )
-        };
+        let check = |st: &mut State<f64>, i: usize| yield_check_at(&s, &model, st, i);
         assert!(check(&mut st, seed), "{reading}: the seed yields at 0.1·Ff");
         assert_eq!(
             check(&mut st, other),
@@ -183,24 +186,8 @@ fn the_pre_slide_cap_sees_the_elastic_shear_force_of_a_shear_break_step() {
         st.bond[b] = f;
         st.bond_status[b] = stat;
         // At k = 2: (0.9 Ff)² + (9.4/2)² is inside the cap, (0.9 Ff)² + (30/2)² outside.
-        let State {
-            kin,
-            contacts,
-            flags,
-            bond,
-            bond_status,
-        } = &mut st;
-        let r = cpu::yield_check(
-            i,
-            &model,
-            &s.switches,
-            &ctx([0.0; 4]),
-            bond,
-            bond_status,
-            &kin[i],
-            &mut flags[i],
-            &mut contacts[i],
-        );
+        let r = yield_check_at(&s, &model, &mut st, i);
+        let contacts = &st.contacts;
         assert_eq!(r, yields, "{reading}");
         if yields {
             assert!(

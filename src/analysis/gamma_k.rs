@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::readings_report::{mean_spread, measure, RunMeasure};
+use super::readings_report::{mean_spread, measure, run_folders, RunMeasure};
 use super::sweep_report::facts;
 use crate::error::{Error, Result};
 use crate::render::plot::{png_plot, Area, DrawResult};
@@ -47,17 +47,7 @@ pub fn parse(name: &str) -> Option<(String, f64)> {
 pub fn cells(dirs: &[PathBuf]) -> Result<Vec<Cell>> {
     let mut by: BTreeMap<(String, u64), (f64, Vec<RunMeasure>)> = BTreeMap::new();
     for d in dirs {
-        let entries = std::fs::read_dir(d).map_err(|source| Error::Read {
-            what: "sweep folder",
-            path: d.clone(),
-            source,
-        })?;
-        let mut dirs: Vec<PathBuf> = entries
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.join(crate::output::summary::FILE).exists())
-            .collect();
-        dirs.sort();
-        for dir in dirs {
+        for dir in run_folders(d)? {
             let name = dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
             let Some((reading, k)) = parse(name) else {
                 continue;

@@ -306,6 +306,21 @@ pub fn rank(
     (ranked, robust)
 }
 
+/// The run folders (those with a summary.json) of sweep folder `d`, sorted by name.
+pub fn run_folders(d: &Path) -> Result<Vec<PathBuf>> {
+    let mut runs: Vec<PathBuf> = std::fs::read_dir(d)
+        .map_err(|source| Error::Read {
+            what: "sweep folder",
+            path: d.to_path_buf(),
+            source,
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join(crate::output::summary::FILE).exists())
+        .collect();
+    runs.sort();
+    Ok(runs)
+}
+
 /// Splits `<combination>_k<k>[_r<seed>]` into its parts.
 pub fn parse_name(name: &str) -> Option<(String, usize, Option<u32>)> {
     let (rest, seed) = match name.rsplit_once("_r") {
@@ -326,17 +341,7 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
     let mut unperturbed: BTreeMap<(String, usize), PathBuf> = BTreeMap::new();
     let mut bound = f64::NAN;
     for d in dirs {
-        let mut entries: Vec<PathBuf> = std::fs::read_dir(d)
-            .map_err(|source| Error::Read {
-                what: "sweep folder",
-                path: d.clone(),
-                source,
-            })?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.join(crate::output::summary::FILE).exists())
-            .collect();
-        entries.sort();
-        for dir in entries {
+        for dir in run_folders(d)? {
             let name = dir.file_name().and_then(|n| n.to_str()).unwrap_or("");
             let Some((combo, k, seed)) = parse_name(name) else {
                 continue;
