@@ -21,27 +21,34 @@ fn cbdem(args: &[&str]) -> String {
     text
 }
 
+/// Runs the small model at k = 2, loaded 20× faster, into `out` without frames.
+fn run_k2(out: &str, extra: &[&str]) {
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/bench/sweep/small_k2_default.toml"
+    );
+    let mut args = vec![
+        "run",
+        scene,
+        "--out",
+        out,
+        "--frames-every",
+        "0",
+        "--quiet",
+        "--threads",
+        "1",
+    ];
+    args.extend_from_slice(extra);
+    cbdem(&args);
+}
+
 #[test]
 fn the_tip_paths_end_at_the_runs_own_trigger_state() {
     let out = dir("k2");
     let o = out.to_str().unwrap();
     // The small model at k = 2 loaded 20× faster (900 compressive steps): its central onset is
     // element 260 at compressive step 698.
-    let scene = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/bench/sweep/small_k2_default.toml"
-    );
-    cbdem(&[
-        "run",
-        scene,
-        "--out",
-        o,
-        "--frames-every",
-        "0",
-        "--quiet",
-        "--threads",
-        "1",
-    ]);
+    run_k2(o, &[]);
     let text = cbdem(&["tip", o, "--plot"]);
     assert!(text.contains("← trigger"), "{text}");
     let t: serde_json::Value =
@@ -103,23 +110,7 @@ fn the_tip_paths_end_at_the_runs_own_trigger_state() {
 fn an_element_without_a_tip_record_is_refused_by_name() {
     let out = dir("refused");
     let o = out.to_str().unwrap();
-    let scene = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/scenarios/bench/sweep/small_k2_default.toml"
-    );
-    cbdem(&[
-        "run",
-        scene,
-        "--out",
-        o,
-        "--frames-every",
-        "0",
-        "--quiet",
-        "--threads",
-        "1",
-        "--steps",
-        "100",
-    ]);
+    run_k2(o, &["--steps", "100"]);
     let res = Command::new(env!("CARGO_BIN_EXE_cbdem"))
         .args(["tip", o, "--plot", "--element", "0"])
         .output()
