@@ -7,9 +7,10 @@
 //! waiting for their settled Fn among them), the walls' accumulated work of the energy guard,
 //! and the wall and frame time spent.
 //!
-//! The file is `OUT/checkpoint.bin` ([`FILE`]), written through `OUT/.checkpoint.bin.tmp`,
-//! fsync and a rename, so a killed run leaves the previous checkpoint or the new one, never
-//! half of one. Format version 1 ([`VERSION`]); every scalar little-endian:
+//! The file is `OUT/checkpoint.bin` ([`FILE`]), written through a temporary of its own
+//! (`OUT/.checkpoint.bin.PID.N.tmp`, [`crate::output::temp_beside`]), fsync and a rename, so a
+//! killed run leaves the previous checkpoint or the new one, never half of one. Format version
+//! 2 ([`VERSION`]); every scalar little-endian:
 //!
 //! | field | encoding |
 //! |---|---|
@@ -18,6 +19,8 @@
 //! | precision | u32: bytes per scalar of the state, 8 (f64: CPU f64) or 4 (f32: CPU f32 or GPU) |
 //! | scene | the scene as TOML (`toml::to_string` of [`crate::scene::Scene`]): u64 length, UTF-8 |
 //! | backend | the writer's [`crate::engine::Engine::describe`]: u64 length, UTF-8 |
+//! | build | the writer's [`crate::provenance::build`] ("cbdem 0.1.0 (3f2a9c1d0b7e)"): u64 length, UTF-8 |
+//! | history | the backends the run went through, the writer's last: u64 count, then each as u64 length, UTF-8 |
 //! | total, cs, time_steps, pending_from, frames_every | u64 each ([`Mark`]) |
 //! | work, wall_seconds, frame_seconds | f64 each ([`Mark`]) |
 //! | state | `kin`, `contacts`, `flags`, `bond`, `bond_status` of [`State`]: each a u64 count and the Pod structs' bytes as laid out in src/state.rs |
@@ -44,7 +47,7 @@ pub const FILE: &str = "checkpoint.bin";
 /// The first bytes of every checkpoint.
 pub const MAGIC: &[u8; 8] = b"CBDEMCKP";
 /// The format version this build writes and reads.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// A backend's state in its own precision.
 #[derive(Clone, Debug, PartialEq)]
@@ -142,6 +145,10 @@ pub struct Checkpoint {
     pub scene: String,
     /// The backend that wrote it.
     pub backend: String,
+    /// The build that wrote it ([`crate::provenance::build`]).
+    pub build: String,
+    /// The backends the run went through up to this checkpoint, `backend` last.
+    pub history: Vec<String>,
     pub mark: Mark,
     pub state: AnyState,
     pub rows: Vec<Row>,
@@ -153,6 +160,8 @@ pub struct Checkpoint {
 pub struct Parts<'a> {
     pub scene: &'a str,
     pub backend: &'a str,
+    /// The backends so far, `backend` last (the build written is always this one's).
+    pub history: &'a [String],
     pub mark: &'a Mark,
     pub state: &'a AnyState,
     pub rows: &'a [Row],
@@ -164,6 +173,7 @@ impl Checkpoint {
         Parts {
             scene: &self.scene,
             backend: &self.backend,
+            history: &self.history,
             mark: &self.mark,
             state: &self.state,
             rows: &self.rows,
@@ -249,6 +259,11 @@ pub fn encode(w: impl Write, p: Parts<'_>) -> Result<()> {
         })?;
         e.str(p.scene)?;
         e.str(p.backend)?;
+        e.str(&crate::provenance::build())?;
+        e.u64(p.history.len() as u64)?;
+        for h in p.history {
+            e.str(h)?;
+        }
         let m = p.mark;
         for x in [
             m.total,
@@ -384,7 +399,12 @@ pub fn from_bytes(b: &[u8]) -> Result<Checkpoint> {
     let version = d.u32()?;
     if version != VERSION {
         return Err(Error::Checkpoint(format!(
-            "format version {version}; this cbdem reads version {VERSION}"
+            "format version {version} (written by {} cbdem); this cbdem reads version {VERSION}",
+            if version < VERSION {
+                "an older"
+            } else {
+                "a newer"
+            }
         )));
     }
     if fnv(FNV_OFFSET, body).to_le_bytes() != sum {
@@ -395,6 +415,12 @@ pub fn from_bytes(b: &[u8]) -> Result<Checkpoint> {
     let width = d.u32()?;
     let scene = d.str()?;
     let backend = d.str()?;
+    let build = d.str()?;
+    let n = d.usize()?;
+    let mut history = Vec::with_capacity(n.min(64));
+    for _ in 0..n {
+        history.push(d.str()?);
+    }
     let mut u = [0u64; 5];
     for x in &mut u {
         *x = d.u64()?;
@@ -484,6 +510,8 @@ pub fn from_bytes(b: &[u8]) -> Result<Checkpoint> {
     Ok(Checkpoint {
         scene,
         backend,
+        build,
+        history,
         mark,
         state,
         rows,
@@ -496,21 +524,46 @@ pub fn path(dir: &Path) -> PathBuf {
     dir.join(FILE)
 }
 
-/// Writes the checkpoint into `dir` through a temporary file, fsync and a rename.
+/// Writes the checkpoint into `dir` through a temporary file of its own, fsync and a rename;
+/// a failed write (a full disk) removes its temporary and leaves the previous checkpoint.
 pub fn save(dir: &Path, p: Parts<'_>) -> Result<()> {
     let path = path(dir);
-    let tmp = dir.join(format!(".{FILE}.tmp"));
+    let tmp = crate::output::temp_beside(&path);
+    let written = write_through(&tmp, &path, p);
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
+}
+
+fn write_through(tmp: &Path, path: &Path, p: Parts<'_>) -> Result<()> {
     let err = |source| Error::Output {
-        path: path.clone(),
+        path: path.to_path_buf(),
         source,
     };
-    let file = std::fs::File::create(&tmp).map_err(err)?;
+    let file = std::fs::File::create(tmp).map_err(err)?;
     let mut w = std::io::BufWriter::with_capacity(1 << 20, file);
-    encode(&mut w, p)?;
+    encode(&mut w, p).map_err(|e| match e {
+        // The I/O error of a write (a full disk) names the file, as any output's does.
+        Error::Checkpoint(m) => err(std::io::Error::other(m)),
+        other => other,
+    })?;
     let file = w.into_inner().map_err(|e| err(e.into_error()))?;
     file.sync_all().map_err(err)?;
     drop(file);
-    std::fs::rename(&tmp, &path).map_err(err)
+    std::fs::rename(tmp, path).map_err(err)
+}
+
+/// Refuses a checkpoint written by another build of cbdem, unless `any_version`.
+pub fn check_build(c: &Checkpoint, any_version: bool) -> Result<()> {
+    let ours = crate::provenance::build();
+    if c.build == ours || any_version {
+        return Ok(());
+    }
+    Err(Error::OtherBuild {
+        written_by: c.build.clone(),
+        ours,
+    })
 }
 
 /// Reads `dir/checkpoint.bin`.

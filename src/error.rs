@@ -42,11 +42,13 @@ pub enum Error {
     /// The run would need more memory than the machine has available.
     #[error(
         "the scene needs an estimated {needed} of memory but only {available} is available \
-         (MemAvailable in /proc/meminfo): {detail}"
+         ({from}): {detail}"
     )]
     Memory {
         needed: Bytes,
         available: Bytes,
+        /// Where `available` was read (MemAvailable, the cgroup's limit).
+        from: &'static str,
         /// What the estimate is made of, by field, and which field to lower.
         detail: String,
     },
@@ -111,6 +113,30 @@ pub enum Error {
     },
     #[error("output folder {path} holds another run's outputs ({found}); pass --force to clear them first")]
     FolderInUse { path: PathBuf, found: String },
+    /// Another process holds the folder's lock ([`crate::output::lock`]).
+    #[error("output folder {path} is in use by {}: wait for it to end, or choose another folder", match holder { Some(pid) => format!("process {pid}"), None => "another process".to_string() })]
+    FolderLocked { path: PathBuf, holder: Option<u32> },
+    #[error("output folder {path} is a file, not a folder: choose another --out")]
+    NotAFolder { path: PathBuf },
+    /// The run would write more than the output folder's file system has free.
+    #[error("the run would write an estimated {needed} into {path} but only {available} is free there: {detail}")]
+    Disk {
+        path: PathBuf,
+        needed: Bytes,
+        available: Bytes,
+        /// What the estimate is made of, and which option to change.
+        detail: String,
+    },
+    /// A count beyond what cbdem accepts (replicas, jobs, array tasks, a file's size).
+    #[error("{what} = {value} is too large: {allowed}")]
+    TooLarge {
+        what: String,
+        value: String,
+        allowed: String,
+    },
+    /// A checkpoint of another build of cbdem, whose physics may differ.
+    #[error("checkpoint: written by {written_by}, not by this {ours}: its physics may differ; pass --resume-any-version to resume it anyway")]
+    OtherBuild { written_by: String, ours: String },
     /// A checkpoint that cannot be read, or does not fit the run or backend resuming it.
     #[error("checkpoint: {0}")]
     Checkpoint(String),

@@ -1,4 +1,4 @@
-//! Ctrl-C and SIGTERM: the first asks the run to stop at the end of its compressive step and
+//! Ctrl-C, SIGTERM and SIGHUP (a closed terminal or ssh session, treated as SIGTERM): the first asks the run to stop at the end of its compressive step and
 //! write every output, marked `interrupted`; a second one exits at once.
 //!
 //! The CLI installs the handler; the loading loop polls [`requested`]. The handler only
@@ -15,13 +15,14 @@ extern "C" fn handler(_signal: libc::c_int) {
     }
 }
 
-/// Installs the handler for SIGINT and SIGTERM.
+/// Installs the handler for SIGINT, SIGTERM and SIGHUP.
 pub fn install() {
     #[cfg(unix)]
     // SAFETY: the handler is an `extern "C"` function that only uses async-signal-safe calls.
     unsafe {
-        libc::signal(libc::SIGINT, handler as *const () as libc::sighandler_t);
-        libc::signal(libc::SIGTERM, handler as *const () as libc::sighandler_t);
+        for s in [libc::SIGINT, libc::SIGTERM, libc::SIGHUP] {
+            libc::signal(s, handler as *const () as libc::sighandler_t);
+        }
     }
 }
 

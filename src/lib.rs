@@ -58,6 +58,7 @@ pub mod measure;
 pub mod observe;
 pub mod output;
 pub mod params;
+pub mod provenance;
 pub mod quasi_static;
 pub mod readings;
 pub mod real;

@@ -81,6 +81,7 @@ fn real_main() -> Result<()> {
             checkpoint_every,
             resume,
             vtk,
+            resume_any_version,
         } => {
             let what = resume.clone().or(scene.clone()).unwrap_or_default();
             let req = run_scene::Request {
@@ -96,13 +97,11 @@ fn real_main() -> Result<()> {
                 allow_unstable,
                 force,
                 frames_every,
-                style: FrameStyle {
-                    color_by,
-                    bonds: !no_bonds,
-                    ..Default::default()
-                },
+                color_by,
+                no_bonds,
                 checkpoint_every,
                 vtk,
+                resume_any_version,
             };
             let done = run_scene::run(&req, &Bar::new(quiet))
                 .with_context(|| format!("running {}", what.display()))?;
@@ -120,14 +119,21 @@ fn real_main() -> Result<()> {
             if let Some(why) = &done.output.stopped {
                 bail!("{why} (outputs up to there are in {})", dir.display());
             }
-            if s.status == "interrupted" {
-                bail!(
-                    "interrupted after compressive step {}; every output up to there is in {} (status \"interrupted\")",
+            match s.status.as_str() {
+                "complete" => Ok(()),
+                "interrupted" => bail!(
+                    "interrupted after compressive step {}; every output up to there is in {} (status \"interrupted\"; continue with cbdem run --resume {})",
                     s.compressive_steps,
+                    dir.display(),
                     dir.display()
-                );
+                ),
+                "unstable" => bail!(
+                    "ran with dt above the stability limit (--allow-unstable, dt = {:.2} × dt_crit): status \"unstable\", its band not analysed as a result; outputs in {}",
+                    done.dt_fraction,
+                    dir.display()
+                ),
+                other => bail!("status \"{other}\"; outputs in {}", dir.display()),
             }
-            Ok(())
         }
         Command::Check { scene } => {
             cli::print::check(&Setup::new(Scene::load(&scene)?, false)?);
@@ -135,6 +141,14 @@ fn real_main() -> Result<()> {
         }
         Command::Tip { dir, plot, element } => {
             let setup = output::resolved::setup_of(&dir)?;
+            match output::summary::status(&dir).as_deref() {
+                Some("complete") => {}
+                st => eprintln!(
+                    "note: {} is not a complete run (status {}): the tip records cover the steps it ran",
+                    dir.display(),
+                    st.map_or("unknown: no summary.json".to_string(), |s| format!("\"{s}\""))
+                ),
+            }
             let events = output::events::read(&dir)?;
             let records = tip::records(&setup, &events);
             let summary = tip::summarize(&setup, &records);
@@ -210,11 +224,14 @@ fn real_main() -> Result<()> {
             task,
             emit,
             max_running,
+            max_array_size,
             no_ensemble,
+            resume_any_version,
         } => {
             let files = sweep::scene_files(&scenes)?;
             if let [kind, dir] = emit.as_slice() {
-                return emit_job(kind, Path::new(dir), &files, replicas, max_running, &out);
+                let limits = (max_running, max_array_size);
+                return emit_job(kind, Path::new(dir), &files, replicas, limits, &out);
             }
             let opts = sweep::SweepOptions {
                 out,
@@ -225,18 +242,38 @@ fn real_main() -> Result<()> {
                 force,
                 report_only,
                 ensemble: !no_ensemble,
+                resume_any_version,
             };
             if let Some(task) = task {
-                match sweep::run_task(&files, &opts, task, &Bar::new(false))? {
-                    sweep::TaskOutcome::Ran { name, status } => println!("{name}: {status}"),
-                    sweep::TaskOutcome::Skipped { name } => {
-                        println!("{name}: already complete, skipped")
+                return match sweep::run_task(&files, &opts, task, &Bar::new(false))? {
+                    sweep::TaskOutcome::Ran { name, status } if status == "complete" => {
+                        println!("{name}: complete");
+                        Ok(())
                     }
-                }
-                return Ok(());
+                    // Slurm records the task as failed, and a resubmission resumes it.
+                    sweep::TaskOutcome::Ran { name, status } => {
+                        bail!("{name}: status \"{status}\", not complete")
+                    }
+                    sweep::TaskOutcome::Skipped { name } => {
+                        println!("{name}: already complete, skipped");
+                        Ok(())
+                    }
+                };
             }
-            let report = sweep::sweep(&files, &opts, &Bar::new(false))?;
-            println!("{}", report.display());
+            let done = sweep::sweep(&files, &opts, &Bar::new(false))?;
+            println!("{}", done.report.display());
+            for (name, status) in &done.incomplete {
+                eprintln!("{name}: {status}");
+            }
+            // Rebuilding the report is done whatever the runs' state; a sweep that ran is
+            // complete only when each of its scenes is.
+            if !done.incomplete.is_empty() && !report_only {
+                bail!(
+                    "{} of the sweep's scenes are not complete (listed above; marked in {})",
+                    done.incomplete.len(),
+                    done.report.display()
+                );
+            }
             Ok(())
         }
         Command::Lab { scene, out } => {
@@ -331,7 +368,7 @@ fn emit_job(
     dir: &Path,
     files: &[std::path::PathBuf],
     replicas: u32,
-    max_running: usize,
+    (max_running, max_array_size): (usize, usize),
     out: &Path,
 ) -> Result<()> {
     if kind != "slurm" {
@@ -343,8 +380,8 @@ fn emit_job(
     while let Some(a) = raw.next() {
         match a.as_str() {
             "--emit" => drop((raw.next(), raw.next())),
-            "--max-running" => drop(raw.next()),
-            s if s.starts_with("--max-running=") => {}
+            "--max-running" | "--max-array-size" => drop(raw.next()),
+            s if s.starts_with("--max-running=") || s.starts_with("--max-array-size=") => {}
             _ => args.push(a),
         }
     }
@@ -356,6 +393,7 @@ fn emit_job(
         sweep_args: args,
         tasks: sweep::task_scenes(files, replicas)?.len(),
         max_running,
+        max_array_size,
     };
     let e = cbdem::slurm::emit(&job, dir)?;
     println!(

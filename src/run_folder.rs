@@ -1,6 +1,7 @@
 //! A scene run into its output folder: the loading driver with hooks that stream the CSVs,
 //! save snapshots, render frames and write checkpoints; then the band analysis, the error
-//! check, and every file of the folder. Shared by `run` and `sweep`.
+//! check, and every file of the folder. Shared by `run` and `sweep`, each of which holds the
+//! folder's lock ([`FolderLock`]) while it runs.
 
 use std::path::Path;
 
@@ -13,6 +14,7 @@ use crate::engine::{Engine, Event};
 use crate::error::{Error, Result};
 use crate::measure::Row;
 use crate::observe::{Observer, Task};
+use crate::output::lock::FolderLock;
 use crate::output::{self, events, resolved, stream::Stream, stress_strain, summary::Summary};
 use crate::render::order::OrderColors;
 use crate::render::{plot, ColorBy, FrameStyle, Frames};
@@ -95,8 +97,10 @@ impl RunOptions {
 }
 
 /// The scene of a run's folder (its resolved.toml) and the folder's checkpoint, refused where
-/// the two are not of the same scene.
-pub fn open_resume(dir: &Path) -> Result<(Setup, Checkpoint)> {
+/// the two are not of the same scene, and where another build of cbdem wrote the checkpoint
+/// unless `any_version`. The caller holds the folder's lock.
+pub fn open_resume(lock: &FolderLock, any_version: bool) -> Result<(Setup, Checkpoint)> {
+    let dir = lock.dir();
     let setup = resolved::setup_of(dir)?;
     if !checkpoint::path(dir).exists() {
         return Err(Error::Checkpoint(format!(
@@ -106,6 +110,7 @@ pub fn open_resume(dir: &Path) -> Result<(Setup, Checkpoint)> {
         )));
     }
     let ck = checkpoint::load(dir)?;
+    checkpoint::check_build(&ck, any_version)?;
     if toml::to_string(&setup.scene).ok().as_deref() != Some(ck.scene.as_str()) {
         return Err(Error::Checkpoint(format!(
             "{} is not of the scene in {}",
@@ -127,6 +132,7 @@ struct FolderHooks<'a> {
     stream: Stream,
     scene_text: String,
     backend: String,
+    history: Vec<String>,
     observer: &'a dyn Observer,
 }
 
@@ -165,6 +171,7 @@ impl Hooks for FolderHooks<'_> {
             checkpoint::Parts {
                 scene: &self.scene_text,
                 backend: &self.backend,
+                history: &self.history,
                 mark: c.mark,
                 state: c.state,
                 rows: c.rows,
@@ -174,12 +181,36 @@ impl Hooks for FolderHooks<'_> {
     }
 }
 
-/// Runs `compressive_steps` of the scene on `engine` and writes every output into `out_dir`,
-/// with checkpoints, or resumed from one: the resumed run rewrites the streamed
-/// stress_strain.csv and events.csv as they stood at the checkpoint, continues them, and ends
-/// with the files the run uninterrupted would have written (wall times aside). A run that
-/// completes removes its checkpoint.
+/// Runs `compressive_steps` of the scene on `engine` and writes every output into the folder
+/// `lock` holds (the caller took it and claimed the folder), with checkpoints, or resumed from
+/// one: the resumed run rewrites the streamed stress_strain.csv and events.csv as they stood at
+/// the checkpoint, continues them, and ends with the files the run uninterrupted would have
+/// written (wall times aside). A run that completes removes its checkpoint.
+///
+/// Every way out writes summary.json's status: an error ends the run `failed`, with the
+/// error's text, and keeps the last checkpoint to resume from; every temporary file of the
+/// folder is removed.
 pub fn run_to_folder(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    lock: &FolderLock,
+    opts: RunOptions,
+    observer: &dyn Observer,
+) -> Result<(RunOutput, FrameReport)> {
+    let out_dir = lock.dir();
+    let run = run_inner(setup, engine, compressive_steps, out_dir, opts, observer);
+    if let Err(e) = &run {
+        let backend = engine.describe();
+        let _ = output::summary::write_failed(out_dir, &setup.scene.name, &backend, &e.to_string());
+    }
+    let swept = output::sweep_temps(out_dir);
+    let out = run?;
+    swept?;
+    Ok(out)
+}
+
+fn run_inner(
     setup: &Setup,
     engine: &mut dyn Engine,
     compressive_steps: u64,
@@ -204,9 +235,36 @@ pub fn run_to_folder(
         }
         engine.restore(setup, c.mark.cs, c.mark.time_steps, &c.state)?;
     }
-    let backend = engine.describe();
+    let vtk = frames_every > 0 && (vtk || setup.scene.output.vtk);
+    // What the run does is what its folder records: a resume reads its output options back.
+    let mut recorded = setup.scene.clone();
+    recorded.output.frames_every = frames_every;
+    recorded.output.vtk = vtk;
+    let from = resume.as_ref().map_or(0, |c| c.mark.cs);
+    output::disk::DiskEstimate::of(
+        setup,
+        from,
+        compressive_steps,
+        frames_every,
+        style.width,
+        vtk,
+        checkpoint_every != CheckpointEvery::Never,
+    )
+    .check(out_dir, output::disk::free_space(out_dir))?;
+    let history = crate::provenance::extend(
+        resume.as_ref().map_or_else(Vec::new, |c| c.history.clone()),
+        &engine.describe(),
+    );
+    let backend = crate::provenance::label(&history);
     output::create_dir(out_dir)?;
-    resolved::write(out_dir, setup, &backend, compressive_steps)?;
+    resolved::write(
+        out_dir,
+        setup,
+        &recorded,
+        &backend,
+        compressive_steps,
+        style,
+    )?;
     output::summary::write_running(out_dir, &setup.scene.name, &backend)?;
     let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
     let mut frames = if frames_every > 0 {
@@ -237,7 +295,7 @@ pub fn run_to_folder(
         // One colour map across the movie: from the first compressive step to the last.
         f.set_order(OrderColors::with_range(first.steps(), 1, compressive_steps));
     }
-    let mut vtk = if frames_every > 0 && (vtk || setup.scene.output.vtk) {
+    let mut vtk = if vtk {
         Some(VtkSeries::new(out_dir, setup.scene.output.vtk_compress)?)
     } else {
         None
@@ -272,8 +330,9 @@ pub fn run_to_folder(
         vtk,
         first,
         stream,
-        scene_text: toml::to_string(&setup.scene).expect("the scene is plain data"),
-        backend,
+        scene_text: toml::to_string(&recorded).expect("the scene is plain data"),
+        backend: engine.describe(),
+        history: history.clone(),
         observer,
     };
     let plan = Plan {
@@ -284,11 +343,10 @@ pub fn run_to_folder(
         sync_at: None,
         interruptible: true,
     };
-    let first = resume.as_ref().map_or(0, |c| c.mark.cs);
     observer.begin(Task {
         what: "compressive steps",
         total: compressive_steps,
-        first,
+        first: from,
         work_per_unit: setup.lattice.len() as f64 * setup.scene.loading.substeps as f64,
         work: "element-steps",
     });
@@ -313,7 +371,10 @@ pub fn run_to_folder(
     };
     vtk?;
     let mut output = RunOutput::of(setup, run);
-    if let Some(last) = output.rows.last() {
+    output.summary.backend = backend;
+    // An unstable run's final state is no band: it is reported, not analysed.
+    let analysed = output.summary.status != "unstable";
+    if let Some(last) = output.rows.last().filter(|_| analysed) {
         let snap = Snapshot::new(setup, &engine.state_f64(), last);
         let band = run_band::analyze(setup, &snap, &output.rows, &output.events);
         crate::render::finals::write(
@@ -344,8 +405,8 @@ pub fn run_to_folder(
         f.finish()?;
     }
     rep.gif_seconds = gif_start.elapsed().as_secs_f64();
-    write_outputs(out_dir, setup, &output)?;
-    if output.summary.status == "complete" {
+    write_outputs(out_dir, setup, &recorded, style, &output)?;
+    if matches!(output.summary.status.as_str(), "complete" | "unstable") {
         let path = checkpoint::path(out_dir);
         match std::fs::remove_file(&path) {
             Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
@@ -359,10 +420,16 @@ pub fn run_to_folder(
 
 /// The files of a finished run: resolved.toml, the two CSVs whole, summary.json, tip.csv and
 /// the stress–strain plot.
-pub fn write_outputs(dir: &Path, setup: &Setup, out: &RunOutput) -> Result<()> {
+fn write_outputs(
+    dir: &Path,
+    setup: &Setup,
+    recorded: &crate::scene::Scene,
+    style: FrameStyle,
+    out: &RunOutput,
+) -> Result<()> {
     output::create_dir(dir)?;
     let s = &out.summary;
-    resolved::write(dir, setup, &s.backend, s.compressive_steps)?;
+    resolved::write(dir, setup, recorded, &s.backend, s.compressive_steps, style)?;
     output::write(
         &dir.join(stress_strain::FILE),
         &stress_strain::csv(&out.rows, setup.scene.output.every),

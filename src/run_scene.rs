@@ -8,7 +8,8 @@ use crate::drive::CheckpointEvery;
 use crate::error::{Error, Result};
 use crate::gpu::layout::GpuPath;
 use crate::observe::Observer;
-use crate::render::FrameStyle;
+use crate::output::lock::FolderLock;
+use crate::render::{ColorBy, FrameStyle};
 use crate::run_folder::{open_resume, run_to_folder, FrameReport, RunOptions, RunOutput};
 use crate::scene::Scene;
 use crate::setup::Setup;
@@ -72,11 +73,16 @@ pub struct Request {
     pub force: bool,
     /// Compressive steps between frames (default the scene's `output.frames_every`).
     pub frames_every: Option<u64>,
-    pub style: FrameStyle,
+    /// What the frames' colours show (default state; a resume's, its run's).
+    pub color_by: Option<ColorBy>,
+    /// Leave broken bonds out of the frames.
+    pub no_bonds: bool,
     /// Compressive steps between checkpoints (default every 120 s of wall time; 0: never).
     pub checkpoint_every: Option<u64>,
     /// Write the VTK series at every frame (as the scene's `output.vtk`).
     pub vtk: bool,
+    /// Resume a checkpoint written by another build of cbdem.
+    pub resume_any_version: bool,
 }
 
 /// A finished (or guard-stopped, or interrupted) run.
@@ -86,25 +92,41 @@ pub struct Finished {
     pub frames: FrameReport,
     pub frames_every: u64,
     pub dir: PathBuf,
+    /// The scene's dt over its stability limit (above 1 only with `allow_unstable`).
+    pub dt_fraction: f64,
 }
 
 /// More threads than this many elements each only wait at the barriers.
 const ELEMENTS_PER_THREAD: usize = 256;
 
-/// Runs the request into its folder.
+/// Runs the request into its folder. The folder's lock comes first ([`FolderLock`], refused at
+/// once while another process holds it), then every check, then the claim of the folder, after
+/// which every way out leaves a status in summary.json ([`run_to_folder`]).
 pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
-    let (setup, checkpoint) = match (&req.resume, &req.scene) {
-        (Some(dir), _) => {
-            let (setup, c) = open_resume(dir)?;
-            (setup, Some(c))
+    let lock = take_lock(req)?;
+    let (setup, checkpoint, style) = match &req.resume {
+        Some(_) => {
+            let (setup, c) = open_resume(&lock, req.resume_any_version)?;
+            let style = resumed_style(req, &lock, &setup)?;
+            (setup, Some(c), style)
         }
-        (None, Some(scene)) => (Setup::new(Scene::load(scene)?, req.allow_unstable)?, None),
-        (None, None) => {
-            return Err(Error::Flag {
-                flag: "SCENE".into(),
-                value: String::new(),
-                allowed: "a scene file, or --resume with a run folder".into(),
-            })
+        None => {
+            let scene = req
+                .scene
+                .as_ref()
+                .expect("take_lock refuses a request without one");
+            let mut scene = Scene::load(scene)?;
+            // The run's output options, as its folder will record them.
+            if let Some(n) = req.frames_every {
+                scene.output.frames_every = n;
+            }
+            scene.output.vtk |= req.vtk;
+            let style = FrameStyle {
+                color_by: req.color_by.unwrap_or(ColorBy::State),
+                bonds: !req.no_bonds,
+                ..FrameStyle::default()
+            };
+            (Setup::new(scene, req.allow_unstable)?, None, style)
         }
     };
     let scene_steps = setup.scene.loading.compressive_steps;
@@ -152,41 +174,98 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
     } else {
         req.threads
     };
-    let dir = match &req.resume {
-        Some(dir) => dir.clone(),
-        None => req
-            .out
-            .clone()
-            .unwrap_or_else(|| Path::new("out").join(&setup.scene.name)),
-    };
-    if checkpoint.is_none() {
-        crate::output::folder::claim(&dir, req.force)?;
-    }
     let backend = req
         .backend
         .backend(precision, threads, req.adapter.clone(), req.gpu_path);
     let mut engine = backend::engine(&setup, &backend, observer)?;
+    if checkpoint.is_none() {
+        crate::output::folder::claim(&lock, req.force)?;
+    }
     let frames_every = match &checkpoint {
         Some(c) => c.mark.frames_every,
-        None => req.frames_every.unwrap_or(setup.scene.output.frames_every),
+        None => setup.scene.output.frames_every,
     };
     let opts = RunOptions {
         frames_every,
-        style: req.style,
+        style,
         checkpoint_every: match req.checkpoint_every {
             None => CheckpointEvery::Seconds(120.0),
             Some(0) => CheckpointEvery::Never,
             Some(n) => CheckpointEvery::Steps(n),
         },
         resume: checkpoint,
-        vtk: req.vtk,
+        vtk: setup.scene.output.vtk,
         adapter: req.adapter.clone(),
     };
-    let (output, frames) = run_to_folder(&setup, engine.as_mut(), total, &dir, opts, observer)?;
+    let (output, frames) = run_to_folder(&setup, engine.as_mut(), total, &lock, opts, observer)?;
     Ok(Finished {
         output,
         frames,
         frames_every,
-        dir,
+        dir: lock.dir().to_path_buf(),
+        dt_fraction: setup.derived.dt_fraction,
     })
+}
+
+/// The lock of the request's folder: the resumed one, `--out`, or `out/<scene name>`.
+fn take_lock(req: &Request) -> Result<FolderLock> {
+    match (&req.resume, &req.scene) {
+        (Some(dir), _) => {
+            if !dir.is_dir() {
+                return Err(Error::Checkpoint(format!(
+                    "--resume {}: not a run folder (no such folder)",
+                    dir.display()
+                )));
+            }
+            FolderLock::take(dir)
+        }
+        (None, Some(scene)) => match &req.out {
+            Some(d) => FolderLock::take(d),
+            // The scene is read first for its name alone; the folder is not looked at before
+            // its lock is held.
+            None => FolderLock::take(&Path::new("out").join(Scene::load(scene)?.name)),
+        },
+        (None, None) => Err(Error::Flag {
+            flag: "SCENE".into(),
+            value: String::new(),
+            allowed: "a scene file, or --resume with a run folder".into(),
+        }),
+    }
+}
+
+/// A resumed run's frame style, its folder's; a flag that would change the run's outputs is
+/// refused by name (the frame cadence is refused by the command line itself).
+fn resumed_style(req: &Request, lock: &FolderLock, setup: &Setup) -> Result<FrameStyle> {
+    let style = crate::output::resolved::frame_style(lock.dir())?;
+    let refuse = |flag: &str, value: String, ran: String| {
+        Error::Flag {
+        flag: flag.into(),
+        value,
+        allowed: format!(
+            "a resume continues its run's outputs as they began ({ran}); leave the flag out, or start a new run"
+        ),
+    }
+    };
+    if req.vtk && !setup.scene.output.vtk {
+        return Err(refuse(
+            "--vtk",
+            "on".into(),
+            "the run wrote no VTK series".into(),
+        ));
+    }
+    if let Some(c) = req.color_by.filter(|&c| c != style.color_by) {
+        return Err(refuse(
+            "--color-by",
+            format!("{c:?}").to_lowercase(),
+            format!("its frames are coloured by {:?}", style.color_by).to_lowercase(),
+        ));
+    }
+    if req.no_bonds && style.bonds {
+        return Err(refuse(
+            "--no-bonds",
+            "on".into(),
+            "its frames draw the broken bonds".into(),
+        ));
+    }
+    Ok(style)
 }

@@ -28,7 +28,19 @@ impl Setup {
     /// exceeds the memory available ([`available_memory`]; not checked where unknown).
     pub fn new(scene: Scene, allow_unstable: bool) -> Result<Setup> {
         scene.loading.check_time_steps()?;
-        MemoryEstimate::of(&scene).check(available_memory())?;
+        MemoryEstimate::of(&scene).check_against(memory_available())?;
+        Self::build(scene, allow_unstable)
+    }
+
+    /// [`Setup::new`] without the memory check: for a run's own parts once it is set up (its
+    /// error check after the run), whose memory the process already holds, so that MemAvailable
+    /// read then would count the run against itself.
+    pub fn within_run(scene: Scene, allow_unstable: bool) -> Result<Setup> {
+        scene.loading.check_time_steps()?;
+        Self::build(scene, allow_unstable)
+    }
+
+    fn build(scene: Scene, allow_unstable: bool) -> Result<Setup> {
         let lattice = Lattice::build(scene.lattice.rows, scene.lattice.columns, scene.material.d);
         let derived = Derived::new(&scene, &lattice, allow_unstable)?;
         let switches = Switches::new(&scene, &derived);
@@ -176,10 +188,19 @@ impl MemoryEstimate {
 
     /// Refuses the scene when the estimate exceeds `available` bytes (`None`: unknown, accepted).
     pub fn check(&self, available: Option<u64>) -> Result<()> {
+        self.check_against(available.map(|bytes| Available {
+            bytes,
+            from: "the memory available",
+        }))
+    }
+
+    /// [`MemoryEstimate::check`] against memory read from the machine, named in the refusal.
+    pub fn check_against(&self, available: Option<Available>) -> Result<()> {
         match available {
-            Some(available) if self.total() > available => Err(Error::Memory {
+            Some(Available { bytes, from }) if self.total() > bytes => Err(Error::Memory {
                 needed: Bytes(self.total()),
-                available: Bytes(available),
+                available: Bytes(bytes),
+                from,
                 detail: format!(
                     "the lattice (`lattice.rows` × `lattice.columns` = {} elements, {} bonds) takes {}, \
                      the rows of the run (one per compressive step, `loading.compressive_steps` = {}) take {}; {}",
@@ -200,11 +221,96 @@ impl MemoryEstimate {
     }
 }
 
-/// Memory available to a new run: MemAvailable of /proc/meminfo, in bytes; `None` where it
-/// cannot be read (not Linux, or no /proc), and the memory check is then skipped.
+/// Memory a new run may take, and where that was read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Available {
+    pub bytes: u64,
+    pub from: &'static str,
+}
+
+/// The environment variable that stands in for a cgroup memory limit (bytes), this process's
+/// resident memory then counting as the cgroup's usage: how the tests put a scene near the
+/// limit without a cgroup of their own.
+pub const MEMORY_LIMIT_VAR: &str = "CBDEM_MEMORY_LIMIT";
+
+/// Memory available to a new run, in bytes: the lesser of MemAvailable (/proc/meminfo) and
+/// what the process's cgroup still allows (its limit less its usage; v2 `memory.max` and
+/// `memory.current`, or v1 `memory.limit_in_bytes` and `memory.usage_in_bytes`); `None` where
+/// neither can be read (not Linux), and the memory check is then skipped.
 pub fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    parse_mem_available(&text)
+    memory_available().map(|a| a.bytes)
+}
+
+/// [`available_memory`] with where it was read.
+pub fn memory_available() -> Option<Available> {
+    let meminfo = std::fs::read_to_string("/proc/meminfo")
+        .ok()
+        .and_then(|t| parse_mem_available(&t))
+        .map(|bytes| Available {
+            bytes,
+            from: "MemAvailable in /proc/meminfo",
+        });
+    let cgroup = cgroup_room().map(|bytes| Available {
+        bytes,
+        from: "the cgroup's memory limit less its usage",
+    });
+    match (meminfo, cgroup) {
+        (Some(m), Some(c)) => Some(if c.bytes < m.bytes { c } else { m }),
+        (m, c) => m.or(c),
+    }
+}
+
+/// A cgroup limit above this is no limit (v1 writes "unlimited" as about 2^63).
+const NO_LIMIT: u64 = 1 << 60;
+
+/// What the process's cgroup still allows: its limit less its usage, where it has a limit.
+fn cgroup_room() -> Option<u64> {
+    if let Some(limit) = std::env::var(MEMORY_LIMIT_VAR)
+        .ok()
+        .and_then(|v| v.trim().parse::<u64>().ok())
+    {
+        let rss = std::fs::read_to_string("/proc/self/status")
+            .ok()
+            .and_then(|t| parse_kb_field(&t, "VmRSS:"))
+            .unwrap_or(0);
+        return Some(limit.saturating_sub(rss));
+    }
+    let cgroups = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+    let read = |p: String| -> Option<u64> {
+        let t = std::fs::read_to_string(p).ok()?;
+        t.trim().parse::<u64>().ok()
+    };
+    for line in cgroups.lines() {
+        let mut parts = line.splitn(3, ':');
+        let (_, controllers, path) = (parts.next()?, parts.next()?, parts.next()?);
+        let (base, max, current) = match controllers {
+            // v2: one unified hierarchy.
+            "" => ("/sys/fs/cgroup", "memory.max", "memory.current"),
+            c if c.split(',').any(|c| c == "memory") => (
+                "/sys/fs/cgroup/memory",
+                "memory.limit_in_bytes",
+                "memory.usage_in_bytes",
+            ),
+            _ => continue,
+        };
+        // Inside a container the cgroup's own folder is often mounted as the root.
+        for dir in [format!("{base}{path}"), base.to_string()] {
+            if let (Some(limit), Some(usage)) = (
+                read(format!("{dir}/{max}")),
+                read(format!("{dir}/{current}")),
+            ) {
+                return (limit < NO_LIMIT).then(|| limit.saturating_sub(usage));
+            }
+        }
+    }
+    None
+}
+
+/// A "Name:   123 kB" field of /proc/self/status, in bytes.
+fn parse_kb_field(text: &str, field: &str) -> Option<u64> {
+    let v = text.lines().find_map(|l| l.strip_prefix(field))?;
+    let kb: u64 = v.split_whitespace().next()?.parse().ok()?;
+    kb.checked_mul(1024)
 }
 
 /// MemAvailable from the text of /proc/meminfo ("MemAvailable:   24104400 kB"), in bytes.

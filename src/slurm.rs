@@ -9,6 +9,9 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::output;
 
+/// Slurm's default MaxArraySize (slurm.conf): an array's indices run from 0 to one less.
+pub const DEFAULT_MAX_ARRAY_SIZE: usize = 1001;
+
 /// What the scripts run.
 #[derive(Debug, Clone)]
 pub struct Job {
@@ -25,6 +28,8 @@ pub struct Job {
     pub max_running: usize,
     /// The folder of the run folders (for the tasks' logs).
     pub out: PathBuf,
+    /// The cluster's MaxArraySize: an array of more tasks is refused.
+    pub max_array_size: usize,
 }
 
 /// The files [`emit`] writes.
@@ -64,6 +69,16 @@ pub fn emit(job: &Job, dir: &Path) -> Result<Emitted> {
             flag: "--emit".into(),
             value: "slurm".into(),
             allowed: "a sweep of at least one scene".into(),
+        });
+    }
+    if job.tasks > job.max_array_size {
+        return Err(Error::TooLarge {
+            what: "the job array".into(),
+            value: format!("{} tasks", job.tasks),
+            allowed: format!(
+                "at most MaxArraySize = {} tasks (Slurm's default 1001; pass --max-array-size with your cluster's value from `scontrol show config`, or split the sweep)",
+                job.max_array_size
+            ),
         });
     }
     output::create_dir(dir)?;

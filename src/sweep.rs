@@ -9,6 +9,7 @@ use crate::backend::Backend;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::observe::{Observer, Silent, Task};
+use crate::output::lock::FolderLock;
 use crate::output::summary::Summary;
 use crate::run_folder::{run_to_folder, RunOptions};
 use crate::scene::Scene;
@@ -47,13 +48,39 @@ pub struct Outcome {
 /// still a thousandth of a wall step's effect on a bond.
 pub const REPLICA_AMPLITUDE: f64 = 1e-6;
 
+/// Most replicas of one scene: far past any ensemble statistic the paper's runs need, and a
+/// sweep of them still fits in memory before its first step.
+pub const MAX_REPLICAS: u32 = 1000;
+/// Most scenes in one sweep, replicas included (each holds its lattice from the start).
+pub const MAX_SCENES: usize = 5000;
+/// Most scenes run at once on the CPU.
+pub const MAX_JOBS: usize = 1024;
+
 /// The scene itself, or with `replicas` > 0 that many copies named `<name>_r<seed>`, each with
-/// its own reproducible perturbation (seeds 1..=replicas).
-pub fn replicate(scene: Scene, replicas: u32) -> Vec<Scene> {
+/// its own reproducible perturbation (seeds 1..=replicas). Refused beyond [`MAX_REPLICAS`], and
+/// for a scene with a `[perturbation]` of its own, which the replicas' would replace.
+pub fn replicate(scene: Scene, replicas: u32) -> Result<Vec<Scene>> {
     if replicas == 0 {
-        return vec![scene];
+        return Ok(vec![scene]);
     }
-    (1..=replicas as u64)
+    if replicas > MAX_REPLICAS {
+        return Err(Error::TooLarge {
+            what: "--replicas".into(),
+            value: replicas.to_string(),
+            allowed: format!("at most {MAX_REPLICAS} replicas of a scene"),
+        });
+    }
+    if let Some(p) = scene.perturbation {
+        return Err(Error::Invalid {
+            field: "perturbation.seed".into(),
+            value: p.seed.to_string(),
+            allowed: format!(
+                "scene {} has a perturbation of its own, which --replicas would replace with seeds 1 to {replicas}: remove one or the other",
+                scene.name
+            ),
+        });
+    }
+    Ok((1..=replicas as u64)
         .map(|seed| {
             let mut s = scene.clone();
             s.name = format!("{}_r{seed}", scene.name);
@@ -63,7 +90,7 @@ pub fn replicate(scene: Scene, replicas: u32) -> Vec<Scene> {
             });
             s
         })
-        .collect()
+        .collect())
 }
 
 /// The base scene name of a replica folder (`small_k2_r3` → `small_k2`), or the name itself.
@@ -76,7 +103,11 @@ pub fn replica_base(name: &str) -> &str {
 
 /// Runs every scene of `opts` (each as `replicas` perturbed copies when > 0) into
 /// `out/<name>/`; `observer` is told each scene as it finishes (its progress: scenes done,
-/// labelled with the scene's name), and each failure.
+/// labelled with the scene's name and status), and each failure.
+///
+/// Every scene folder is locked and claimed up front (refused while another process holds
+/// one, or while one holds outputs, unless `force`), then locked again while its scene runs;
+/// a scene not reached before an interrupt is reported `not run`.
 ///
 /// On the CPU, `jobs` scenes at a time (the longest first), each on one thread. On a GPU every
 /// scene submits to one shared device: with `ensemble`, the scenes that suit an ensemble on
@@ -88,25 +119,18 @@ pub fn run_all(
     opts: &SweepOptions,
     observer: &dyn Observer,
 ) -> Result<Vec<Outcome>> {
+    let scenes = task_scenes(files, opts.replicas)?;
     let mut setups = Vec::new();
-    let mut names = std::collections::HashMap::<String, PathBuf>::new();
-    for f in files {
-        let scene = Scene::load(f)?;
-        if let Some(other) = names.insert(scene.name.clone(), f.clone()) {
-            return Err(Error::DuplicateName {
-                name: scene.name,
-                first: other,
-                second: f.clone(),
-            });
-        }
-        for scene in replicate(scene, opts.replicas) {
-            setups.push(Setup::new(scene, false)?);
-        }
+    for scene in scenes {
+        setups.push(Setup::new(scene, false)?);
     }
+    let jobs = resolve_jobs(opts.jobs)?;
     for s in &setups {
-        crate::output::folder::claim(&opts.out.join(&s.scene.name), opts.force)?;
+        // Released at once: held for the whole sweep, thousands of scenes would be thousands
+        // of open files. Each is taken again before its scene runs.
+        let lock = FolderLock::take(&opts.out.join(&s.scene.name))?;
+        crate::output::folder::claim(&lock, opts.force)?;
     }
-    let jobs = resolve_jobs(opts.jobs);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .build()
@@ -124,27 +148,20 @@ pub fn run_all(
     let run_one = |i: usize, engine: Result<Box<dyn Engine + '_>>| -> Outcome {
         let setup = &setups[i];
         let result = if crate::interrupt::requested() {
-            Err("not run: the sweep was interrupted".to_string())
+            Err(NOT_RUN.to_string())
         } else {
-            engine
-                .and_then(|mut engine| {
-                    run_to_folder(
-                        setup,
-                        engine.as_mut(),
-                        setup.scene.loading.compressive_steps,
-                        &opts.out.join(&setup.scene.name),
-                        RunOptions::frames(setup.scene.output.frames_every),
-                        &Silent,
-                    )
-                })
-                .map(|(o, _)| o.summary)
-                .map_err(|e| e.to_string())
+            run_scene_folder(setup, engine, &opts.out.join(&setup.scene.name))
         };
-        if let Err(e) = &result {
-            observer.note(&format!("{}: {e}", setup.scene.name));
-        }
+        let label = match &result {
+            Ok(s) => format!("{} {}", setup.scene.name, s.status),
+            Err(e) if e == NOT_RUN => format!("{} not run", setup.scene.name),
+            Err(e) => {
+                observer.note(&format!("{}: {e}", setup.scene.name));
+                format!("{} failed", setup.scene.name)
+            }
+        };
         let k = finished.fetch_add(1, Ordering::Relaxed) + 1;
-        observer.progress(k as u64, &setup.scene.name);
+        observer.progress(k as u64, &label);
         Outcome {
             name: setup.scene.name.clone(),
             result,
@@ -207,16 +224,58 @@ pub fn run_all(
     Ok(outcomes.into_iter().map(|(_, o)| o).collect())
 }
 
+/// What a scene the sweep did not reach says.
+pub const NOT_RUN: &str = "not run: the sweep was interrupted";
+
+/// One scene of a sweep into its folder, locked again for the run; with checkpoints, so an
+/// interrupted scene resumes (`cbdem run --resume DIR`).
+fn run_scene_folder(
+    setup: &Setup,
+    engine: Result<Box<dyn Engine + '_>>,
+    dir: &std::path::Path,
+) -> std::result::Result<Summary, String> {
+    let go = || -> Result<Summary> {
+        let lock = FolderLock::take(dir)?;
+        // Cleared up front: outputs now are another process's, written since.
+        crate::output::folder::claim(&lock, false)?;
+        let mut engine = engine?;
+        let opts = RunOptions {
+            checkpoint_every: crate::drive::CheckpointEvery::Seconds(120.0),
+            ..RunOptions::frames(setup.scene.output.frames_every)
+        };
+        let (out, _) = run_to_folder(
+            setup,
+            engine.as_mut(),
+            setup.scene.loading.compressive_steps,
+            &lock,
+            opts,
+            &Silent,
+        )?;
+        Ok(out.summary)
+    };
+    go().map_err(|e| e.to_string())
+}
+
 /// Scenes in one GPU ensemble at most (the sweep runs more as several ensembles in turn).
 pub const ENSEMBLE_SCENES: usize = 256;
 
-/// `jobs`, or one per core for 0.
-fn resolve_jobs(jobs: usize) -> usize {
-    if jobs == 0 {
+/// `jobs`, or one per core for 0; refused beyond [`MAX_JOBS`].
+fn resolve_jobs(jobs: usize) -> Result<usize> {
+    if jobs > MAX_JOBS {
+        return Err(Error::TooLarge {
+            what: "--jobs".into(),
+            value: jobs.to_string(),
+            allowed: format!(
+                "at most {MAX_JOBS} scenes at once (0: one per core, {})",
+                std::thread::available_parallelism().map_or(1, |n| n.get())
+            ),
+        });
+    }
+    Ok(if jobs == 0 {
         std::thread::available_parallelism().map_or(1, |n| n.get())
     } else {
         jobs
-    }
+    })
 }
 
 /// How [`sweep`] runs.
@@ -233,6 +292,8 @@ pub struct SweepOptions {
     pub report_only: bool,
     /// On a GPU, pack the scenes into ensembles (false: each scene its own engine).
     pub ensemble: bool,
+    /// A task resumes a checkpoint of another build of cbdem.
+    pub resume_any_version: bool,
 }
 
 impl SweepOptions {
@@ -246,6 +307,7 @@ impl SweepOptions {
             force: false,
             report_only: false,
             ensemble: true,
+            resume_any_version: false,
         }
     }
 }
@@ -253,9 +315,17 @@ impl SweepOptions {
 /// What the sweep's own wall time is kept in, beside its folders, for a later `--report-only`.
 pub const SECONDS_FILE: &str = "sweep_seconds.txt";
 
-/// Runs the scenes of `files` (unless `report_only`) and writes the sweep's report; returns
-/// the path of report.md.
-pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) -> Result<PathBuf> {
+/// What a sweep did: its report, and each scene that is not `complete` with its status.
+#[derive(Debug, Clone)]
+pub struct SweepDone {
+    pub report: PathBuf,
+    /// (scene, status or why it did not run), in task order.
+    pub incomplete: Vec<(String, String)>,
+}
+
+/// Runs the scenes of `files` (unless `report_only`) and writes the sweep's report. The sweep
+/// holds its own folder's lock while it runs, so a second sweep into it is refused at once.
+pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) -> Result<SweepDone> {
     if files.is_empty() {
         return Err(Error::Flag {
             flag: "SCENES".into(),
@@ -263,6 +333,10 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
             allowed: "scene files, or folders holding *.toml scenes".into(),
         });
     }
+    let names: Vec<String> = task_scenes(files, opts.replicas)?
+        .into_iter()
+        .map(|s| s.name)
+        .collect();
     let start = std::time::Instant::now();
     let time_file = opts.out.join(SECONDS_FILE);
     let seconds = if opts.report_only {
@@ -270,20 +344,25 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
             .ok()
             .and_then(|t| t.trim().parse::<f64>().ok())
     } else {
+        let _held = FolderLock::take(&opts.out)?;
         run_all(files, opts, observer)?;
         let s = start.elapsed().as_secs_f64();
         crate::output::write(&time_file, &format!("{s:.1}\n"))?;
         Some(s)
     };
-    let mut names: Vec<String> = Vec::new();
-    for f in files {
-        names.extend(
-            replicate(Scene::load(f)?, opts.replicas)
-                .into_iter()
-                .map(|s| s.name),
-        );
-    }
-    crate::analysis::sweep_report::write(&opts.out, &names, seconds)
+    let report = crate::analysis::sweep_report::write(&opts.out, &names, seconds)?;
+    let incomplete = names
+        .iter()
+        .filter_map(|n| {
+            let dir = opts.out.join(n);
+            match crate::output::summary::status(&dir) {
+                Some(st) if st == "complete" => None,
+                Some(st) => Some((n.clone(), st)),
+                None => Some((n.clone(), "not run".to_string())),
+            }
+        })
+        .collect();
+    Ok(SweepDone { report, incomplete })
 }
 
 /// The sweep's scenes in task order: the scene files in order, each file's replicas after it;
@@ -291,8 +370,20 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
 pub fn task_scenes(files: &[PathBuf], replicas: u32) -> Result<Vec<Scene>> {
     let mut out = Vec::new();
     let mut names = std::collections::HashMap::<String, PathBuf>::new();
+    let scenes = files.len().saturating_mul((replicas as usize).max(1));
+    if scenes > MAX_SCENES {
+        return Err(Error::TooLarge {
+            what: "the sweep's scenes".into(),
+            value: format!(
+                "{} files × {} replicas = {scenes}",
+                files.len(),
+                replicas.max(1)
+            ),
+            allowed: format!("at most {MAX_SCENES} scenes in one sweep: split it into several"),
+        });
+    }
     for f in files {
-        for scene in replicate(Scene::load(f)?, replicas) {
+        for scene in replicate(Scene::load(f)?, replicas)? {
             if let Some(other) = names.insert(scene.name.clone(), f.clone()) {
                 return Err(Error::DuplicateName {
                     name: scene.name,
@@ -331,8 +422,10 @@ pub enum TaskOutcome {
 }
 
 /// Runs scene `task` of the sweep into its folder, unless that folder is already `complete`;
-/// a folder an earlier task left interrupted with a checkpoint resumes from it, any other
-/// earlier attempt is cleared and run again.
+/// a folder an earlier task left interrupted (or failed) with a checkpoint resumes from it,
+/// any other earlier attempt is cleared and run again. The folder's lock is taken first: a
+/// task resubmitted while its first copy runs (a Slurm requeue) is refused at once, and the
+/// live run is left alone.
 pub fn run_task(
     files: &[PathBuf],
     opts: &SweepOptions,
@@ -347,6 +440,7 @@ pub fn run_task(
         allowed: format!("a scene of the sweep: 0 to {}", n.saturating_sub(1)),
     })?;
     let dir = opts.out.join(&scene.name);
+    let lock = FolderLock::take(&dir)?;
     let name = scene.name.clone();
     let text = |s: &Scene| toml::to_string(s).ok();
     // The folder's own scene: a complete run of an edited scene file is run again.
@@ -356,7 +450,7 @@ pub fn run_task(
         return Ok(TaskOutcome::Skipped { name });
     }
     let total = scene.loading.compressive_steps;
-    let (setup, resume) = match crate::run_folder::open_resume(&dir) {
+    let (setup, resume) = match crate::run_folder::open_resume(&lock, opts.resume_any_version) {
         // Only a checkpoint this backend can continue to this scene's end is resumed.
         Ok((setup, c))
             if same_scene
@@ -365,8 +459,10 @@ pub fn run_task(
         {
             (setup, Some(c))
         }
+        // Another build's checkpoint is not thrown away unasked: the task says so.
+        Err(e @ Error::OtherBuild { .. }) if same_scene => return Err(e),
         _ => {
-            crate::output::folder::claim(&dir, true)?;
+            crate::output::folder::claim(&lock, true)?;
             (Setup::new(scene, false)?, None)
         }
     };
@@ -376,7 +472,7 @@ pub fn run_task(
         checkpoint_every: crate::drive::CheckpointEvery::Seconds(120.0),
         ..RunOptions::frames(setup.scene.output.frames_every)
     };
-    let (out, _) = run_to_folder(&setup, engine.as_mut(), total, &dir, opts, observer)?;
+    let (out, _) = run_to_folder(&setup, engine.as_mut(), total, &lock, opts, observer)?;
     Ok(TaskOutcome::Ran {
         name,
         status: out.summary.status,

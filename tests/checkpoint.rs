@@ -294,6 +294,7 @@ fn run_keeping(
                     checkpoint::to_bytes(Parts {
                         scene: &self.scene,
                         backend: &self.backend,
+                        history: std::slice::from_ref(&self.backend),
                         mark: c.mark,
                         state: c.state,
                         rows: c.rows,
@@ -437,6 +438,7 @@ fn a_damaged_or_mismatched_checkpoint_is_refused() -> Outcome {
     let bytes = checkpoint::to_bytes(Parts {
         scene: "s",
         backend: "cpu f64",
+        history: &["gpu f32".to_string(), "cpu f64".to_string()],
         mark: &mark,
         state: &state,
         rows: &rows,
@@ -445,6 +447,22 @@ fn a_damaged_or_mismatched_checkpoint_is_refused() -> Outcome {
     .unwrap();
     let c = checkpoint::from_bytes(&bytes).unwrap();
     assert!(c.state == state && c.mark == mark && c.rows == rows);
+    assert_eq!(c.history, ["gpu f32", "cpu f64"]);
+    assert_eq!(c.build, cbdem::provenance::build());
+    // Another build's checkpoint is refused unless the user says otherwise.
+    let other = checkpoint::Checkpoint {
+        build: "cbdem 0.0.9 (0123456789ab)".into(),
+        ..c.clone()
+    };
+    let e = checkpoint::check_build(&other, false)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("cbdem 0.0.9") && e.contains("--resume-any-version"),
+        "{e}"
+    );
+    checkpoint::check_build(&other, true).unwrap();
+    checkpoint::check_build(&c, false).unwrap();
     let refused = |b: &[u8], why: &str| {
         let e = checkpoint::from_bytes(b).unwrap_err().to_string();
         assert!(e.contains(why), "{e}");
@@ -486,7 +504,8 @@ fn a_damaged_or_mismatched_checkpoint_is_refused() -> Outcome {
     );
     std::fs::create_dir_all(dir.join("only")).unwrap();
     std::fs::write(dir.join("only").join(checkpoint::FILE), &bytes).unwrap();
-    let e = cbdem::output::folder::claim(&dir.join("only"), false)
+    let lock = cbdem::output::lock::FolderLock::take(&dir.join("only")).unwrap();
+    let e = cbdem::output::folder::claim(&lock, false)
         .unwrap_err()
         .to_string();
     assert!(e.contains("checkpoint.bin"), "{e}");

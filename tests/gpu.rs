@@ -333,7 +333,8 @@ fn gpu_sweeps_packed_or_not_equal_each_scene_run_alone() -> Outcome {
         let alone = dir.join("alone").join(&setup.scene.name);
         let steps = setup.scene.loading.compressive_steps;
         let opts = cbdem::run_folder::RunOptions::frames(0);
-        cbdem::run_folder::run_to_folder(&setup, engine.as_mut(), steps, &alone, opts, &Silent)
+        let lock = cbdem::output::lock::FolderLock::take(&alone).unwrap();
+        cbdem::run_folder::run_to_folder(&setup, engine.as_mut(), steps, &lock, opts, &Silent)
             .unwrap();
         for (out, outcomes) in &swept {
             let summary = outcomes[k].result.as_ref().unwrap();

@@ -50,7 +50,7 @@ fn run(out: &Path, name: &str, k: f64) -> bool {
         &setup,
         engine.as_mut(),
         20,
-        &dir,
+        &cbdem::output::lock::FolderLock::take(&dir).unwrap(),
         cbdem::run_folder::RunOptions {
             frames_every: 10,
             style,

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use cbdem::backend::{self as pipeline, Backend, Precision};
+use cbdem::output::lock::FolderLock;
 use cbdem::render::FrameStyle;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
@@ -20,18 +21,19 @@ const TINY: &str = "[lattice]\nrows = 3\ncolumns = 4\n[loading]\ncompressive_ste
 #[test]
 fn a_folder_with_another_runs_outputs_is_refused_unless_forced() {
     let dir = temp("claim");
-    cbdem::output::folder::claim(&dir, false).expect("an empty folder is free");
+    let lock = FolderLock::take(&dir).unwrap();
+    cbdem::output::folder::claim(&lock, false).expect("an empty folder is free");
     std::fs::write(dir.join("summary.json"), "{}").unwrap();
     std::fs::create_dir_all(dir.join("snapshots")).unwrap();
     std::fs::write(dir.join("notes.txt"), "mine").unwrap();
-    let e = cbdem::output::folder::claim(&dir, false)
+    let e = cbdem::output::folder::claim(&lock, false)
         .unwrap_err()
         .to_string();
     assert!(
         e.contains("summary.json") && e.contains("snapshots") && e.contains("--force"),
         "{e}"
     );
-    cbdem::output::folder::claim(&dir, true).unwrap();
+    cbdem::output::folder::claim(&lock, true).unwrap();
     assert!(!dir.join("summary.json").exists() && !dir.join("snapshots").exists());
     assert!(
         dir.join("notes.txt").exists(),
@@ -48,11 +50,13 @@ fn a_run_marks_itself_complete() {
         threads: 1,
     };
     let mut engine = pipeline::engine(&setup, &backend, &cbdem::observe::Silent).unwrap();
+    // A temporary a killed writer left, which the run's end removes.
+    std::fs::write(dir.join(".summary.json.999.0.tmp"), "half").unwrap();
     cbdem::run_folder::run_to_folder(
         &setup,
         engine.as_mut(),
         5,
-        &dir,
+        &FolderLock::take(&dir).unwrap(),
         cbdem::run_folder::RunOptions {
             frames_every: 0,
             style: FrameStyle::default(),
@@ -65,9 +69,51 @@ fn a_run_marks_itself_complete() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(s["status"], "complete");
     assert!(dir.join("tip.csv").exists());
+    let left: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| cbdem::output::is_temp(n))
+        .collect();
+    assert!(left.is_empty(), "temporaries left: {left:?}");
+}
+
+/// Every output is written through a temporary and a rename: a reader holding the old file
+/// (here a hard link to it) keeps it whole, where a write in place would change it under them.
+#[test]
+fn outputs_and_frames_are_replaced_by_a_rename_not_written_in_place() {
+    let dir = temp("rename");
+    let (file, held) = (dir.join("summary.json"), dir.join("held.json"));
+    cbdem::output::write(&file, "old").unwrap();
+    std::fs::hard_link(&file, &held).unwrap();
+    cbdem::output::write(&file, "new").unwrap();
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "new");
+    assert_eq!(
+        std::fs::read_to_string(&held).unwrap(),
+        "old",
+        "written in place"
+    );
+    // A frame PNG, the same way.
+    let (png, held) = (dir.join("000100.png"), dir.join("held.png"));
+    let write = |rgb: u8| {
+        cbdem::render::frame::write_png(&png, 2, 2, &[rgb; 12], png::Compression::Fast).unwrap()
+    };
+    write(0);
+    std::fs::hard_link(&png, &held).unwrap();
+    let before = std::fs::read(&held).unwrap();
+    write(255);
+    assert_eq!(
+        std::fs::read(&held).unwrap(),
+        before,
+        "frame written in place"
+    );
+    assert_ne!(std::fs::read(&png).unwrap(), before);
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
     assert!(
-        !dir.join(".summary.json.tmp").exists(),
-        "written through a rename"
+        !names.iter().any(|n| cbdem::output::is_temp(n)),
+        "{names:?}"
     );
 }
 
@@ -99,13 +145,28 @@ fn two_sweep_scenes_with_one_name_are_refused_naming_both_files() {
 #[test]
 fn replicas_are_named_and_perturbed_each_their_own_way() {
     let scene = Scene::parse(TINY, "tiny").unwrap();
-    let r = cbdem::sweep::replicate(scene.clone(), 3);
+    let r = cbdem::sweep::replicate(scene.clone(), 3).unwrap();
     let names: Vec<&str> = r.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(names, ["tiny_r1", "tiny_r2", "tiny_r3"]);
     assert_eq!(r[1].perturbation.unwrap().seed, 2);
     assert_eq!(cbdem::sweep::replica_base("tiny_r12"), "tiny");
     assert_eq!(cbdem::sweep::replica_base("small_k2"), "small_k2");
-    assert_eq!(cbdem::sweep::replicate(scene, 0)[0].perturbation, None);
+    assert_eq!(
+        cbdem::sweep::replicate(scene.clone(), 0).unwrap()[0].perturbation,
+        None
+    );
+    // A scene's own perturbation would be replaced by the replicas' seeds: refused.
+    let own = Scene::parse(
+        &format!("{TINY}[perturbation]\nseed = 7\namplitude = 1e-7\n"),
+        "own",
+    )
+    .unwrap();
+    let e = cbdem::sweep::replicate(own, 3).unwrap_err().to_string();
+    assert!(e.contains("perturbation.seed") && e.contains("own"), "{e}");
+    let e = cbdem::sweep::replicate(scene, 1001)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("--replicas") && e.contains("1000"), "{e}");
 }
 
 /// Starts `cbdem run` on the small model and waits until its streamed stress_strain.csv has

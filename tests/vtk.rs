@@ -263,7 +263,15 @@ fn a_live_series_reads_back_with_every_field_raw_and_zlib() {
 fn folder(name: &str, legacy: bool) -> PathBuf {
     let r = run();
     let dir = temp(name);
-    cbdem::output::resolved::write(&dir, &r.setup, "cpu", STEPS).unwrap();
+    cbdem::output::resolved::write(
+        &dir,
+        &r.setup,
+        &r.setup.scene,
+        "cpu",
+        STEPS,
+        Default::default(),
+    )
+    .unwrap();
     cbdem::output::summary::write_running(&dir, &r.setup.scene.name, "cpu").unwrap();
     std::fs::write(
         dir.join("events.csv"),

@@ -30,7 +30,8 @@ fn reference(setup: &Setup, factor: u32, steps: u64) -> Result<Vec<f64>> {
     scene.loading.dt /= factor as f64;
     scene.loading.substeps *= factor;
     scene.loading.compressive_steps = steps;
-    let reference = Setup::new(scene, true)?;
+    // Set up within the run, whose memory the check must not count against it.
+    let reference = Setup::within_run(scene, true)?;
     // One thread: a run in a sweep already has a core to itself, and a spinning team of two on
     // top of another job's team slows both down by two orders of magnitude.
     let mut engine = CpuEngine::<f64>::new(&reference, 1);

@@ -64,10 +64,10 @@ pub fn cells(dirs: &[PathBuf]) -> Result<Vec<Cell>> {
         }
     }
     if by.is_empty() {
-        return Err(Error::Invalid {
-            field: "readings --gamma-k".into(),
+        return Err(Error::Flag {
+            flag: "cbdem readings DIRS --gamma-k".into(),
             value: format!("{dirs:?}"),
-            allowed: "folders holding complete runs named <reading>_k<k>[_r<seed>] (a sweep of scenarios/gamma_k); none found, so nothing was written".into(),
+            allowed: "sweep folders holding complete runs named <reading>_k<k>[_r<seed>] (a sweep of scenarios/gamma_k); none found, so nothing was written".into(),
         });
     }
     Ok(by

@@ -372,10 +372,10 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
     }
     runs.retain(|_, by_k| by_k.iter().all(|r| !r.is_empty()));
     if runs.is_empty() {
-        return Err(Error::Invalid {
-            field: "readings".into(),
+        return Err(Error::Flag {
+            flag: "cbdem readings DIRS".into(),
             value: format!("{dirs:?}"),
-            allowed: "folders holding finished runs named <combination>_k0.5, _k1 and _k2 (a sweep of scenarios/search); none found, so no report was written".into(),
+            allowed: "sweep folders holding finished runs named <combination>_k0.5, _k1 and _k2 (a sweep of scenarios/search); none found, so no report was written".into(),
         });
     }
     let (ranked, robust) = rank(&runs, &settling, bound);

@@ -105,6 +105,8 @@ table { border-collapse: collapse; font-size: 0.85em; }
 th, td { border: 1px solid #bbb; padding: 0.25em 0.5em; text-align: left; vertical-align: top; }
 th { background: #eee; cursor: pointer; }
 td.error { color: #a00; }
+tr.incomplete { background: #fde8e8; }
+tr.incomplete td:nth-child(2) { color: #a00; font-weight: bold; }
 section { margin-top: 2em; border-top: 1px solid #ccc; }
 figure { display: inline-block; width: 46%; min-width: 22em; margin: 0.5em 1em 0.5em 0; vertical-align: top; }
 figure img { width: 100%; border: 1px solid #ddd; }
@@ -173,17 +175,24 @@ pub fn write(out: &Path, rows: &[ReportRow], sweep_seconds: Option<f64>) -> Resu
         let name = format!("<a href=\"#scene-{i}\">{}</a>", escape(&r.name));
         match &r.cells {
             Ok(cells) => {
-                let _ = write!(h, "<tr><td>{name}</td>");
+                // A cut run's row is marked, never read as a result.
+                let class = if r.complete() {
+                    ""
+                } else {
+                    " class=\"incomplete\""
+                };
+                let _ = write!(h, "<tr{class}><td>{name}</td>");
                 for c in cells.iter().skip(1) {
-                    let _ = write!(h, "<td>{}</td>", escape(c));
+                    let _ = write!(h, "<td>{}</td>", escape(&c.replace("**", "")));
                 }
                 h += "</tr>\n";
             }
             Err(e) => {
                 let _ = writeln!(
                     h,
-                    "<tr><td>{name}</td><td class=\"error\" colspan=\"{}\">{}</td></tr>",
-                    COLUMNS.len() - 1,
+                    "<tr class=\"incomplete\"><td>{name}</td><td>{}</td><td class=\"error\" colspan=\"{}\">{}</td></tr>",
+                    escape(&r.status_text().replace("**", "")),
+                    COLUMNS.len() - 2,
                     escape(e)
                 );
             }

@@ -78,8 +78,9 @@ fn mpa(v: Option<f64>) -> String {
 }
 
 /// Columns of the sweep table (report.md and report.html).
-pub const COLUMNS: [&str; 16] = [
+pub const COLUMNS: [&str; 17] = [
     "scene",
+    "status",
     "k",
     "Ff/Fs0",
     "Fb factor",
@@ -111,6 +112,11 @@ pub fn row_cells(f: &RunFacts) -> Vec<String> {
     let num = |k: &str| s.get(k).and_then(|v| v.as_f64()).unwrap_or(f64::NAN);
     vec![
         f.name.clone(),
+        status_cell(
+            s.get("status").and_then(|v| v.as_str()),
+            s.get("compressive_steps").and_then(|v| v.as_u64()),
+            f.setup.scene.loading.compressive_steps,
+        ),
         k_label(&f.setup),
         f.setup
             .scene
@@ -145,10 +151,35 @@ pub fn row_cells(f: &RunFacts) -> Vec<String> {
     ]
 }
 
+/// A run's status as the table shows it: `complete`, or the status in bold with how far it
+/// got ("**interrupted** at 818/1500"), so that a cut run never reads as a result.
+pub fn status_cell(status: Option<&str>, done: Option<u64>, total: u64) -> String {
+    match (status, done) {
+        (Some("complete"), _) => "complete".into(),
+        (Some(st), Some(done)) => format!("**{st}** at {done}/{total}"),
+        (Some(st), None) => format!("**{st}**"),
+        (None, _) => "**not run**".into(),
+    }
+}
+
 /// One scene of a sweep report: its table row, or why its folder could not be read.
 pub struct ReportRow {
     pub name: String,
+    /// The run folder's status (`None`: no summary.json, the scene did not run).
+    pub status: Option<String>,
     pub cells: std::result::Result<Vec<String>, String>,
+}
+
+impl ReportRow {
+    /// Whether the row is a finished result.
+    pub fn complete(&self) -> bool {
+        self.status.as_deref() == Some("complete")
+    }
+
+    /// The status cell of a row whose folder could not be read.
+    pub fn status_text(&self) -> String {
+        status_cell(self.status.as_deref(), None, 0)
+    }
 }
 
 /// Writes `out/report.md`, `out/contact_sheet.png` (final frames, with the order frame beside
@@ -167,6 +198,7 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
     let mut rows = Vec::new();
     for name in names {
         let dir = out.join(name);
+        let status = output::summary::status(&dir);
         match facts(&dir) {
             Ok(f) => {
                 let cells = row_cells(&f);
@@ -177,21 +209,40 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                 }
                 rows.push(ReportRow {
                     name: name.clone(),
+                    status,
                     cells: Ok(cells),
                 });
             }
             Err(e) => {
+                let row = ReportRow {
+                    name: name.clone(),
+                    status: status.clone(),
+                    cells: Err(
+                        if status.is_none() && !dir.join(output::resolved::FILE).exists() {
+                            "no outputs: the scene did not run".to_string()
+                        } else {
+                            format!("run folder unreadable: {e}")
+                        },
+                    ),
+                };
                 let _ = writeln!(
                     md,
-                    "| {name} | run folder unreadable: {e} |{}",
-                    "|".repeat(COLUMNS.len() - 2)
+                    "| {name} | {} | {} |{}",
+                    row.status_text(),
+                    row.cells.as_ref().expect_err("an error row"),
+                    "|".repeat(COLUMNS.len() - 3)
                 );
-                rows.push(ReportRow {
-                    name: name.clone(),
-                    cells: Err(format!("run folder unreadable: {e}")),
-                });
+                rows.push(row);
             }
         }
+    }
+    let incomplete = rows.iter().filter(|r| !r.complete()).count();
+    if incomplete > 0 {
+        let _ = writeln!(
+            md,
+            "\n**{incomplete} of {} scenes are not complete**: their rows (status in bold) are not results.",
+            rows.len()
+        );
     }
     md += "\n![contact sheet](contact_sheet.png)\n";
     let report = out.join("report.md");

@@ -76,9 +76,9 @@ pub enum Command {
         /// Compressive steps between frames (default: the scene's output.frames_every; 0: none).
         #[arg(long)]
         frames_every: Option<u64>,
-        /// What the frames' colours show.
-        #[arg(long, value_enum, default_value = "state")]
-        color_by: ColorBy,
+        /// What the frames' colours show (default: state; a resume's are its run's).
+        #[arg(long, value_enum)]
+        color_by: Option<ColorBy>,
         /// Leave broken bonds out of the frames.
         #[arg(long)]
         no_bonds: bool,
@@ -90,10 +90,14 @@ pub enum Command {
         #[arg(long)]
         vtk: bool,
         /// Continue the run in this output folder from its checkpoint.bin, with its scene, its
-        /// length and its frames; the backend comes from the flags (an f64 checkpoint resumes on
-        /// the CPU in f64, an f32 one on the CPU in f32 or the GPU).
+        /// length and its outputs (frames, their colours, VTK); the backend comes from the flags
+        /// (an f64 checkpoint resumes on the CPU in f64, an f32 one on the CPU in f32 or the GPU).
         #[arg(long, value_name = "OUT_DIR", conflicts_with_all = ["scene", "out", "steps", "force", "frames_every", "allow_unstable"])]
         resume: Option<PathBuf>,
+        /// With --resume: resume a checkpoint written by another build of cbdem (refused
+        /// otherwise: its physics may differ).
+        #[arg(long, requires = "resume")]
+        resume_any_version: bool,
     },
     /// The band tip of a finished run: which bonds trigger, how close the runner-up is,
     /// which ends shrink, the settled force and the avalanche sizes.
@@ -234,6 +238,13 @@ pub enum Command {
         /// With --emit: at most this many array tasks at once (Slurm's %K; 0: no limit).
         #[arg(long, default_value_t = 0, requires = "emit")]
         max_running: usize,
+        /// With --emit: the cluster's MaxArraySize (slurm.conf; Slurm's default is 1001), the
+        /// most tasks an array may have.
+        #[arg(long, default_value_t = cbdem::slurm::DEFAULT_MAX_ARRAY_SIZE, requires = "emit")]
+        max_array_size: usize,
+        /// With --task: resume a checkpoint written by another build of cbdem.
+        #[arg(long, requires = "task")]
+        resume_any_version: bool,
         /// On the GPU, run each scene as its own engine instead of packing the scenes one
         /// workgroup reaches into ensembles (each batch of all of them one submission).
         #[arg(long)]

@@ -61,7 +61,7 @@ impl Observer for Bar {
         } else if !label.is_empty() {
             self.bar.set_message(label.to_string());
             if self.bar.is_hidden() && !self.quiet {
-                eprintln!("[{done}/{total}] {label} done");
+                eprintln!("[{done}/{total}] {label}");
             }
         }
     }

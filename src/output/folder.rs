@@ -2,6 +2,7 @@
 
 use std::path::Path;
 
+use super::lock::FolderLock;
 use crate::error::{Error, Result};
 
 /// What a run writes into its folder; another run's copies of these make the folder taken.
@@ -26,15 +27,18 @@ pub const RUN_OUTPUTS: [&str; 18] = [
     "run.pvd",
 ];
 
-/// Makes `out_dir` this run's own: refused while it holds another run's outputs, unless
-/// `force`, which removes them (and only them) first.
-pub fn claim(out_dir: &Path, force: bool) -> Result<()> {
+/// Makes the locked folder this run's own: refused while it holds another run's outputs,
+/// unless `force`, which removes them (and only them) first, with every temporary file a
+/// killed writer left.
+pub fn claim(lock: &FolderLock, force: bool) -> Result<()> {
+    let out_dir = lock.dir();
     let found: Vec<&str> = RUN_OUTPUTS
         .iter()
         .copied()
         .filter(|n| out_dir.join(n).exists())
         .collect();
     if found.is_empty() {
+        super::sweep_temps(out_dir)?;
         return Ok(());
     }
     if !force {
@@ -52,5 +56,11 @@ pub fn claim(out_dir: &Path, force: bool) -> Result<()> {
         };
         r.map_err(|source| Error::Output { path: p, source })?;
     }
+    super::sweep_temps(out_dir)?;
     Ok(())
+}
+
+/// Whether `out_dir` holds any of a run's outputs (an empty or new folder does not).
+pub fn holds_outputs(out_dir: &Path) -> bool {
+    RUN_OUTPUTS.iter().any(|n| out_dir.join(n).exists())
 }

@@ -9,16 +9,21 @@
 //! | summary.json | [`summary`] |
 //! | the two CSVs while a run goes | [`stream`] |
 //! | which files make a folder a run's | [`folder`] |
+//! | the folder's owner while a run uses it (`.cbdem.lock`) | [`lock`] |
+//! | what the run will write, against the free space | [`disk`] |
 
+pub mod disk;
 pub mod events;
 pub mod folder;
+pub mod lock;
 pub mod resolved;
 pub mod snapshots;
 pub mod stream;
 pub mod stress_strain;
 pub mod summary;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::error::{Error, Result};
 
@@ -30,16 +35,76 @@ pub fn write(path: &Path, text: &str) -> Result<()> {
 
 /// [`write`] for bytes.
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
-    let name = path
-        .file_name()
-        .map_or("out".into(), |n| n.to_string_lossy().into_owned());
-    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    let tmp = temp_beside(path);
     let err = |source| Error::Output {
         path: path.to_path_buf(),
         source,
     };
-    std::fs::write(&tmp, bytes).map_err(err)?;
-    std::fs::rename(&tmp, path).map_err(err)
+    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        // A full disk leaves no half-written temporary behind.
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written.map_err(err)
+}
+
+/// What every temporary file's name ends with (its name also starts with a dot).
+pub const TEMP_SUFFIX: &str = ".tmp";
+
+/// A temporary name beside `path` that no other writer uses: `.NAME.PID.N.tmp`, this
+/// process's id and a counter, so two writers of one file (two threads, or two processes
+/// where a lock was bypassed) never write into each other's temporary.
+pub fn temp_beside(path: &Path) -> PathBuf {
+    static N: AtomicU64 = AtomicU64::new(0);
+    let name = path
+        .file_name()
+        .map_or("out".into(), |n| n.to_string_lossy().into_owned());
+    let n = N.fetch_add(1, Ordering::Relaxed);
+    path.with_file_name(format!(".{name}.{}.{n}{TEMP_SUFFIX}", std::process::id()))
+}
+
+/// Whether `name` is one of [`temp_beside`]'s (or an earlier cbdem's `.NAME.tmp`).
+pub fn is_temp(name: &str) -> bool {
+    name.starts_with('.') && name.ends_with(TEMP_SUFFIX)
+}
+
+/// Removes every temporary file from `dir` and its subfolders (one level: frames/,
+/// snapshots/, vtu/): those of a killed writer, which only the folder's owner may remove.
+/// The number removed.
+pub fn sweep_temps(dir: &Path) -> Result<usize> {
+    let mut removed = 0;
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return Ok(0);
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        let name = e.file_name().to_string_lossy().into_owned();
+        if p.is_dir() && !name.starts_with('.') {
+            let Ok(inner) = std::fs::read_dir(&p) else {
+                continue;
+            };
+            for f in inner.flatten() {
+                if is_temp(&f.file_name().to_string_lossy()) {
+                    remove(&f.path())?;
+                    removed += 1;
+                }
+            }
+        } else if is_temp(&name) {
+            remove(&p)?;
+            removed += 1;
+        }
+    }
+    Ok(removed)
+}
+
+fn remove(p: &Path) -> Result<()> {
+    match std::fs::remove_file(p) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(Error::Output {
+            path: p.to_path_buf(),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
 }
 
 /// What a run folder's files are called in error messages.

@@ -1,5 +1,13 @@
-//! summary.json: what a run did, in numbers; `"status"` says whether it is still `running`,
-//! `complete`, `stopped` by a guard or `interrupted`.
+//! summary.json: what a run did, in numbers, and `"status"`, what became of it:
+//!
+//! | status | meaning |
+//! |---|---|
+//! | `running` | the run is going (or was killed: a live run holds the folder's lock, [`super::lock`]) |
+//! | `complete` | every compressive step ran |
+//! | `interrupted` | a signal (Ctrl-C, SIGTERM, SIGHUP) ended it after a compressive step; resumable from its checkpoint |
+//! | `stopped` | a guard ended it: the state left physics |
+//! | `unstable` | it ran to its end with a dt above the stability limit (`--allow-unstable`): its band is not analysed as a result |
+//! | `failed` | an error ended it (its text in `"error"`): a full disk, an I/O error; resumable from its last checkpoint |
 
 use std::path::Path;
 
@@ -17,7 +25,10 @@ pub const FILE: &str = "summary.json";
 #[derive(Debug, Clone, Serialize)]
 pub struct Summary {
     pub scene: String,
+    /// The backend, or the backends a resumed run went through ("gpu f32 → cpu f32").
     pub backend: String,
+    /// The build that ran it ([`crate::provenance::build`]).
+    pub build: String,
     pub elements: usize,
     pub bonds: usize,
     pub compressive_steps: u64,
@@ -43,7 +54,8 @@ pub struct Summary {
     /// Element-steps per second of the simulation alone (frames excluded).
     pub element_steps_per_s: f64,
     pub stopped: Option<String>,
-    /// `complete`; `stopped` when the guard ended the run early; `interrupted` by a signal.
+    /// The module header's table: `complete`, `stopped`, `interrupted` or `unstable` here
+    /// (`running` and `failed` are written by [`write_running`] and [`write_failed`]).
     pub status: String,
     /// Band geometry and onset of the final state.
     pub band: Option<BandReport>,
@@ -70,6 +82,7 @@ impl Summary {
         Summary {
             scene: setup.scene.name.clone(),
             backend: run.backend.clone(),
+            build: crate::provenance::build(),
             elements: setup.lattice.len(),
             bonds: setup.lattice.bonds.len(),
             compressive_steps: done,
@@ -100,6 +113,9 @@ impl Summary {
                 "stopped"
             } else if run.interrupted {
                 "interrupted"
+            } else if setup.derived.dt_fraction > 1.0 {
+                // --allow-unstable let it past the dt check that would have refused it.
+                "unstable"
             } else {
                 "complete"
             }
@@ -122,11 +138,34 @@ pub fn write(dir: &Path, s: &Summary) -> Result<()> {
 
 /// Before the first time step: the file says what is running.
 pub fn write_running(dir: &Path, scene: &str, backend: &str) -> Result<()> {
-    let running = serde_json::json!({ "scene": scene, "backend": backend, "status": "running" });
+    let running = serde_json::json!({
+        "scene": scene,
+        "backend": backend,
+        "build": crate::provenance::build(),
+        "status": "running",
+        "pid": std::process::id(),
+    });
     super::write(
         &dir.join(FILE),
         &serde_json::to_string_pretty(&running).expect("plain data"),
     )
+}
+
+/// After an error ended the run: the file says so, with the error's text. Written in place
+/// where the temporary-and-rename fails (a full disk may leave room for this small file
+/// only where an old one's blocks are reused).
+pub fn write_failed(dir: &Path, scene: &str, backend: &str, error: &str) -> Result<()> {
+    let failed = serde_json::json!({
+        "scene": scene,
+        "backend": backend,
+        "build": crate::provenance::build(),
+        "status": "failed",
+        "error": error,
+    });
+    let text = serde_json::to_string_pretty(&failed).expect("plain data");
+    let path = dir.join(FILE);
+    super::write(&path, &text)
+        .or_else(|_| std::fs::write(&path, &text).map_err(|source| Error::Output { path, source }))
 }
 
 /// The file of a run folder, as JSON (its fields are [`Summary`]'s; a running run's are only
@@ -140,8 +179,7 @@ pub fn read(dir: &Path) -> Result<serde_json::Value> {
     })
 }
 
-/// A run folder's status (`running`, `complete`, `stopped`, `interrupted`), if it has a readable
-/// summary.json.
+/// A run folder's status (the module header's table), if it has a readable summary.json.
 pub fn status(dir: &Path) -> Option<String> {
     read(dir).ok()?.get("status")?.as_str().map(str::to_string)
 }

@@ -14,7 +14,8 @@ use crate::gpu::GpuContext;
 use crate::snapshot::Snapshot;
 
 /// What the disc colours show.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ColorBy {
     /// Intact, compacted once, compacted twice (or more), seed.
@@ -26,7 +27,7 @@ pub enum ColorBy {
     Order,
 }
 
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FrameStyle {
     /// Image width in pixels (the height follows the model's aspect).
     pub width: u32,
@@ -544,13 +545,17 @@ pub fn write_png(
         path: path.to_path_buf(),
         source,
     };
-    let file = std::fs::File::create(path).map_err(out)?;
-    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), width, height);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    enc.set_compression(compression);
-    let to_io = |e: png::EncodingError| out(std::io::Error::other(e.to_string()));
-    let mut w = enc.write_header().map_err(to_io)?;
-    w.write_image_data(rgb).map_err(to_io)?;
-    Ok(())
+    // Encoded in memory, then written through a temporary and a rename like every output, so
+    // a frame is whole or absent (a reader, a killed run, a full disk).
+    let mut bytes = Vec::with_capacity(rgb.len() / 2);
+    {
+        let mut enc = png::Encoder::new(&mut bytes, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        enc.set_compression(compression);
+        let to_io = |e: png::EncodingError| out(std::io::Error::other(e.to_string()));
+        let mut w = enc.write_header().map_err(to_io)?;
+        w.write_image_data(rgb).map_err(to_io)?;
+    }
+    crate::output::write_bytes(path, &bytes)
 }

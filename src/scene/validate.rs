@@ -85,12 +85,37 @@ fn count(v: Option<i64>, default: Option<i64>, min: i64, field: &str, what: &str
     Ok(x)
 }
 
+/// The largest scene file read: far above any real scene (a few kB), far below a memory problem.
+pub const MAX_SCENE_BYTES: u64 = 1 << 20;
+
 impl Scene {
     /// Reads and validates a scene file; the scene's name defaults to the file stem.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        let io = |source| Error::Io {
             path: path.to_path_buf(),
             source,
+        };
+        // Read no further than a scene can be: `/dev/urandom` or a mistyped data file is
+        // refused after MAX_SCENE_BYTES, not read until memory runs out.
+        use std::io::Read;
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_SCENE_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(io)?;
+        if bytes.len() as u64 > MAX_SCENE_BYTES {
+            return Err(Error::TooLarge {
+                what: format!("scene file {}", path.display()),
+                value: format!("more than {MAX_SCENE_BYTES} bytes"),
+                allowed: format!(
+                    "a scene file is at most {MAX_SCENE_BYTES} bytes (a scene is a few kB of TOML)"
+                ),
+            });
+        }
+        let text = String::from_utf8(bytes).map_err(|_| {
+            io(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                "not UTF-8 text: not a scene file",
+            ))
         })?;
         let stem = path
             .file_stem()
@@ -254,6 +279,16 @@ impl Scene {
             rows,
             "rows × columns must be at most 5e7 elements",
         )?;
+        // A strip is a band of columns: more strips than columns would leave some with no
+        // element, their k never used while resolved.toml lists it.
+        check(
+            cap.k_strips.len() <= columns as usize,
+            "cap.k_strips",
+            format!("{} strips", cap.k_strips.len()),
+            &format!(
+                "at most one strip per column: the lattice has {columns} columns (lattice.columns)"
+            ),
+        )?;
         let lattice = LatticeSize {
             rows: rows as usize,
             columns: columns as usize,
@@ -346,6 +381,17 @@ impl Scene {
             w.kw_factor.unwrap_or(0.0),
             "cannot be given with walls.Kw (one or the other)",
         )?;
+        // Under the boundary layer the walls have no springs: a stiffness given would be
+        // silently ignored.
+        for (field, v) in [("walls.Kw", w.kw), ("walls.kw_factor", w.kw_factor)] {
+            check(
+                !(v.is_some()
+                    && f.readings.wall_stiffness == crate::readings::WallStiffness::BoundaryLayer),
+                field,
+                v.unwrap_or(0.0),
+                "has no effect under readings.wall_stiffness = \"boundary_layer\" (the walls move the boundary elements, with no wall springs); remove it or choose another wall_stiffness",
+            )?;
+        }
         let walls = Walls {
             kw: optional_positive(w.kw, "walls.Kw")?,
             kw_factor: optional_positive(w.kw_factor, "walls.kw_factor")?,

@@ -1,0 +1,92 @@
+//! Owning a run folder while it is used: an exclusive advisory lock (`flock`) on
+//! `.cbdem.lock` in the folder, taken before anything in it is checked or written and held
+//! for the life of the [`FolderLock`] (the process, for a run). The kernel drops the lock when
+//! its holder exits, however it exits, so the lock of a dead process never blocks; the PID in
+//! the file only names the holder in the refusal.
+
+use std::fs::File;
+use std::io::{Read, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use crate::error::{Error, Result};
+
+/// The lock file's name in a run folder.
+pub const FILE: &str = ".cbdem.lock";
+
+/// A run folder held by this process; dropping it releases the folder.
+#[derive(Debug)]
+pub struct FolderLock {
+    // Held for its lock: closing the file releases it.
+    _file: File,
+    dir: PathBuf,
+}
+
+impl FolderLock {
+    /// Creates `dir` if need be and takes its lock: refused at once, naming the folder and the
+    /// holder's PID, while another process holds it; refused where `dir` is a file.
+    pub fn take(dir: &Path) -> Result<FolderLock> {
+        if dir.exists() && !dir.is_dir() {
+            return Err(Error::NotAFolder {
+                path: dir.to_path_buf(),
+            });
+        }
+        super::create_dir(dir)?;
+        let path = dir.join(FILE);
+        let out = |source| Error::Output {
+            path: path.clone(),
+            source,
+        };
+        let mut file = std::fs::OpenOptions::new()
+            .read(true)
+            .write(true)
+            .create(true)
+            .truncate(false)
+            .open(&path)
+            .map_err(out)?;
+        if !try_lock(&file).map_err(out)? {
+            let mut text = String::new();
+            let _ = file.read_to_string(&mut text);
+            return Err(Error::FolderLocked {
+                path: dir.to_path_buf(),
+                holder: text.trim().parse().ok(),
+            });
+        }
+        // Ours now: the PID for whoever is refused next.
+        file.set_len(0).map_err(out)?;
+        file.rewind().map_err(out)?;
+        write!(file, "{}", std::process::id()).map_err(out)?;
+        file.flush().map_err(out)?;
+        Ok(FolderLock {
+            _file: file,
+            dir: dir.to_path_buf(),
+        })
+    }
+
+    /// The folder held.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+}
+
+/// Takes `file`'s exclusive lock without waiting: `false` where another holds it.
+#[cfg(unix)]
+fn try_lock(file: &File) -> std::io::Result<bool> {
+    use std::os::fd::AsRawFd;
+    // SAFETY: flock on a file descriptor this `File` owns and keeps open.
+    let r = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+    if r == 0 {
+        return Ok(true);
+    }
+    let e = std::io::Error::last_os_error();
+    if e.raw_os_error() == Some(libc::EWOULDBLOCK) {
+        Ok(false)
+    } else {
+        Err(e)
+    }
+}
+
+/// Elsewhere a folder is not locked (two runs into one folder are the user's to avoid).
+#[cfg(not(unix))]
+fn try_lock(_file: &File) -> std::io::Result<bool> {
+    Ok(true)
+}
