@@ -99,24 +99,93 @@ fn element_centres_show_their_state_colour_and_the_png_has_the_requested_size() 
 }
 
 fn stress_colouring_and_bonds_render() -> Outcome {
-    let (_, snap) = tiny();
+    use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
+    let (setup, mut snap) = tiny();
+    // A gradient, 0 to 11 MPa in element order: the colour bar's top is the 98th percentile,
+    // element 11's σ, so every element has a colour of its own along the map.
+    let n = snap.x.len();
+    snap.stress_yy = (0..n).map(|i| i as f32).collect();
+    let hi = (n - 1) as f32;
     let dir = std::env::temp_dir().join(format!("cbdem-render-s-{}", std::process::id()));
-    let style = FrameStyle {
+    let style = |bonds| FrameStyle {
         width: 640,
         color_by: ColorBy::Stress,
-        bonds: true,
+        bonds,
     };
-    let f = frames(&dir, snap.extent_mm, style)?;
-    let rgb = f.image(&snap).unwrap();
-    // Unloaded elements have σyy = 0: the bottom of the colour map (viridis: dark purple).
+    let with = frames(&dir, snap.extent_mm, style(true))?
+        .image(&snap)
+        .unwrap();
+    let without = frames(&dir, snap.extent_mm, style(false))?
+        .image(&snap)
+        .unwrap();
     let layout = Layout::new(640, snap.extent_mm);
-    let (px, py) = layout.px(snap.x[5] as f64, snap.y[5] as f64);
-    let at = ((py as u32 * layout.width + px as u32) * 3) as usize;
+    let at = |x: f64, y: f64| {
+        let (px, py) = layout.px(x, y);
+        ((py.round() as u32 * layout.width + px.round() as u32) * 3) as usize
+    };
+    let centre = |rgb: &[u8], i: usize| {
+        let a = at(snap.x[i] as f64, snap.y[i] as f64);
+        [rgb[a], rgb[a + 1], rgb[a + 2]]
+    };
+    // Each centre has the viridis colour of its own σ; viridis brightens monotonically (its
+    // green rises from 1 to 231), so a higher σ is a greener disc, dark purple to yellow.
+    for i in 0..n {
+        let c = ViridisRGB.get_color_normalized(snap.stress_yy[i], 0.0, hi);
+        assert_eq!(
+            centre(&with, i),
+            [c.0, c.1, c.2],
+            "element {i}, σyy {i} MPa"
+        );
+        if i > 0 {
+            assert!(
+                centre(&with, i)[1] > centre(&with, i - 1)[1],
+                "σyy {i} MPa is drawn no brighter than {} MPa: {:?} and {:?}",
+                i - 1,
+                centre(&with, i),
+                centre(&with, i - 1)
+            );
+        }
+    }
+    let (cold, hot) = (centre(&with, 0), centre(&with, n - 1));
+    assert!(cold[2] > cold[1] && cold[0] < 100, "σyy = 0: {cold:?}");
     assert!(
-        rgb[at + 2] > rgb[at + 1] && rgb[at] < 100,
-        "σyy = 0 colour {:?}",
-        &rgb[at..at + 3]
+        hot[0] > 200 && hot[1] > 200 && hot[2] < 100,
+        "σyy top: {hot:?}"
     );
+    // The broken bond is a black stroke across its elements' centre line; an intact bond has
+    // none, so there the frames with and without bonds agree.
+    let [i, j] = snap.broken[0].map(|k| k as usize);
+    let along = |i: usize, j: usize, t: f32| {
+        let p = |v: &[f32]| (v[i] + t * (v[j] - v[i])) as f64;
+        at(p(&snap.x), p(&snap.y))
+    };
+    for t in [0.4, 0.5, 0.6] {
+        let a = along(i, j, t);
+        assert!(
+            with[a..a + 3].iter().all(|&c| c < 30),
+            "broken bond {i}–{j} at {t}: {:?}",
+            &with[a..a + 3]
+        );
+        assert!(
+            without[a..a + 3] != with[a..a + 3],
+            "broken bond {i}–{j} at {t} without bonds: {:?}",
+            &without[a..a + 3]
+        );
+    }
+    let intact = setup
+        .lattice
+        .bonds
+        .iter()
+        .map(|b| b.map(|k| k as usize))
+        .find(|b| !snap.broken.iter().any(|k| k.map(|k| k as usize) == *b))
+        .unwrap();
+    let a = along(intact[0], intact[1], 0.4);
+    assert_eq!(
+        &with[a..a + 3],
+        &without[a..a + 3],
+        "intact bond {intact:?}"
+    );
+    assert_eq!(snap.broken.len(), 1);
     std::fs::remove_dir_all(&dir).ok();
     Ok(())
 }
@@ -145,7 +214,30 @@ fn frames_on_the_gpu_engine_s_device_are_the_frames_of_their_own() -> Outcome {
     Ok(())
 }
 
+/// An RGB image decoded from a PNG: width, height, pixels.
+fn decode(path: &std::path::Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// The pixels of exactly colour `c`, as (x, y).
+fn pixels_of(img: &(u32, u32, Vec<u8>), c: [u8; 3]) -> Vec<(u32, u32)> {
+    img.2
+        .chunks(3)
+        .enumerate()
+        .filter(|(_, p)| *p == c)
+        .map(|(k, _)| (k as u32 % img.0, k as u32 / img.0))
+        .collect()
+}
+
 fn the_stress_strain_plot_is_written() -> Outcome {
+    // σyy rises linearly to 5 MPa, σxx is 0.3 of it. No compactions: their curve, scaled to
+    // its own axis, would end on σyy's end and hide it; at 0 it lies on the x axis.
     let rows: Vec<Row> = (1..=50)
         .map(|k| Row {
             compressive_step: k,
@@ -153,18 +245,74 @@ fn the_stress_strain_plot_is_written() -> Outcome {
             eps_xx: 0.0,
             sigma_yy: k as f64 * 1e5,
             sigma_xx: k as f64 * 3e4,
-            compacted: (k / 10) as usize,
-            compactions: k / 10,
+            compacted: 0,
+            compactions: 0,
             broken_bonds: 0,
             kinetic: 0.0,
         })
         .collect();
     let path = std::env::temp_dir().join(format!("cbdem-plot-{}.png", std::process::id()));
-    cbdem::render::plot::stress_strain_png(&path, "test", &rows, Some((3e-3, 3e6))).unwrap();
-    let reader = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&path).unwrap()))
-        .read_info()
-        .unwrap();
-    assert_eq!((reader.info().width, reader.info().height), (1200, 800));
+    let plot = |onset| {
+        cbdem::render::plot::stress_strain_png(&path, "test", &rows, onset).unwrap();
+        decode(&path)
+    };
+    let bare = plot(None);
+    // The onset, (εyy 0.3 %, σyy 3 MPa), lies on the σyy line (row 30).
+    let marked = plot(Some((3e-3, 3e6)));
     std::fs::remove_file(&path).ok();
+    assert_eq!((bare.0, bare.1), (1200, 800));
+    let (blue, green) = ([30, 80, 200], [20, 140, 60]);
+    // Below the legend (upper left): the lowest σyy pixel is the curve's start at the left,
+    // the rightmost its end at the top right; pixel y grows downwards.
+    let curve = pixels_of(&bare, blue);
+    let low = *curve.iter().max_by_key(|p| (p.1, u32::MAX - p.0)).unwrap();
+    let end = *curve.iter().max_by_key(|p| (p.0, u32::MAX - p.1)).unwrap();
+    println!("σyy from {low:?} to {end:?}");
+    assert!(
+        low.0 < 200 && end.0 > 1000 && end.1 < 200 && low.1 > 650,
+        "σyy rises from the lower left to the upper right: {low:?} to {end:?}"
+    );
+    // The curve's pixel scale from its two ends (0.1 and 5 MPa): σxx ends at 1.5 MPa.
+    let px_per_mpa = (low.1 as f64 - end.1 as f64) / 4.9;
+    let axis = end.1 as f64 + 5.0 * px_per_mpa;
+    let green_end = *pixels_of(&bare, green)
+        .iter()
+        .max_by_key(|p| (p.0, u32::MAX - p.1))
+        .unwrap();
+    let want = axis - 1.5 * px_per_mpa;
+    println!("σxx ends at {green_end:?}, expected y {want:.1}");
+    assert!(
+        (green_end.1 as f64 - want).abs() < 4.0 && green_end.0.abs_diff(end.0) < 4,
+        "σxx ends at {green_end:?}, not at 1.5 MPa (y {want:.1}) under σyy's end {end:?}"
+    );
+    // The onset: a black dot on the σyy line at row 30 ((0.3 − 0.01) / 0.49 of the way from
+    // its first point, εyy 0.01 %, to its last, 0.5 %), and a black line down to the axis.
+    let f = (0.3 - 0.01) / 0.49;
+    let dot = (
+        low.0 as f64 + f * (end.0 as f64 - low.0 as f64),
+        low.1 as f64 + f * (end.1 as f64 - low.1 as f64),
+    );
+    // Within 2 px of (x, y) along the row: the ends fix the scale to about a pixel.
+    let black = |img: &(u32, u32, Vec<u8>), x: f64, y: f64| {
+        (-2..=2).any(|dx| {
+            let a = ((y.round() as u32 * img.0 + (x.round() as i64 + dx) as u32) * 3) as usize;
+            img.2[a..a + 3].iter().all(|&c| c < 40)
+        })
+    };
+    println!("onset dot expected at {dot:?}");
+    for (x, y, what) in [
+        (dot.0, dot.1, "the dot's centre"),
+        (dot.0 + 4.0, dot.1, "the dot's right"),
+        (dot.0, (dot.1 + axis) / 2.0, "the line below it"),
+    ] {
+        assert!(
+            black(&marked, x, y),
+            "onset: {what} ({x:.0}, {y:.0}) is not black"
+        );
+        assert!(
+            !black(&bare, x, y),
+            "no onset: {what} ({x:.0}, {y:.0}) is black"
+        );
+    }
     Ok(())
 }
