@@ -81,10 +81,17 @@ fn a_chevron_turning_at_the_top_wall_gives_two_arms_at_60_degrees() {
         D,
     );
     println!("{:?}", b.segments);
-    let arms = longest(&b, 2);
-    for s in &arms {
+    // Exactly the two arms: a third (spurious) segment or a lost arm is a wrong band.
+    assert_eq!(b.segments.len(), 2, "{:?}", b.segments);
+    for s in &b.segments {
         assert!((s.gamma_deg - 60.0).abs() < 3.0, "arm at {}", s.gamma_deg);
+        assert!(s.length_mm > 20.0, "arm of {} mm", s.length_mm);
     }
+    assert!(
+        b.segments[0].slope_deg > 0.0 && b.segments[1].slope_deg < 0.0,
+        "the left arm rises, the right one falls: {:?}",
+        b.segments
+    );
     assert!(
         b.turns
             .iter()
