@@ -35,10 +35,13 @@ fn bash(args: &[&str], dir: &Path, task: Option<&str>) -> (bool, String) {
 fn an_emitted_job_array_runs_task_by_task_and_resubmits_safely() {
     let dir = temp("array");
     std::fs::create_dir_all(dir.join("scenes")).unwrap();
-    for name in ["a", "b", "c"] {
+    // The report reads each folder's last snapshot: one at the end (step 5) needs
+    // frames_every = 5 (with no adapter the frames are skipped, the snapshots kept).
+    for (name, k) in [("a", "0.5"), ("b", "1"), ("c", "2")] {
+        let scene = TINY.replace("frames_every = 0", "frames_every = 5");
         std::fs::write(
             dir.join("scenes").join(format!("{name}.toml")),
-            format!("name = \"{name}\"\n{TINY}"),
+            format!("name = \"{name}\"\n[cap]\nk = {k}\n{scene}"),
         )
         .unwrap();
     }
@@ -88,9 +91,55 @@ fn an_emitted_job_array_runs_task_by_task_and_resubmits_safely() {
     // A task past the end is refused by name.
     let (ok, text) = bash(&[script], &dir, Some("3"));
     assert!(!ok && text.contains("--task"), "{text}");
-    // The report job, with one scene not yet run, reports the two that did.
+    // The report job, with one scene not yet run, reports the two that did and marks the
+    // third: it still succeeds (Slurm runs it after any outcome of the array).
     let (ok, text) = bash(&[jobs.join("report.sbatch").to_str().unwrap()], &dir, None);
-    assert!(dir.join("out").join("report.md").exists(), "{ok} {text}");
+    assert!(ok, "the report job failed: {text}");
+    let report = std::fs::read_to_string(dir.join("out").join("report.md")).unwrap();
+    let row = |name: &str| -> Vec<String> {
+        let line = report
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("no row of {name}: {report}"));
+        line.trim_matches('|')
+            .split(" | ")
+            .map(|c| c.trim().to_string())
+            .collect()
+    };
+    for (name, k) in [("a", "0.5"), ("c", "2")] {
+        let cells = row(name);
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(dir.join("out").join(name).join("summary.json")).unwrap(),
+        )
+        .unwrap();
+        let num = |key: &str| summary[key].as_f64().unwrap();
+        let column = |c: &str| {
+            let at = cbdem::analysis::sweep_report::COLUMNS
+                .iter()
+                .position(|&x| x == c)
+                .unwrap();
+            cells[at].as_str()
+        };
+        assert_eq!(cells.len(), 16, "{name}: {cells:?}");
+        assert_eq!(column("scene"), name);
+        assert_eq!(column("k"), k, "{name}: {cells:?}");
+        assert_eq!(column("compactions"), format!("{}", num("compactions")));
+        assert_eq!(
+            column("breaks"),
+            format!("{}", num("breaks_tension") + num("breaks_shear"))
+        );
+        assert_eq!(
+            column("element-steps/s"),
+            format!("{:.2e}", num("element_steps_per_s")),
+            "{name}: {cells:?}"
+        );
+        assert!(num("element_steps_per_s") > 0.0);
+    }
+    let b = row("b");
+    assert!(
+        b.len() == 2 && b[1].starts_with("run folder unreadable") && b[1].contains("out/b"),
+        "{b:?}"
+    );
 }
 
 #[test]
