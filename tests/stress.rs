@@ -29,8 +29,11 @@ fn shortened(mut s: Scene) -> Scene {
     s
 }
 
-/// Runs the scene and checks that it stayed physical: no guard stop, finite and bounded energy, sensible stress.
-fn runs_stably(s: Scene) -> cbdem::run_folder::RunOutput {
+/// Runs the scene and checks that it stayed physical: no guard stop, finite and bounded energy,
+/// σyy within the cap's reach and its peak within 5 % of `peak_mpa`, the peak measured on this
+/// scene. The same model at dt = 0.5 and 0.9 of the critical step peaks 1.5 % apart (30.05 and
+/// 29.60 MPa): the peak's numerical spread, which the 5 % covers three times over.
+fn runs_stably(s: Scene, peak_mpa: f64) -> cbdem::run_folder::RunOutput {
     let name = s.name.clone();
     let steps = s.loading.compressive_steps;
     let setup = Setup::new(s, false).unwrap_or_else(|e| panic!("{name} refused: {e}"));
@@ -43,15 +46,25 @@ fn runs_stably(s: Scene) -> cbdem::run_folder::RunOutput {
     // σyy·εyy·volume at the peak stress.
     let vol = setup.lattice.width * setup.lattice.height * setup.lattice.d;
     let peak = out.rows.iter().map(|r| r.sigma_yy).fold(0.0, f64::max);
+    let cap = 3f64.sqrt() * setup.derived.ff / setup.lattice.d.powi(2);
+    assert!(
+        (peak * 1e-6 / peak_mpa - 1.0).abs() < 0.05,
+        "{name}: peak σyy {:.3} MPa, measured {peak_mpa} MPa",
+        peak * 1e-6
+    );
     for r in &out.rows {
         assert!(
             r.sigma_yy.is_finite() && r.sigma_xx.is_finite() && r.kinetic.is_finite(),
             "{name}: {r:?}"
         );
+        // The walls push only, so σyy ≥ 0; the cap keeps each contact near Ff, so σyy stays
+        // below √3·Ff/d², a layer's σyy with every inclined bond at Ff (measured: at most
+        // 1.28·Ff/d², small_d; 1.00 to 1.14 on the d = 1 mm scenes).
         assert!(
-            r.sigma_yy > -1e6 && r.sigma_yy < 1e9,
-            "{name}: σyy {}",
-            r.sigma_yy
+            r.sigma_yy >= 0.0 && r.sigma_yy < cap,
+            "{name}: σyy {} at step {}, √3·Ff/d² {cap}",
+            r.sigma_yy,
+            r.compressive_step
         );
         // A compaction can put at most its six bonds into tension by the radius lost.
         let injected = r.compactions as f64 * 3.0 * setup.derived.kn * setup.derived.shrink.powi(2);
@@ -89,20 +102,21 @@ fn refused(s: Scene) -> Error {
 
 #[test]
 fn stiff_rock_runs() {
-    runs_stably(shortened(scene("stiff_e46")));
+    runs_stably(shortened(scene("stiff_e46")), 26.374);
 }
 
 #[test]
 fn dt_at_half_and_0_9_of_critical_run() {
-    let half = runs_stably(shortened(scene("dt_half_critical")));
-    let near = runs_stably(shortened(scene("dt_0.9_critical")));
+    let half = runs_stably(shortened(scene("dt_half_critical")), 30.050);
+    let near = runs_stably(shortened(scene("dt_0.9_critical")), 29.598);
     assert!(half.summary.compactions > 0 && near.summary.compactions > 0);
 }
 
 #[test]
 fn extreme_cap_aspect_ratios_run() {
-    for k in ["k_0.1", "k_10", "k_inf"] {
-        let out = runs_stably(shortened(scene(k)));
+    // k = 0.1 puts the shear force into the cap: its elements yield at about half the stress.
+    for (k, peak) in [("k_0.1", 15.970), ("k_10", 29.137), ("k_inf", 29.137)] {
+        let out = runs_stably(shortened(scene(k)), peak);
         assert!(out.summary.compactions > 0, "{k} compacted nothing");
     }
 }
@@ -129,12 +143,13 @@ fn every_element_compacting_runs_and_stops_at_max_compactions() {
         .rows
         .iter()
         .all(|r| r.sigma_yy.is_finite() && r.kinetic.is_finite()));
-    runs_stably(shortened(scene("all_compact")));
+    // Its peak is the first load's, 19.9 kPa, before the elements shrink away from the walls.
+    runs_stably(shortened(scene("all_compact")), 0.019914);
 }
 
 #[test]
 fn loading_100_times_faster_runs() {
-    runs_stably(scene("fast_loading"));
+    runs_stably(scene("fast_loading"), 28.507);
 }
 
 #[test]
@@ -142,7 +157,7 @@ fn small_elements_are_refused_with_the_default_dt_and_run_with_a_scaled_one() {
     let e = refused(scene("small_d_default_dt"));
     assert!(matches!(e, Error::Unstable { .. }), "{e}");
     assert!(e.to_string().contains("loading.dt"));
-    runs_stably(shortened(scene("small_d")));
+    runs_stably(shortened(scene("small_d")), 33.610);
 }
 
 #[test]
