@@ -3,7 +3,7 @@
 //! with the CPU f32 twin is in tests/gpu_readings.rs).
 
 use cbdem::backend::{self as pipeline, Backend, Precision};
-use cbdem::engine::{Engine, EventKind};
+use cbdem::engine::{CpuEngine, Engine, EventKind};
 use cbdem::quasi_static::QuasiStatic;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
@@ -90,23 +90,72 @@ fn every_compressive_step_ends_with_no_contact_at_its_cap() {
     }
 }
 
+/// Compressive steps of the fast small model through its first compactions under this reading
+/// (three, at compressive steps 71 and 72, f64 and f32 alike).
+const FIRST_COMPACTIONS: u64 = 80;
+
+/// Runs `engine` for [`FIRST_COMPACTIONS`] compressive steps: its compaction events and the
+/// largest cap ratio left after any compressive step.
+fn compactions_and_worst_ratio(setup: &Setup, engine: &mut dyn Engine) -> (Vec<(u64, usize)>, f64) {
+    let mut events = Vec::new();
+    let mut worst = 0.0f64;
+    for cs in 1..=FIRST_COMPACTIONS {
+        engine.compressive_step(setup, cs, &mut events).unwrap();
+        worst = worst.max(max_ratio(setup, &engine.state_f64()));
+    }
+    let compactions = events
+        .iter()
+        .filter(|e| e.kind == EventKind::Compaction)
+        .map(|e| (e.step, e.index))
+        .collect();
+    (compactions, worst)
+}
+
 #[test]
 fn the_cpu_backends_run_the_quasi_static_host_loop() {
     let setup = fast("");
     for precision in [Precision::F64, Precision::F32] {
-        let engine = pipeline::engine(
-            &setup,
-            &Backend::Cpu {
-                precision,
-                threads: 1,
-            },
-            &cbdem::observe::Silent,
-        )
-        .unwrap();
+        let backend = Backend::Cpu {
+            precision,
+            threads: 1,
+        };
+        let mut engine = pipeline::engine(&setup, &backend, &cbdem::observe::Silent).unwrap();
+        let (compactions, worst) = compactions_and_worst_ratio(&setup, engine.as_mut());
+        // The bare engine of the same precision: under this reading its own cap check is off,
+        // so every compaction is the host loop's, and without it contacts pass their caps.
+        let mut bare: Box<dyn Engine> = match precision {
+            Precision::F64 => Box::new(CpuEngine::<f64>::new(&setup, 1)),
+            Precision::F32 => Box::new(CpuEngine::<f32>::new(&setup, 1)),
+        };
+        let (bare_compactions, bare_worst) = compactions_and_worst_ratio(&setup, bare.as_mut());
+        println!(
+            "{precision:?}: {} compactions from step {:?}, largest r left {worst:.4}; bare: {} compactions, r up to {bare_worst:.4}",
+            compactions.len(),
+            compactions.first(),
+            bare_compactions.len()
+        );
+        assert!(bare_compactions.is_empty(), "{bare_compactions:?}");
         assert!(
-            engine.describe().contains("quasi-static"),
-            "{}",
-            engine.describe()
+            bare_worst > 1.0,
+            "the bare engine's contacts stayed below their caps"
+        );
+        assert!(
+            !compactions.is_empty(),
+            "{precision:?}: no compactions in {FIRST_COMPACTIONS} compressive steps"
+        );
+        assert!(
+            worst < 1.0,
+            "{precision:?}: a contact was left at its cap: r = {worst}"
+        );
+        // The same events as the quasi-static engine built by hand.
+        let mut by_hand: Box<dyn Engine> = match precision {
+            Precision::F64 => Box::new(QuasiStatic::<f64>::new(&setup, 1)),
+            Precision::F32 => Box::new(QuasiStatic::<f32>::new(&setup, 1)),
+        };
+        assert_eq!(
+            compactions_and_worst_ratio(&setup, by_hand.as_mut()).0,
+            compactions,
+            "{precision:?}"
         );
     }
 }
