@@ -261,15 +261,69 @@ fn interrupted_with_sigint_and_resumed_matches_with_frames_and_movie() -> Outcom
         v.sort();
         v
     };
-    for sub in ["snapshots", "frames"] {
-        assert_eq!(list(&whole, sub), list(&out, sub), "{sub}/");
+    // One snapshot and one frame every 100 compressive steps, the same in both runs; those
+    // before the checkpoint were drawn again into the resumed run's movie.
+    let every: Vec<String> = (1..=TOTAL / 100)
+        .map(|k| format!("{:06}", k * 100))
+        .collect();
+    for (sub, ext) in [("snapshots", "json"), ("frames", "png")] {
+        let want: Vec<String> = every.iter().map(|s| format!("{s}.{ext}")).collect();
+        assert_eq!(list(&whole, sub), want, "{sub}/ of the uninterrupted run");
+        assert_eq!(list(&out, sub), want, "{sub}/ of the resumed run");
     }
+    for name in &every {
+        let json =
+            |d: &Path| std::fs::read(d.join("snapshots").join(format!("{name}.json"))).unwrap();
+        assert!(
+            json(&whole) == json(&out),
+            "snapshots/{name}.json of the resumed run differs from the uninterrupted run's"
+        );
+        let (a, b) = (frame_pixels(&whole, name), frame_pixels(&out, name));
+        assert_eq!((a.0, a.1), (b.0, b.1), "frames/{name}.png size");
+        let differ =
+            a.2.chunks(3)
+                .zip(b.2.chunks(3))
+                .filter(|(p, q)| p != q)
+                .count();
+        assert!(
+            differ == 0,
+            "frames/{name}.png of the resumed run differs from the uninterrupted run's in {differ} pixels"
+        );
+    }
+    let (movie, resumed) = (gif_frames(&whole), gif_frames(&out));
+    assert_eq!(movie, every.len(), "band.gif of the uninterrupted run");
+    assert_eq!(resumed, every.len(), "band.gif of the resumed run");
     assert!(
         std::fs::read(whole.join("band.gif")).unwrap()
             == std::fs::read(out.join("band.gif")).unwrap(),
         "band.gif differs"
     );
     Ok(())
+}
+
+/// The frame `frames/NAME.png` of a run: width, height and RGB pixels.
+fn frame_pixels(out: &Path, name: &str) -> (u32, u32, Vec<u8>) {
+    let file = std::fs::File::open(out.join("frames").join(format!("{name}.png"))).unwrap();
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
+/// The number of frames in a run's band.gif.
+fn gif_frames(out: &Path) -> usize {
+    let file = std::fs::File::open(out.join("band.gif")).unwrap();
+    let mut decoder = gif::DecodeOptions::new()
+        .read_info(std::io::BufReader::new(file))
+        .unwrap();
+    let mut n = 0;
+    while decoder.read_next_frame().unwrap().is_some() {
+        n += 1;
+    }
+    n
 }
 
 /// Runs the scene through the library with checkpoints handed to `keep`, which says whether
