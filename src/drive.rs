@@ -223,16 +223,25 @@ pub fn drive(
         if plan.interruptible && !last && crate::interrupt::requested() {
             interrupted = true;
         }
-        if plan.frame_every > 0 && (cs % plan.frame_every == 0 || last || interrupted) {
+        // Gone on to the end after an interrupt: the run is complete.
+        if last {
+            interrupted = false;
+        }
+        // A backend that works ahead in batches (the GPU) holds a step's state only at its
+        // batch's end: an interrupted run that checkpoints goes on to there (at most a batch),
+        // so that it stops resumable.
+        let stop_here =
+            interrupted && (plan.checkpoint_every == CheckpointEvery::Never || engine.can_save());
+        if plan.frame_every > 0 && (cs % plan.frame_every == 0 || last || stop_here) {
             let t = Instant::now();
             hooks.on_frame(&row, &engine.state_f64())?;
             frame_s += t.elapsed().as_secs_f64();
         }
         let due = match plan.checkpoint_every {
             CheckpointEvery::Never => false,
-            CheckpointEvery::Steps(n) => interrupted || cs - last_checkpoint.0 >= n.max(1),
+            CheckpointEvery::Steps(n) => stop_here || cs - last_checkpoint.0 >= n.max(1),
             CheckpointEvery::Seconds(s) => {
-                interrupted || last_checkpoint.1.elapsed().as_secs_f64() >= s
+                stop_here || last_checkpoint.1.elapsed().as_secs_f64() >= s
             }
         };
         if due && !last {
@@ -257,7 +266,7 @@ pub fn drive(
                 last_checkpoint = (cs, Instant::now());
             }
         }
-        if interrupted || flow == Flow::Stop {
+        if stop_here || flow == Flow::Stop {
             break;
         }
     }

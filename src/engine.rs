@@ -87,6 +87,10 @@ pub trait Engine {
     fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
         None
     }
+    /// Whether [`Engine::saved_state`] would give the state now (cheap: no state is read).
+    fn can_save(&mut self) -> bool {
+        true
+    }
     /// Continues from a checkpoint: `state` is the state at the end of compressive step `cs`,
     /// after `time_steps` time steps; the next call is `compressive_step(cs + 1)`.
     fn restore(

@@ -24,13 +24,14 @@
 //! - [`quasi_static`]: the `quasi_static` cap check, one failure at a time on a settled state.
 //! - [`measure`]: wall stresses, strains, energies and counts of a state.
 //! - [`guard`]: the energy guard that stops a run-away loading.
-//! - [`interrupt`]: Ctrl-C and SIGTERM end a run at its compressive step.
+//! - [`interrupt`]: Ctrl-C, SIGTERM and SIGHUP end a run at its compressive step.
 //! - [`checkpoint`]: a run's state saved mid-run, and resumed from.
 //! - [`snapshot`]: what a picture needs of one moment, saved for re-rendering.
 //! - [`render`]: frames (wgpu discs and plotters overlays), the GIF, the plots, the final order and analysis pictures.
 //! - [`vtk`]: the VTK series of a run (`vtu/`, `run.pvd`) for ParaView.
 //! - [`analysis`]: what a finished run means: band, onset, tip, error check, lab, studies.
-//! - [`output`]: the run folder's files, each writer beside its reader.
+//! - [`output`]: the run folder's files, each writer beside its reader; its lock and disk estimate.
+//! - [`provenance`]: the build (version, git commit) every checkpoint and summary carries.
 //! - [`run_folder`]: a scene run into its folder: the driver with the folder's hooks.
 //! - [`run_scene`]: the `run` command as one call, from a scene file or a checkpoint.
 //! - [`sweep`]: many scenes, one per core (or GPU ensembles), into one folder with a report.

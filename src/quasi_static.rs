@@ -270,6 +270,10 @@ impl<B: Settles> Engine for Quasi<B> {
         self.inner.engine().saved_state()
     }
 
+    fn can_save(&mut self) -> bool {
+        self.inner.engine().can_save()
+    }
+
     fn restore(&mut self, setup: &Setup, cs: u64, time_steps: u64, state: &AnyState) -> Result<()> {
         self.inner.engine().restore(setup, cs, time_steps, state)
     }

@@ -236,9 +236,10 @@ fn run_scene_folder(
 ) -> std::result::Result<Summary, String> {
     let go = || -> Result<Summary> {
         let lock = FolderLock::take(dir)?;
-        // Cleared up front: outputs now are another process's, written since.
-        crate::output::folder::claim(&lock, false)?;
         let mut engine = engine?;
+        // Cleared up front: outputs now are another process's, written since. From here every
+        // way out leaves a status (run_to_folder).
+        crate::output::folder::claim(&lock, false)?;
         let opts = RunOptions {
             checkpoint_every: crate::drive::CheckpointEvery::Seconds(120.0),
             ..RunOptions::frames(setup.scene.output.frames_every)
@@ -371,7 +372,7 @@ pub fn task_scenes(files: &[PathBuf], replicas: u32) -> Result<Vec<Scene>> {
     let mut out = Vec::new();
     let mut names = std::collections::HashMap::<String, PathBuf>::new();
     let scenes = files.len().saturating_mul((replicas as usize).max(1));
-    if scenes > MAX_SCENES {
+    if replicas <= MAX_REPLICAS && scenes > MAX_SCENES {
         return Err(Error::TooLarge {
             what: "the sweep's scenes".into(),
             value: format!(
@@ -461,12 +462,14 @@ pub fn run_task(
         }
         // Another build's checkpoint is not thrown away unasked: the task says so.
         Err(e @ Error::OtherBuild { .. }) if same_scene => return Err(e),
-        _ => {
-            crate::output::folder::claim(&lock, true)?;
-            (Setup::new(scene, false)?, None)
-        }
+        _ => (Setup::new(scene, false)?, None),
     };
     let mut engine = crate::backend::engine(&setup, &opts.backend, observer)?;
+    if resume.is_none() {
+        // Any earlier attempt is cleared only now that the run is sure to start: from here
+        // every way out leaves a status (run_to_folder).
+        crate::output::folder::claim(&lock, true)?;
+    }
     let opts = RunOptions {
         resume,
         checkpoint_every: crate::drive::CheckpointEvery::Seconds(120.0),

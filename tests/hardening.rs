@@ -36,8 +36,14 @@ fn folder(name: &str) -> PathBuf {
 /// Runs the CLI with `args`; a run past `limit` is killed and fails the test as a hang.
 /// Returns the exit code and stderr.
 fn cli(args: &[&str], limit: Duration) -> (Option<i32>, String) {
+    cli_env(args, limit, &[])
+}
+
+/// [`cli`] with `env` set for the child.
+fn cli_env(args: &[&str], limit: Duration, env: &[(&str, String)]) -> (Option<i32>, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_cbdem"))
         .args(args)
+        .envs(env.iter().map(|(k, v)| (k, v)))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
@@ -123,7 +129,7 @@ fn a_lattice_beyond_the_memory_available_is_refused_with_both_numbers() {
         "`lattice.columns`",
         &format!("= {} elements", est.elements),
         "16.0 GB is available",
-        "MemAvailable",
+        "(the memory available)",
         "lower `lattice.rows` or `lattice.columns`",
     ] {
         assert!(msg.contains(part), "no {part:?} in: {msg}");
@@ -132,36 +138,40 @@ fn a_lattice_beyond_the_memory_available_is_refused_with_both_numbers() {
         msg.contains(&format!("{}", cbdem::error::Bytes(est.total()))),
         "{msg}"
     );
-    // Through Setup::new, where this machine has less than the estimate: refused at once,
-    // before the lattice (gigabytes) is built.
-    match setup::available_memory() {
-        Some(avail) if avail < est.total() => {
-            let t = Instant::now();
-            let e = Setup::new(s, false).unwrap_err();
-            assert!(matches!(e, Error::Memory { .. }), "{e}");
-            assert!(t.elapsed() < Duration::from_secs(2), "{:?}", t.elapsed());
-            let (code, err) = {
-                let dir = folder("memory");
-                let path = dir.join("big.toml");
-                std::fs::write(
-                    &path,
-                    "[lattice]\nrows = 5000\ncolumns = 10000\n[loading]\ncompressive_steps = 10\n",
-                )
-                .unwrap();
-                let r = cli(&["check", path.to_str().unwrap()], Duration::from_secs(20));
-                std::fs::remove_dir_all(&dir).ok();
-                r
-            };
-            assert_eq!(code, Some(1), "{err}");
-            assert!(
-                err.contains("`lattice.rows`")
-                    && err.contains("available")
-                    && !err.contains("panicked"),
-                "{err}"
-            );
-        }
-        other => println!("Setup::new part skipped: {other:?} bytes available"),
-    }
+    // Read from the machine, the refusal names where the number came from.
+    let e = est
+        .check_against(Some(setup::Available {
+            bytes: 16 * GB,
+            from: "MemAvailable in /proc/meminfo",
+        }))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("(MemAvailable in /proc/meminfo)"), "{e}");
+    // Through the command line, under a memory limit below the estimate (a cgroup's, stood in
+    // for by CBDEM_MEMORY_LIMIT, so this runs on any machine): refused at once, before the
+    // lattice (gigabytes) is built.
+    let dir = folder("memory");
+    let path = dir.join("big.toml");
+    std::fs::write(
+        &path,
+        "[lattice]\nrows = 5000\ncolumns = 10000\n[loading]\ncompressive_steps = 10\n",
+    )
+    .unwrap();
+    let t = Instant::now();
+    let (code, err) = cli_env(
+        &["check", path.to_str().unwrap()],
+        Duration::from_secs(20),
+        &[(setup::MEMORY_LIMIT_VAR, (16 * GB).to_string())],
+    );
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(t.elapsed() < Duration::from_secs(5), "{:?}", t.elapsed());
+    assert_eq!(code, Some(1), "{err}");
+    assert!(
+        err.contains("`lattice.rows`")
+            && err.contains("the cgroup's memory limit less its usage")
+            && !err.contains("panicked"),
+        "{err}"
+    );
 }
 
 #[test]

@@ -232,7 +232,12 @@ fn report_html_is_well_formed_escaped_and_links_only_what_exists() {
         !targets.iter().any(|t| t.starts_with("gone")),
         "no folder: nothing linked"
     );
-    assert!(html.contains("run folder unreadable"));
+    // The scene with no folder is marked not run, its row tinted as incomplete.
+    assert!(html.contains("no outputs: the scene did not run"), "{html}");
+    assert!(
+        html.contains("<tr class=\"incomplete\"><td><a href=\"#scene-"),
+        "{html}"
+    );
     assert!(targets.contains("report.md"));
 
     // The contact sheet puts each scene's order frame beside its final frame.

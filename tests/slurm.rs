@@ -120,8 +120,9 @@ fn an_emitted_job_array_runs_task_by_task_and_resubmits_safely() {
                 .unwrap();
             cells[at].as_str()
         };
-        assert_eq!(cells.len(), 16, "{name}: {cells:?}");
+        assert_eq!(cells.len(), 17, "{name}: {cells:?}");
         assert_eq!(column("scene"), name);
+        assert_eq!(column("status"), "complete");
         assert_eq!(column("k"), k, "{name}: {cells:?}");
         assert_eq!(column("compactions"), format!("{}", num("compactions")));
         assert_eq!(
@@ -135,10 +136,15 @@ fn an_emitted_job_array_runs_task_by_task_and_resubmits_safely() {
         );
         assert!(num("element_steps_per_s") > 0.0);
     }
+    // The task not run is marked as such, never read as a result.
     let b = row("b");
     assert!(
-        b.len() == 2 && b[1].starts_with("run folder unreadable") && b[1].contains("out/b"),
+        b.len() == 3 && b[1] == "**not run**" && b[2].contains("did not run"),
         "{b:?}"
+    );
+    assert!(
+        report.contains("**1 of 3 scenes are not complete**"),
+        "{report}"
     );
 }
 

@@ -211,9 +211,13 @@ impl Engine for GpuEngine {
             .guard(setup, cs, || self.state_f32())
     }
 
-    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
+    fn can_save(&mut self) -> bool {
         // The buffers hold the state of the step just handed out only once its batch is used up.
-        (self.current.is_some() && self.done.is_empty()).then(|| {
+        self.current.is_some() && self.done.is_empty()
+    }
+
+    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
+        self.can_save().then(|| {
             self.state_f32()
                 .map(|s| (AnyState::F32(s), self.steps_done))
         })

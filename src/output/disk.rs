@@ -2,7 +2,8 @@
 //! output folder, so that a run that cannot fit is refused with the numbers instead of failing
 //! hours in. The per-item sizes are upper bounds measured on runs of the small model (618
 //! elements, 1733 bonds; docs/model.md §7): a snapshot 112 kB, a compressed VTK frame 35 kB,
-//! a 1600 × 531 frame 430 kB, its GIF frame 29 kB.
+//! a 1600 × 531 frame 430 kB (0.51 B a pixel; 0.20 for a 9 × 12 lattice's larger discs), its
+//! GIF frame 29 kB (0.034 B a pixel of the frame).
 
 use std::path::Path;
 
@@ -16,7 +17,7 @@ const VTK_COMPRESSED: (u64, u64) = (40, 16);
 const VTK_RAW: (u64, u64) = (120, 48);
 /// A frame PNG per pixel (fast compression), and its GIF frame at half size per pixel.
 const PNG_PER_PIXEL: f64 = 0.6;
-const GIF_PER_PIXEL: f64 = 0.2;
+const GIF_PER_PIXEL: f64 = 0.05;
 /// A stress_strain.csv row, an events.csv line (one event per element, as the memory
 /// estimate assumes).
 const CSV_ROW: u64 = 160;

@@ -5,7 +5,7 @@
 //! the file only names the holder in the refusal.
 
 use std::fs::File;
-use std::io::{Read, Seek, Write};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
@@ -51,11 +51,7 @@ impl FolderLock {
                 holder: text.trim().parse().ok(),
             });
         }
-        // Ours now: the PID for whoever is refused next.
-        file.set_len(0).map_err(out)?;
-        file.rewind().map_err(out)?;
-        write!(file, "{}", std::process::id()).map_err(out)?;
-        file.flush().map_err(out)?;
+        write_pid(&file).map_err(out)?;
         Ok(FolderLock {
             _file: file,
             dir: dir.to_path_buf(),
@@ -66,6 +62,19 @@ impl FolderLock {
     pub fn dir(&self) -> &Path {
         &self.dir
     }
+}
+
+/// Ours now: the PID for whoever is refused next, in one write of a fixed width, so a reader
+/// never finds the file emptied between a truncation and the write.
+#[cfg(unix)]
+fn write_pid(file: &File) -> std::io::Result<()> {
+    use std::os::unix::fs::FileExt;
+    file.write_all_at(format!("{:>10}\n", std::process::id()).as_bytes(), 0)
+}
+
+#[cfg(not(unix))]
+fn write_pid(_file: &File) -> std::io::Result<()> {
+    Ok(())
 }
 
 /// Takes `file`'s exclusive lock without waiting: `false` where another holds it.

@@ -344,6 +344,11 @@ impl Engine for Member {
             .guard(setup, cs, || self.state_f32())
     }
 
+    fn can_save(&mut self) -> bool {
+        let t = self.shared.lock();
+        self.current.is_some() && t.seats[self.id].ready.is_empty()
+    }
+
     fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
         // The buffers hold the state of the step just handed out once its batch is used up.
         let (empty, steps) = {
