@@ -175,6 +175,29 @@ fn backend_flags(gpu: bool) -> Vec<&'static str> {
 
 // ---- races ----
 
+/// Two `cbdem args` started together on the folder `out`: exactly one exits 0 with the folder
+/// `complete` after `steps` compressive steps and no temporary left; the other is refused, by
+/// the lock or (when it came after the first ended) with `late`.
+fn one_winner(args: &[&str], out: &Path, k: usize, late: &str, steps: u64) {
+    let (a, b) = (cbdem(args).spawn().unwrap(), cbdem(args).spawn().unwrap());
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let lost = match (a.status.success(), b.status.success()) {
+        (true, false) => b,
+        (false, true) => a,
+        _ => panic!(
+            "repeat {k}: not one winner: {:?} {} / {:?} {}",
+            a.status,
+            text(&a),
+            b.status,
+            text(&b)
+        ),
+    };
+    assert!(refused(&lost, &[late]), "repeat {k}: {}", text(&lost));
+    assert_eq!(status(out).as_deref(), Some("complete"), "repeat {k}");
+    assert_eq!(steps_done(out), steps, "repeat {k}: one whole run");
+    assert!(temporaries(out).is_empty(), "{:?}", temporaries(out));
+}
+
 /// Two `cbdem run` into one folder, started together: one completes, the other is refused
 /// (by the lock, or by the finished folder's outputs), and the folder holds one whole run.
 fn two_runs_race(gpu: bool) {
@@ -184,28 +207,7 @@ fn two_runs_race(gpu: bool) {
         let out = dir.join(format!("out{k}"));
         let mut args = vec!["run", arg(&s), "--out", arg(&out), "--quiet"];
         args.extend(backend_flags(gpu));
-        let (a, b) = (cbdem(&args).spawn().unwrap(), cbdem(&args).spawn().unwrap());
-        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
-        let (won, lost) = match (a.status.success(), b.status.success()) {
-            (true, false) => (a, b),
-            (false, true) => (b, a),
-            _ => panic!(
-                "repeat {k}: not one winner: {:?} {} / {:?} {}",
-                a.status,
-                text(&a),
-                b.status,
-                text(&b)
-            ),
-        };
-        assert!(
-            refused(&lost, &["holds another run's outputs"]),
-            "repeat {k}: {}",
-            text(&lost)
-        );
-        assert!(won.status.success());
-        assert_eq!(status(&out).as_deref(), Some("complete"), "repeat {k}");
-        assert_eq!(steps_done(&out), 60, "repeat {k}: one whole run");
-        assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
+        one_winner(&args, &out, k, "holds another run's outputs", 60);
     }
 }
 
@@ -275,27 +277,7 @@ fn second_resume_race(gpu: bool) {
         copy_dir(&template, &out);
         let mut args = vec!["run", "--resume", arg(&out), "--quiet"];
         args.extend_from_slice(&flags);
-        let (a, b) = (cbdem(&args).spawn().unwrap(), cbdem(&args).spawn().unwrap());
-        let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
-        let lost = match (a.status.success(), b.status.success()) {
-            (true, false) => b,
-            (false, true) => a,
-            _ => panic!(
-                "repeat {k}: not one winner: {:?} {} / {:?} {}",
-                a.status,
-                text(&a),
-                b.status,
-                text(&b)
-            ),
-        };
-        assert!(
-            refused(&lost, &["holds no checkpoint.bin"]),
-            "repeat {k}: {}",
-            text(&lost)
-        );
-        assert_eq!(status(&out).as_deref(), Some("complete"), "repeat {k}");
-        assert_eq!(steps_done(&out), 400, "repeat {k}");
-        assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
+        one_winner(&args, &out, k, "holds no checkpoint.bin", 400);
     }
 }
 
