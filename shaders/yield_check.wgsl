@@ -16,17 +16,24 @@ fn compressive_load(i: u32) -> f32 {
     return load;
 }
 
+// The left side of an element's cap on a contact: Fn² + (|Fs|·(1/k))², or Fn² alone where the
+// scene compiles the shear term out. The one place the WGSL writes the cap's formula (the
+// twin's is `cpu::yield_check::cap_q`).
+fn cap_q(fn_: f32, fs: f32, inv_k: f32) -> f32 {
+    var sh = 0.0;
+    if CAP_SHEAR {
+        sh = fs * inv_k;
+    }
+    return fn_ * fn_ + sh * sh;
+}
+
 fn more_loaded(i: u32, entry: u32, q_i: f32, ff2_i: f32) -> bool {
     let b = entry >> 1u;
     let s = bond_static[b];
     let j = select(s.i, s.j, (entry & 1u) == 0u);
     let f = bond[b];
     let ff_j = elem_static[j].ff;
-    var sh = 0.0;
-    if CAP_SHEAR {
-        sh = f.fs * element_inv_k(j);
-    }
-    let q_j = f.fn_ * f.fn_ + sh * sh;
+    let q_j = cap_q(f.fn_, f.fs, element_inv_k(j));
     let lhs = q_i * (ff_j * ff_j);
     let rhs = q_j * ff2_i;
     if abs(lhs - rhs) > TIE * max(lhs, rhs) {
@@ -97,11 +104,7 @@ fn yield_check(i: u32, c: StepCtx) -> bool {
         let f = bond[b];
         let intact = (bond_status[b] & STATE_MASK) == INTACT;
         if f.fn_ > 0.0 && (!INTACT_TRIGGER || intact) {
-            var sh = 0.0;
-            if CAP_SHEAR {
-                sh = f.fs * inv_k;
-            }
-            let q = f.fn_ * f.fn_ + sh * sh;
+            let q = cap_q(f.fn_, f.fs, inv_k);
             top = rank(top, q, 1u + b);
             if q >= ff2 {
                 at_cap = true;

@@ -1,6 +1,6 @@
 //! Checkpoint and restart: `cbdem run --checkpoint-every N` and `cbdem run --resume DIR`.
 //!
-//! A checkpoint is everything the loading loop of [`crate::run`] keeps at the end of a
+//! A checkpoint is everything the loading driver ([`crate::drive`]) keeps at the end of a
 //! compressive step, so that a run resumed from it writes the same stress_strain.csv and
 //! events.csv, byte for byte, as the run would have written uninterrupted: the backend's state
 //! in its own precision, the rows and events so far (the last step's compaction events still

@@ -71,12 +71,7 @@ fn ranked_contacts<T: Real>(
     let mut all = Vec::new();
     let sw = &setup.switches;
     let ff = model.elem_ff[i].to_f64();
-    let inv_k = if sw.per_element_k {
-        model.elem_inv_k[i]
-    } else {
-        model.params.inv_k
-    }
-    .to_f64();
+    let inv_k = crate::cpu::yield_check::inv_k(model, sw, i).to_f64();
     let (start, end) = (model.adj_start[i] as usize, model.adj_start[i + 1] as usize);
     for &e in &model.adj[start..end] {
         let b = (e >> 1) as usize;
@@ -84,12 +79,8 @@ fn ranked_contacts<T: Real>(
         let intact = st.bond_status[b] & status::STATE_MASK == status::INTACT;
         let fn_ = f.fn_.to_f64();
         if fn_ > 0.0 && (!sw.intact_trigger || intact) {
-            let s = if sw.cap_shear {
-                f.fs.to_f64() * inv_k
-            } else {
-                0.0
-            };
-            let r = (fn_ * fn_ + s * s) / (ff * ff);
+            let q = crate::cpu::yield_check::cap_q(fn_, f.fs.to_f64(), inv_k, sw.cap_shear);
+            let r = q / (ff * ff);
             all.push((r, 1 + b as u32, fn_, f.fs.to_f64().abs()));
         }
     }

@@ -1,4 +1,6 @@
-//! Structure-of-arrays state shared by both backends; every Pod struct here has a WGSL twin in `shaders/common.wgsl`.
+//! The state as arrays of Pod structs, the CPU reference twin's and the GPU buffers' layout (the
+//! fast path converts it to structure of arrays, `fast::state`); every Pod struct here has a
+//! WGSL twin in `shaders/common.wgsl`.
 //!
 //! Positions are never stored absolutely (docs/model.md §8): an element's state is its
 //! displacement `u` from its initial lattice site, and a bond's geometry is its

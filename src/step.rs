@@ -77,11 +77,6 @@ pub fn element_phase<T: Real>(
     compacted
 }
 
-/// Runs time steps on one thread or on a fixed team of threads.
-///
-/// With several threads the team stays together for a whole batch of time
-/// steps (one compressive step) and meets at a barrier between phases: a
-/// rayon fork–join per phase costs as much as the phase itself at 618 elements.
 /// The thread count a team of `threads` gets (0: one per core) and the pool that runs it
 /// (none for one thread); shared by the twin's team and the fast path's.
 pub(crate) fn team_pool(threads: usize) -> (usize, Option<rayon::ThreadPool>) {
@@ -107,6 +102,11 @@ pub(crate) fn share(len: usize, threads: usize, k: usize) -> (usize, usize) {
     (start, (start + chunk).min(len) - start)
 }
 
+/// Runs time steps on one thread or on a fixed team of threads.
+///
+/// With several threads the team stays together for a whole batch of time
+/// steps (one compressive step) and meets at a barrier between phases: a
+/// rayon fork–join per phase costs as much as the phase itself at 618 elements.
 pub struct Exec {
     pool: Option<rayon::ThreadPool>,
     threads: usize,

@@ -323,12 +323,9 @@ pub fn run_folders(d: &Path) -> Result<Vec<PathBuf>> {
 
 /// Splits `<combination>_k<k>[_r<seed>]` into its parts.
 pub fn parse_name(name: &str) -> Option<(String, usize, Option<u32>)> {
-    let (rest, seed) = match name.rsplit_once("_r") {
-        Some((r, s)) if !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit()) => {
-            (r, s.parse().ok())
-        }
-        _ => (name, None),
-    };
+    // The replica suffix as the sweep names it.
+    let rest = crate::sweep::replica_base(name);
+    let seed = name.get(rest.len() + 2..).and_then(|s| s.parse().ok());
     let (combo, k) = rest.rsplit_once("_k")?;
     let k = KS.iter().position(|x| *x == k)?;
     Some((combo.to_string(), k, seed))

@@ -105,12 +105,9 @@ pub fn records(setup: &Setup, events: &[Event]) -> Vec<TipRecord> {
             continue;
         }
         let ff = model.elem_ff[i];
-        let inv_k = if setup.switches.per_element_k {
-            model.elem_inv_k[i]
-        } else {
-            model.params.inv_k
-        };
-        let r = (e.fn_ * e.fn_ + (e.fs * inv_k).powi(2)) / (ff * ff);
+        let sw = &setup.switches;
+        let inv_k = crate::cpu::yield_check::inv_k(&model, sw, i);
+        let r = crate::cpu::yield_check::cap_q(e.fn_, e.fs, inv_k, sw.cap_shear) / (ff * ff);
         let trigger_bond = Event::bond_of(e.trigger);
         let other = trigger_bond.map(|b| {
             let [p, q] = setup.lattice.bonds[b];

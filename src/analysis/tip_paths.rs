@@ -125,11 +125,7 @@ pub fn tip_paths(
     let st = last.expect("the window ends at A's compaction");
     let model = setup.model::<f64>();
     let ff = model.elem_ff[a];
-    let inv_k = if setup.switches.per_element_k {
-        model.elem_inv_k[a]
-    } else {
-        model.params.inv_k
-    };
+    let inv_k = crate::cpu::yield_check::inv_k(&model, &setup.switches, a);
     let first_step = |i: usize| {
         events
             .iter()
@@ -155,7 +151,12 @@ pub fn tip_paths(
                 horizontal: (po[1] - pa[1]).abs() < 1e-3 * setup.lattice.d,
                 into_band: first_step(other).is_some_and(|s| s < rec.step),
                 trigger: rec.trigger_bond == Some(b),
-                r_at_compaction: (fn_ * fn_ + (fs * inv_k).powi(2)) / (ff * ff),
+                r_at_compaction: crate::cpu::yield_check::cap_q(
+                    fn_,
+                    fs,
+                    inv_k,
+                    setup.switches.cap_shear,
+                ) / (ff * ff),
                 path,
             }
         })

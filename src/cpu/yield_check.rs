@@ -6,6 +6,80 @@ use crate::real::Real;
 use crate::state::{status, BondForce, ElemFlags, Kin, Model, StepContacts, StepCtx, WALL_EVENT};
 use crate::switches::Switches;
 
+/// The left side of an element's cap on a contact: Fn² + (|Fs|·(1/k))², or Fn² alone where the
+/// scene compiles the shear term out. The one place the cap's formula is written in Rust: the
+/// twin, the fast path ([`cap_check`]), the quasi-static host step and the tip records use it.
+#[inline(always)]
+pub fn cap_q<T: Real>(fn_: T, fs: T, inv_k: T, shear: bool) -> T {
+    let s = if shear { fs * inv_k } else { T::ZERO };
+    fn_ * fn_ + s * s
+}
+
+/// 1/k of element i: its own under `cap.k_strips`, else the scene's.
+#[inline(always)]
+pub fn inv_k<T: Real>(model: &Model<T>, sw: &Switches, i: usize) -> T {
+    if sw.per_element_k {
+        model.elem_inv_k[i]
+    } else {
+        model.params.inv_k
+    }
+}
+
+/// What the cap check reads of the bonds around an element, in either state layout (the twin's
+/// arrays of structs, the fast path's structure of arrays), so that the check is written once.
+pub trait CapBonds<T: Real> {
+    /// Element i's bond entries (bond index << 1 | which end i is), in bond order.
+    fn entries(&self, i: usize) -> &[u32];
+    /// Fn and Fs of entry `e`'s bond as the cap reads them, and its status word.
+    fn force(&self, e: u32) -> (T, T, u32);
+    /// The event code of entry `e`'s bond: 1 + its index in the twin's bond order.
+    fn code(&self, e: u32) -> u32;
+    /// The other end of entry `e`'s bond.
+    fn other(&self, e: u32) -> usize;
+}
+
+/// The twin's own arrays.
+struct TwinBonds<'a, T> {
+    model: &'a Model<T>,
+    bonds: &'a [BondForce<T>],
+    bond_status: &'a [u32],
+    pre_slide: bool,
+}
+
+impl<T: Real> CapBonds<T> for TwinBonds<'_, T> {
+    #[inline(always)]
+    fn entries(&self, i: usize) -> &[u32] {
+        let s = &self.model.adj_start;
+        &self.model.adj[s[i] as usize..s[i + 1] as usize]
+    }
+    #[inline(always)]
+    fn force(&self, e: u32) -> (T, T, u32) {
+        let b = (e >> 1) as usize;
+        let f = self.bonds[b];
+        let fs = if self.pre_slide { f.fs_elastic } else { f.fs };
+        (f.fn_, fs, self.bond_status[b])
+    }
+    #[inline(always)]
+    fn code(&self, e: u32) -> u32 {
+        1 + (e >> 1)
+    }
+    #[inline(always)]
+    fn other(&self, e: u32) -> usize {
+        self.model.bond_ends[(e >> 1) as usize][(1 - (e & 1)) as usize] as usize
+    }
+}
+
+/// A compaction the cap check decided: the trigger's code and force, the runner-up's code and
+/// cap ratio.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Compaction<T> {
+    pub event: u32,
+    pub ev_fn: T,
+    pub ev_fs: T,
+    pub runner: u32,
+    pub runner_r: T,
+}
+
 /// The cap of element i is Fn² + (|Fs|·(1/k_i))² ≥ Ff_i² on a contact with
 /// Fn > 0; with k = ∞ (1/k = 0) it is Fn ≥ Ff_i. Of the contacts at the cap
 /// that may shrink this end (see [`may_shrink`]) the one with the largest left
@@ -39,13 +113,63 @@ pub fn yield_check<T: Real>(
     if !ctx.check_cap && !sw.repeat_after_relief {
         return false;
     }
+    // With wall elements the cap sees each wall element's contact force; a wall's largest.
+    let walls = if sw.cap_on_walls && sw.wall_elements {
+        let f = super::wall_elements::forces(i, model, ctx, kin, flags);
+        std::array::from_fn(|w| f[w][2])
+    } else {
+        contacts.wall
+    };
+    let view = TwinBonds {
+        model,
+        bonds,
+        bond_status,
+        pre_slide: sw.cap_pre_slide,
+    };
+    let (compactions, mut armed) = (flags.compactions, flags.armed);
+    let c = cap_check(
+        i,
+        model,
+        sw,
+        ctx.check_cap,
+        &view,
+        walls,
+        compactions,
+        &mut armed,
+    );
+    flags.armed = armed;
+    match c {
+        Some(c) => {
+            flags.event = c.event;
+            contacts.ev_fn = c.ev_fn;
+            contacts.ev_fs = c.ev_fs;
+            flags.runner = c.runner;
+            contacts.runner_r = c.runner_r;
+            true
+        }
+        None => false,
+    }
+}
+
+/// The cap check of element i over `bonds` and its four wall contact forces `walls`: the
+/// compaction it triggers, if `check_cap` and the element has compactions left
+/// (`compactions`) and (under `repeat_after_relief`) is `armed`, which this re-arms off the
+/// cap and disarms on a compaction. Shared by the twin and the fast path.
+#[expect(clippy::too_many_arguments, reason = "the element's inputs, each once")]
+#[inline(always)]
+pub fn cap_check<T: Real, B: CapBonds<T>>(
+    i: usize,
+    model: &Model<T>,
+    sw: &Switches,
+    check_cap: bool,
+    bonds: &B,
+    walls: [T; 4],
+    compactions: u32,
+    armed: &mut u32,
+) -> Option<Compaction<T>> {
     let ff = model.elem_ff[i];
     let ff2 = ff * ff;
-    let inv_k = if sw.per_element_k {
-        model.elem_inv_k[i]
-    } else {
-        model.params.inv_k
-    };
+    let inv_k = inv_k(model, sw, i);
     let mut best_q = T::ZERO;
     let mut best = 0u32;
     let mut best_fn = T::ZERO;
@@ -54,21 +178,17 @@ pub fn yield_check<T: Real>(
     let mut top_q = [T::ZERO; 2];
     let mut top = [0u32; 2];
     let mut at_cap = false;
-    let (start, end) = (model.adj_start[i] as usize, model.adj_start[i + 1] as usize);
-    for &e in &model.adj[start..end] {
-        let b = (e >> 1) as usize;
-        let f = bonds[b];
-        let intact = bond_status[b] & status::STATE_MASK == status::INTACT;
-        if f.fn_ > T::ZERO && (!sw.intact_trigger || intact) {
-            let fs = if sw.cap_pre_slide { f.fs_elastic } else { f.fs };
-            let s = if sw.cap_shear { fs * inv_k } else { T::ZERO };
-            let q_raw = f.fn_ * f.fn_ + s * s;
+    for &e in bonds.entries(i) {
+        let (fn_, fs, st) = bonds.force(e);
+        let intact = st & status::STATE_MASK == status::INTACT;
+        if fn_ > T::ZERO && (!sw.intact_trigger || intact) {
+            let q_raw = cap_q(fn_, fs, inv_k, sw.cap_shear);
+            let code = bonds.code(e);
             // Reading `cap_strength = "weaker_end"`: the contact's cap is min(Ff_i, Ff_j); its
             // left side is rescaled to this element's Ff, so that ranking and the cap test
             // below compare ratios. Where i is the weaker end nothing changes, bit for bit.
             let (q, ff2_c) = if sw.cap_weaker_end {
-                let j = model.bond_ends[b][(1 - (e & 1)) as usize] as usize;
-                let ff_j = model.elem_ff[j];
+                let ff_j = model.elem_ff[bonds.other(e)];
                 if ff_j < ff {
                     (q_raw * (ff2 / (ff_j * ff_j)), ff_j * ff_j)
                 } else {
@@ -77,28 +197,20 @@ pub fn yield_check<T: Real>(
             } else {
                 (q_raw, ff2)
             };
-            rank(q, 1 + b as u32, &mut top_q, &mut top);
+            rank(q, code, &mut top_q, &mut top);
             if q >= ff2 {
                 at_cap = true;
-                if q > best_q && may_shrink(i, e, q_raw, ff2_c, model, sw, bonds, bond_status) {
+                if q > best_q && may_shrink(i, e, q_raw, ff2_c, model, sw, bonds) {
                     best_q = q;
-                    best = 1 + b as u32;
-                    best_fn = f.fn_;
+                    best = code;
+                    best_fn = fn_;
                     best_fs = fs.abs();
                 }
             }
         }
     }
     if sw.cap_on_walls {
-        // With wall elements the cap sees each wall element's contact force; a wall's largest.
-        let walls = if sw.wall_elements {
-            let f = super::wall_elements::forces(i, model, ctx, kin, flags);
-            std::array::from_fn(|w| f[w][2])
-        } else {
-            contacts.wall
-        };
-        for w in 0..4 {
-            let fw = walls[w];
+        for (w, &fw) in walls.iter().enumerate() {
             let q = fw * fw;
             if fw > T::ZERO {
                 rank(q, WALL_EVENT | w as u32, &mut top_q, &mut top);
@@ -115,24 +227,25 @@ pub fn yield_check<T: Real>(
         }
     }
     if sw.repeat_after_relief && !at_cap {
-        flags.armed = 1;
+        *armed = 1;
     }
-    let allowed = ctx.check_cap
-        && flags.compactions < model.params.max_compactions
-        && (!sw.repeat_after_relief || flags.armed == 1);
-    if allowed && best != 0 {
-        flags.event = best;
-        contacts.ev_fn = best_fn;
-        contacts.ev_fs = best_fs;
-        let r = if top[0] == best { 1 } else { 0 };
-        flags.runner = top[r];
-        contacts.runner_r = top_q[r] / ff2;
-        if sw.repeat_after_relief {
-            flags.armed = 0;
-        }
-        return true;
+    let allowed = check_cap
+        && compactions < model.params.max_compactions
+        && (!sw.repeat_after_relief || *armed == 1);
+    if !(allowed && best != 0) {
+        return None;
     }
-    false
+    let r = if top[0] == best { 1 } else { 0 };
+    if sw.repeat_after_relief {
+        *armed = 0;
+    }
+    Some(Compaction {
+        event: best,
+        ev_fn: best_fn,
+        ev_fs: best_fs,
+        runner: top[r],
+        runner_r: top_q[r] / ff2,
+    })
 }
 
 /// Keeps the two largest left sides `q` (first in order on a tie) and their contact codes.
@@ -153,20 +266,18 @@ pub(crate) fn rank<T: Real>(q: T, code: u32, top_q: &mut [T; 2], top: &mut [u32;
 /// under the shrink reading: every element always; `more_loaded_end` if i is
 /// the more loaded end; `front_end` if `front_end` marked i as the bond's
 /// front end, and on a tie of marks if i is the more loaded end.
-#[expect(clippy::too_many_arguments, reason = "the arrays the kernel binds")]
 #[inline(always)]
-fn may_shrink<T: Real>(
+fn may_shrink<T: Real, B: CapBonds<T>>(
     i: usize,
     e: u32,
     q_i: T,
     ff2_i: T,
     model: &Model<T>,
     sw: &Switches,
-    bonds: &[BondForce<T>],
-    bond_status: &[u32],
+    bonds: &B,
 ) -> bool {
     if sw.shrink_front_end {
-        let st = bond_status[(e >> 1) as usize];
+        let st = bonds.force(e).2;
         let mine = status::FRONT_I << (e & 1);
         let both = status::FRONT_I | status::FRONT_J;
         if st & mine == 0 {
@@ -184,40 +295,29 @@ fn may_shrink<T: Real>(
 /// more loaded end of bond entry `e`? Ratios q/Ff² are compared as
 /// cross-products; a tie (within [`TIE`]) goes to the larger sum of compressive Fn,
 /// and a tie of both counts for both ends.
-fn more_loaded<T: Real>(
+fn more_loaded<T: Real, B: CapBonds<T>>(
     i: usize,
     e: u32,
     q_i: T,
     ff2_i: T,
     model: &Model<T>,
     sw: &Switches,
-    bonds: &[BondForce<T>],
+    bonds: &B,
 ) -> bool {
-    let b = (e >> 1) as usize;
-    let j = model.bond_ends[b][(1 - (e & 1)) as usize] as usize;
-    let f = bonds[b];
+    let j = bonds.other(e);
+    let (fn_, fs, _) = bonds.force(e);
     let ff_j = if sw.cap_weaker_end {
         model.elem_ff[j].min(model.elem_ff[i])
     } else {
         model.elem_ff[j]
     };
-    let fs = if sw.cap_pre_slide { f.fs_elastic } else { f.fs };
-    let inv_k_j = if sw.per_element_k {
-        model.elem_inv_k[j]
-    } else {
-        model.params.inv_k
-    };
-    let s = if sw.cap_shear { fs * inv_k_j } else { T::ZERO };
-    let q_j = f.fn_ * f.fn_ + s * s;
+    let q_j = cap_q(fn_, fs, inv_k(model, sw, j), sw.cap_shear);
     let lhs = q_i * (ff_j * ff_j);
     let rhs = q_j * ff2_i;
     if (lhs - rhs).abs() > T::of(TIE) * lhs.max(rhs) {
         return lhs > rhs;
     }
-    let (load_i, load_j) = (
-        compressive_load(i, model, bonds),
-        compressive_load(j, model, bonds),
-    );
+    let (load_i, load_j) = (compressive_load(i, bonds), compressive_load(j, bonds));
     if (load_i - load_j).abs() > T::of(TIE) * load_i.max(load_j) {
         return load_i > load_j;
     }
@@ -231,11 +331,10 @@ fn more_loaded<T: Real>(
 pub const TIE: f64 = 1e-5;
 
 /// Sum of max(Fn, 0) over an element's bonds, in bond order.
-fn compressive_load<T: Real>(i: usize, model: &Model<T>, bonds: &[BondForce<T>]) -> T {
-    let (start, end) = (model.adj_start[i] as usize, model.adj_start[i + 1] as usize);
+fn compressive_load<T: Real, B: CapBonds<T>>(i: usize, bonds: &B) -> T {
     let mut load = T::ZERO;
-    for &e in &model.adj[start..end] {
-        load += bonds[(e >> 1) as usize].fn_.max(T::ZERO);
+    for &e in bonds.entries(i) {
+        load += bonds.force(e).0.max(T::ZERO);
     }
     load
 }

@@ -1,13 +1,14 @@
-//! The element and bond work that runs rarely or only under some readings, scalar and written
-//! as the twin: the yield cap with its shrink (the default reading checks it once per
-//! compressive step), the front-end marks, and the boundary layer's walls.
+//! The element and bond work that runs rarely or only under some readings, scalar: the yield
+//! cap with its shrink (the default reading checks it once per compressive step; the check is
+//! the twin's own, [`cap_check`], over the fast layout), the front-end marks, and the boundary
+//! layer's walls.
 
 use super::soa::{BondsMut, BondsRef, ElemsMut, ElemsRef};
 use super::state::FastModel;
 use crate::cpu::radius_loss;
-use crate::cpu::yield_check::{rank, TIE};
+use crate::cpu::yield_check::{cap_check, CapBonds};
 use crate::real::Real;
-use crate::state::{status, StepCtx, WALL_EVENT};
+use crate::state::{status, StepCtx};
 use crate::switches::Switches;
 
 /// The twin's `yield_check` and `shrink` for element `i` (index `k` of `e`); returns whether it compacts.
@@ -29,19 +30,40 @@ pub fn yield_and_shrink<T: Real>(
     compacts
 }
 
-fn inv_k<T: Real>(m: &FastModel<T>, sw: &Switches, i: usize) -> T {
-    if sw.per_element_k {
-        m.model.elem_inv_k[i]
-    } else {
-        m.params().inv_k
-    }
-}
-
 fn adj<T>(m: &FastModel<T>, i: usize) -> &[u32] {
     let s = &m.model.adj_start;
     &m.layout.adj[s[i] as usize..s[i + 1] as usize]
 }
 
+/// The fast layout's bonds as the twin's cap check reads them: entries index fast bonds, whose
+/// event code is that of the twin bond they are a permutation of.
+struct FastBonds<'a, 'b, T> {
+    m: &'a FastModel<T>,
+    b: &'a BondsRef<'b, T>,
+}
+
+impl<T: Real> CapBonds<T> for FastBonds<'_, '_, T> {
+    #[inline(always)]
+    fn entries(&self, i: usize) -> &[u32] {
+        adj(self.m, i)
+    }
+    #[inline(always)]
+    fn force(&self, e: u32) -> (T, T, u32) {
+        let fb = (e >> 1) as usize;
+        (self.b.fn_[fb], self.b.fs[fb], self.b.status[fb])
+    }
+    #[inline(always)]
+    fn code(&self, e: u32) -> u32 {
+        1 + self.m.layout.perm[(e >> 1) as usize]
+    }
+    #[inline(always)]
+    fn other(&self, e: u32) -> usize {
+        self.m.ends[(e >> 1) as usize][(1 - (e & 1)) as usize] as usize
+    }
+}
+
+/// The twin's `yield_check` on the fast layout: the twin's own check ([`cap_check`]), its
+/// result written into the fast arrays.
 fn yield_check<T: Real>(
     i: usize,
     k: usize,
@@ -55,138 +77,31 @@ fn yield_check<T: Real>(
         return false;
     }
     e.event[k] = 0;
-    let ff = m.model.elem_ff[i];
-    let ff2 = ff * ff;
-    let inv_k = inv_k(m, sw, i);
-    let mut best_q = T::ZERO;
-    let mut best = 0u32;
-    let mut best_fn = T::ZERO;
-    let mut best_fs = T::ZERO;
-    let mut top_q = [T::ZERO; 2];
-    let mut top = [0u32; 2];
-    let mut at_cap = false;
-    for &en in adj(m, i) {
-        let fb = (en >> 1) as usize;
-        let code = 1 + m.layout.perm[fb];
-        let (fn_, fs) = (b.fn_[fb], b.fs[fb]);
-        let intact = b.status[fb] & status::STATE_MASK == status::INTACT;
-        if fn_ > T::ZERO && (!sw.intact_trigger || intact) {
-            let s = if sw.cap_shear { fs * inv_k } else { T::ZERO };
-            let q = fn_ * fn_ + s * s;
-            rank(q, code, &mut top_q, &mut top);
-            if q >= ff2 {
-                at_cap = true;
-                if q > best_q && may_shrink(i, en, q, ff2, m, sw, b) {
-                    best_q = q;
-                    best = code;
-                    best_fn = fn_;
-                    best_fs = fs.abs();
-                }
-            }
+    let walls = [e.w0[k], e.w1[k], e.w2[k], e.w3[k]];
+    let view = FastBonds { m, b };
+    let (compactions, mut armed) = (e.compactions[k], e.armed[k]);
+    let c = cap_check(
+        i,
+        &m.model,
+        sw,
+        ctx.check_cap,
+        &view,
+        walls,
+        compactions,
+        &mut armed,
+    );
+    e.armed[k] = armed;
+    match c {
+        Some(c) => {
+            e.event[k] = c.event;
+            e.ev_fn[k] = c.ev_fn;
+            e.ev_fs[k] = c.ev_fs;
+            e.runner[k] = c.runner;
+            e.runner_r[k] = c.runner_r;
+            true
         }
+        None => false,
     }
-    if sw.cap_on_walls {
-        let wall = [e.w0[k], e.w1[k], e.w2[k], e.w3[k]];
-        for (w, &fw) in wall.iter().enumerate() {
-            let q = fw * fw;
-            if fw > T::ZERO {
-                rank(q, WALL_EVENT | w as u32, &mut top_q, &mut top);
-            }
-            if q >= ff2 {
-                at_cap = true;
-                if q > best_q {
-                    best_q = q;
-                    best = WALL_EVENT | w as u32;
-                    best_fn = fw;
-                    best_fs = T::ZERO;
-                }
-            }
-        }
-    }
-    if sw.repeat_after_relief && !at_cap {
-        e.armed[k] = 1;
-    }
-    let allowed = ctx.check_cap
-        && e.compactions[k] < m.params().max_compactions
-        && (!sw.repeat_after_relief || e.armed[k] == 1);
-    if allowed && best != 0 {
-        e.event[k] = best;
-        e.ev_fn[k] = best_fn;
-        e.ev_fs[k] = best_fs;
-        let r = if top[0] == best { 1 } else { 0 };
-        e.runner[k] = top[r];
-        e.runner_r[k] = top_q[r] / ff2;
-        if sw.repeat_after_relief {
-            e.armed[k] = 0;
-        }
-        return true;
-    }
-    false
-}
-
-/// The twin's `may_shrink`, with `en` an entry of the fast adjacency.
-fn may_shrink<T: Real>(
-    i: usize,
-    en: u32,
-    q_i: T,
-    ff2_i: T,
-    m: &FastModel<T>,
-    sw: &Switches,
-    b: &BondsRef<'_, T>,
-) -> bool {
-    if sw.shrink_front_end {
-        let st = b.status[(en >> 1) as usize];
-        let mine = status::FRONT_I << (en & 1);
-        let both = status::FRONT_I | status::FRONT_J;
-        if st & mine == 0 {
-            return false;
-        }
-        if st & both != both {
-            return true;
-        }
-        return more_loaded(i, en, q_i, ff2_i, m, sw, b);
-    }
-    !sw.shrink_one_end || more_loaded(i, en, q_i, ff2_i, m, sw, b)
-}
-
-/// The twin's `more_loaded`.
-fn more_loaded<T: Real>(
-    i: usize,
-    en: u32,
-    q_i: T,
-    ff2_i: T,
-    m: &FastModel<T>,
-    sw: &Switches,
-    b: &BondsRef<'_, T>,
-) -> bool {
-    let fb = (en >> 1) as usize;
-    let j = m.ends[fb][(1 - (en & 1)) as usize] as usize;
-    let (fn_, fs) = (b.fn_[fb], b.fs[fb]);
-    let ff_j = m.model.elem_ff[j];
-    let s = if sw.cap_shear {
-        fs * inv_k(m, sw, j)
-    } else {
-        T::ZERO
-    };
-    let q_j = fn_ * fn_ + s * s;
-    let lhs = q_i * (ff_j * ff_j);
-    let rhs = q_j * ff2_i;
-    if (lhs - rhs).abs() > T::of(TIE) * lhs.max(rhs) {
-        return lhs > rhs;
-    }
-    let (load_i, load_j) = (compressive_load(i, m, b), compressive_load(j, m, b));
-    if (load_i - load_j).abs() > T::of(TIE) * load_i.max(load_j) {
-        return load_i > load_j;
-    }
-    true
-}
-
-fn compressive_load<T: Real>(i: usize, m: &FastModel<T>, b: &BondsRef<'_, T>) -> T {
-    let mut load = T::ZERO;
-    for &en in adj(m, i) {
-        load += b.fn_[(en >> 1) as usize].max(T::ZERO);
-    }
-    load
 }
 
 /// The twin's `front_end` for fast bonds `start..start + out.status.len()`.

@@ -91,11 +91,6 @@ pub const ENSEMBLE_BINDINGS: [Binding; 15] = {
     ]
 };
 
-/// The entries of [`BINDINGS`] in `group`.
-pub fn bindings_of(group: u32) -> impl Iterator<Item = &'static Binding> {
-    BINDINGS.iter().filter(move |b| b.group == group)
-}
-
 /// The bind group of `group` in `table`, each binding the whole of the buffer `buffer` names.
 pub fn bind_group<'a>(
     device: &wgpu::Device,
