@@ -2,7 +2,8 @@
 
 use std::sync::Arc;
 
-use crate::engine::{CpuEngine, Engine};
+use crate::cpu::engine::CpuEngine;
+use crate::engine::Engine;
 use crate::error::Result;
 use crate::fast::FastEngine;
 use crate::gpu::layout::GpuPath;

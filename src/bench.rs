@@ -2,8 +2,9 @@
 
 use std::time::Instant;
 
+use crate::cpu::engine::CpuEngine;
 use crate::drive::{drive, Flow, Hooks, NoHooks, Plan, StepView};
-use crate::engine::{CpuEngine, Engine};
+use crate::engine::Engine;
 use crate::error::Result;
 use crate::fast::FastEngine;
 use crate::gpu::layout::GpuPath;

@@ -36,10 +36,9 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::engine::{Event, EventKind};
 use crate::error::{Error, Result};
-use crate::measure::Row;
 use crate::real::Real;
+use crate::records::{Event, EventKind, Row};
 use crate::state::{BondForce, ElemFlags, Kin, State, StepContacts};
 
 /// The checkpoint's file name in the output folder.
@@ -49,72 +48,7 @@ pub const MAGIC: &[u8; 8] = b"CBDEMCKP";
 /// The format version this build writes and reads.
 pub const VERSION: u32 = 2;
 
-/// A backend's state in its own precision.
-#[derive(Clone, Debug, PartialEq)]
-pub enum AnyState {
-    F64(State<f64>),
-    F32(State<f32>),
-}
-
-impl AnyState {
-    /// Tags `s` with its precision.
-    pub fn of<T: Real>(s: &State<T>) -> AnyState {
-        match T::NAME {
-            "f64" => AnyState::F64(recast(s)),
-            _ => AnyState::F32(recast(s)),
-        }
-    }
-
-    /// "f64" or "f32".
-    pub fn precision(&self) -> &'static str {
-        match self {
-            AnyState::F64(_) => "f64",
-            AnyState::F32(_) => "f32",
-        }
-    }
-
-    /// The state in precision `T`: `None` if it is in the other one.
-    pub fn to<T: Real>(&self) -> Option<State<T>> {
-        match self {
-            AnyState::F64(s) if T::NAME == "f64" => Some(recast(s)),
-            AnyState::F32(s) if T::NAME == "f32" => Some(recast(s)),
-            _ => None,
-        }
-    }
-
-    /// Lengths of `kin`, `contacts`, `flags`, `bond` and `bond_status`.
-    pub fn lengths(&self) -> [usize; 5] {
-        fn of<T>(s: &State<T>) -> [usize; 5] {
-            [
-                s.kin.len(),
-                s.contacts.len(),
-                s.flags.len(),
-                s.bond.len(),
-                s.bond_status.len(),
-            ]
-        }
-        match self {
-            AnyState::F64(s) => of(s),
-            AnyState::F32(s) => of(s),
-        }
-    }
-}
-
-/// A state from `T` to `U`, which must be the same type (`T::NAME == U::NAME`).
-fn recast<T: Real, U: Real>(s: &State<T>) -> State<U> {
-    assert_eq!(
-        T::NAME,
-        U::NAME,
-        "a state is recast to its own precision only"
-    );
-    State {
-        kin: bytemuck::cast_slice(&s.kin).to_vec(),
-        contacts: bytemuck::cast_slice(&s.contacts).to_vec(),
-        flags: s.flags.clone(),
-        bond: bytemuck::cast_slice(&s.bond).to_vec(),
-        bond_status: s.bond_status.clone(),
-    }
-}
+pub use crate::records::AnyState;
 
 /// Where the loading loop stands at the end of compressive step `cs`: the scalars of a checkpoint.
 #[derive(Clone, Copy, Debug, PartialEq)]

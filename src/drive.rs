@@ -6,10 +6,12 @@
 use std::ops::Range;
 use std::time::Instant;
 
-use crate::checkpoint::{AnyState, Mark};
-use crate::engine::{Engine, Event, EventKind};
+use crate::checkpoint::Mark;
+use crate::engine::Engine;
 use crate::error::Result;
-use crate::measure::Row;
+use crate::records::AnyState;
+use crate::records::Row;
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 use crate::state::State;
 

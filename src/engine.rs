@@ -1,68 +1,15 @@
-//! What a backend must do for the loading protocol, and the CPU reference backend.
+//! What a backend must do for the loading protocol (the [`Engine`] trait), and what every engine
+//! shares: event logging, the step context, the state guard, checkpoint sizes. The CPU
+//! reference engine is [`crate::cpu::engine::CpuEngine`].
 
-use serde::Serialize;
-
-use crate::checkpoint::AnyState;
 use crate::error::{Error, Result};
-use crate::measure::{self, Row};
+use crate::measure;
 use crate::real::Real;
+
+pub use crate::records::{AnyState, Event, EventKind, Row};
 use crate::setup::Setup;
-use crate::state::{status, Model, State, StepCtx, WALL_EVENT};
-use crate::step::{Exec, StepCounts};
-
-/// A compaction or a bond break.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
-pub struct Event {
-    /// Time step (from 1) in which it happened.
-    pub step: u64,
-    pub kind: EventKind,
-    /// Element (compaction) or bond (break).
-    pub index: usize,
-    /// Which compaction of that element (1, 2, …); 0 for breaks.
-    pub number: u32,
-    /// Fn and |Fs| of the contact: the triggering one for a compaction, the bond's own for a break (N).
-    pub fn_: f64,
-    pub fs: f64,
-    /// For a compaction through a wall, that wall (0 left … 3 top).
-    pub wall: Option<u8>,
-    /// σyy from the walls at that time step (Pa).
-    pub sigma_yy: f64,
-    /// For a compaction, the contact that triggered it, coded as [`crate::state::ElemFlags::event`]
-    /// (`1 + bond` or `WALL_EVENT | wall`); 0 for breaks.
-    pub trigger: u32,
-    /// The runner-up contact at the same element, coded the same way (0: none).
-    pub runner: u32,
-    /// Its cap ratio r = (Fn² + (|Fs|/k)²)/Ff² (0 for breaks).
-    pub runner_r: f64,
-    /// Fn of the trigger bond at the end of the compressive step, once the compaction has
-    /// settled (N); NaN where the backend cannot tell (the GPU works batches ahead) or for walls.
-    pub settled_fn: f64,
-}
-
-impl Event {
-    /// The bond of a contact code, if it is one (not a wall, not none).
-    pub fn bond_of(code: u32) -> Option<usize> {
-        (code != 0 && code & WALL_EVENT == 0).then(|| (code - 1) as usize)
-    }
-}
-
-#[derive(Debug, Clone, Copy, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum EventKind {
-    Compaction,
-    BreakTension,
-    BreakShear,
-}
-
-impl EventKind {
-    pub fn name(self) -> &'static str {
-        match self {
-            EventKind::Compaction => "compaction",
-            EventKind::BreakTension => "break_tension",
-            EventKind::BreakShear => "break_shear",
-        }
-    }
-}
+use crate::state::{status, State, StepCtx, WALL_EVENT};
+use crate::step::StepCounts;
 
 /// A backend that advances a scene one compressive step at a time.
 pub trait Engine {
@@ -115,48 +62,6 @@ pub trait Engine {
     /// The GPU device the backend runs on, for the frame renderer to share (None: the CPU).
     fn gpu_context(&self) -> Option<std::sync::Arc<crate::gpu::GpuContext>> {
         None
-    }
-}
-
-/// The CPU reference backend in precision `T`.
-pub struct CpuEngine<T: Real> {
-    pub model: Model<T>,
-    pub state: State<T>,
-    pub exec: Exec,
-    /// Time steps done.
-    pub steps: u64,
-}
-
-impl<T: Real> CpuEngine<T> {
-    pub fn new(setup: &Setup, threads: usize) -> CpuEngine<T> {
-        let model = setup.model::<T>();
-        let state = setup.initial_state(&model);
-        CpuEngine {
-            model,
-            state,
-            exec: Exec::new(threads),
-            steps: 0,
-        }
-    }
-
-    /// Runs the substeps of compressive step `cs`, logging events.
-    pub fn advance(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) {
-        let first = self.steps;
-        let disp = setup.wall_disp(cs);
-        let ctx = |s: u32| step_ctx::<T>(setup, cs, s).1;
-        let substeps = setup.scene.loading.substeps;
-        let mut log = |s: u32, counts: StepCounts, st: &mut State<T>| {
-            log_events(setup, st, first + s as u64 + 1, disp, counts, events)
-        };
-        self.exec.run_steps(
-            &self.model,
-            &setup.switches,
-            &mut self.state,
-            substeps,
-            &ctx,
-            &mut log,
-        );
-        self.steps += substeps as u64;
     }
 }
 
@@ -234,60 +139,6 @@ pub fn step_ctx<T: Real>(setup: &Setup, cs: u64, s: u32) -> ([f64; 4], StepCtx<T
             && (!setup.switches.cap_once_per_compressive_step || s + 1 == substeps),
     };
     (disp, ctx)
-}
-
-impl<T: Real> Engine for CpuEngine<T> {
-    fn describe(&self) -> String {
-        format!(
-            "cpu {} ×{} thread{}",
-            T::NAME,
-            self.exec.threads(),
-            if self.exec.threads() == 1 { "" } else { "s" }
-        )
-    }
-
-    fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
-        self.advance(setup, cs, events);
-        Ok(())
-    }
-
-    fn measure(&mut self, setup: &Setup, cs: u64) -> Row {
-        measure::measure(setup, &self.state, cs)
-    }
-
-    fn state_f64(&mut self) -> State<f64> {
-        to_f64(&self.state)
-    }
-
-    fn bond_normal_forces(&mut self, bonds: &[usize]) -> Option<Vec<f64>> {
-        Some(
-            bonds
-                .iter()
-                .map(|&b| self.state.bond[b].fn_.to_f64())
-                .collect(),
-        )
-    }
-
-    fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
-        check_state(setup, &self.state, cs)
-    }
-
-    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
-        Some(Ok((AnyState::of(&self.state), self.steps)))
-    }
-
-    fn restore(
-        &mut self,
-        _setup: &Setup,
-        cs: u64,
-        time_steps: u64,
-        state: &AnyState,
-    ) -> Result<()> {
-        let on = self.describe();
-        self.state = restored(state, self.model.elements(), self.model.bonds(), cs, &on)?;
-        self.steps = time_steps;
-        Ok(())
-    }
 }
 
 /// A checkpoint's state in precision `T` for a CPU engine described as `on`, refused where it

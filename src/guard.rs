@@ -3,7 +3,7 @@
 //! [`crate::engine::check_state`].)
 
 use crate::engine::Engine;
-use crate::measure::Row;
+use crate::records::Row;
 use crate::setup::Setup;
 
 /// Work done by the walls in one compressive step (J): wall forces times wall moves.

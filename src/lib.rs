@@ -11,7 +11,9 @@
 //! - [`lattice`]: the hexagonal close packing, its bonds and named elements.
 //! - [`params`]: everything derived before a run: mass, wall stiffness, critical dt.
 //! - [`switches`]: the one list of kernel features a scene compiles out.
+//! - [`memory`]: the memory a scene needs, estimated before the run, against what is available.
 //! - [`setup`]: a scene made ready to run (lattice, derived values, switches, seeds).
+//! - [`records`]: the records every layer passes: events, rows, a backend's state in its precision.
 //! - [`real`]: the float type the kernels are generic over (f64 reference, f32 as the GPU).
 //! - [`state`]: the state arrays both backends hold, with their WGSL twins.
 //! - [`backend`]: which backend runs a scene, and the [`engine::Engine`] it opens.
@@ -56,6 +58,7 @@ pub mod interrupt;
 pub mod lattice;
 pub mod material;
 pub mod measure;
+pub mod memory;
 pub mod observe;
 pub mod output;
 pub mod params;
@@ -63,6 +66,7 @@ pub mod provenance;
 pub mod quasi_static;
 pub mod readings;
 pub mod real;
+pub mod records;
 pub mod render;
 pub mod run_folder;
 pub mod run_scene;

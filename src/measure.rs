@@ -1,29 +1,10 @@
 //! Macroscopic measurements (docs/model.md §6): wall stresses, strains, energy, counts, Love–Weber element stress.
 
-use serde::Serialize;
-
 use crate::real::Real;
 use crate::setup::Setup;
 use crate::state::{status, State};
 
-/// One row of stress_strain.csv.
-#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
-pub struct Row {
-    pub compressive_step: u64,
-    pub eps_yy: f64,
-    pub eps_xx: f64,
-    /// Mean force on top and bottom walls / (current width × d), compression positive (Pa).
-    pub sigma_yy: f64,
-    /// Mean force on left and right walls / (current height × d) (Pa).
-    pub sigma_xx: f64,
-    /// Elements compacted at least once.
-    pub compacted: usize,
-    /// Compactions in all.
-    pub compactions: u64,
-    pub broken_bonds: usize,
-    /// Kinetic energy ½·Σm|v|² (J).
-    pub kinetic: f64,
-}
+pub use crate::records::Row;
 
 /// Wall stresses (σyy, σxx) from the wall forces of the last time step; sums run in element order.
 pub fn wall_stress<T: Real>(setup: &Setup, state: &State<T>, disp: [f64; 4]) -> (f64, f64) {

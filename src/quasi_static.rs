@@ -12,13 +12,15 @@
 //! step reads the bond forces of the last time step, as `yield_check` does. A settling is the
 //! compressive step's time steps run again: wall positions are absolute, so the walls hold.
 
-use crate::checkpoint::AnyState;
-use crate::engine::{log_events, step_ctx, CpuEngine, Engine, Event};
+use crate::cpu::engine::CpuEngine;
+use crate::engine::{log_events, step_ctx, Engine};
 use crate::error::Result;
 use crate::gpu::GpuEngine;
-use crate::measure::Row;
 use crate::readings::Shrink;
 use crate::real::Real;
+use crate::records::AnyState;
+use crate::records::Event;
+use crate::records::Row;
 use crate::setup::Setup;
 use crate::state::{status, Model, State, WALL_EVENT};
 use crate::step::StepCounts;

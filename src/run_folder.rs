@@ -10,12 +10,13 @@ use crate::checkpoint::{self, Checkpoint};
 use crate::drive::{
     drive, CheckpointEvery, Checkpointed, Flow, Hooks, Loaded, NoHooks, Plan, Resume, StepView,
 };
-use crate::engine::{Engine, Event};
+use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::measure::Row;
 use crate::observe::{Observer, Task};
 use crate::output::lock::FolderLock;
 use crate::output::{self, events, resolved, stream::Stream, stress_strain, summary::Summary};
+use crate::records::Event;
+use crate::records::Row;
 use crate::render::order::OrderColors;
 use crate::render::{plot, ColorBy, FrameStyle, Frames};
 use crate::setup::Setup;

@@ -4,9 +4,10 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use crate::engine::{Event, EventKind};
 use crate::error::{Error, Result};
-use crate::measure::{element_stress, Row};
+use crate::measure::element_stress;
+use crate::records::Row;
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 use crate::state::{status, State};
 

@@ -14,8 +14,9 @@ use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use cbdem::checkpoint::{self, Checkpoint, Parts};
+use cbdem::cpu::engine::CpuEngine;
 use cbdem::drive::{drive, CheckpointEvery, Checkpointed, Hooks, Loaded, Plan, Resume};
-use cbdem::engine::{CpuEngine, Engine, Event, EventKind};
+use cbdem::engine::{Engine, Event, EventKind};
 use cbdem::measure::Row;
 use cbdem::output::{events, stress_strain};
 use cbdem::scene::Scene;

@@ -1,6 +1,7 @@
 //! Determinism across thread counts, and mirror symmetry before the first compaction (docs/model.md §8).
 
-use cbdem::engine::{CpuEngine, Engine};
+use cbdem::cpu::engine::CpuEngine;
+use cbdem::engine::Engine;
 use cbdem::real::Real;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;

@@ -4,7 +4,8 @@
 //! select the other compiled variants.
 
 use cbdem::backend::{self, Backend, Precision};
-use cbdem::engine::{CpuEngine, Engine, Event};
+use cbdem::cpu::engine::CpuEngine;
+use cbdem::engine::{Engine, Event};
 use cbdem::fast::features::Variant;
 use cbdem::fast::layout::Layout;
 use cbdem::fast::FastEngine;

@@ -7,7 +7,8 @@
 mod common;
 
 use cbdem::backend::Backend;
-use cbdem::engine::{CpuEngine, Engine, EventKind};
+use cbdem::cpu::engine::CpuEngine;
+use cbdem::engine::{Engine, EventKind};
 use cbdem::gpu::GpuEngine;
 use cbdem::observe::Silent;
 use cbdem::run_folder::{run, RunOutput};

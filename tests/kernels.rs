@@ -3,8 +3,9 @@
 //! that a run differs. So far the yield check (issue 20 has the rest).
 
 use cbdem::checkpoint::AnyState;
+use cbdem::cpu::engine::CpuEngine;
 use cbdem::drive::{drive, NoHooks, Plan};
-use cbdem::engine::{CpuEngine, Engine};
+use cbdem::engine::Engine;
 use cbdem::fast::state::FastModel;
 use cbdem::real::Real;
 use cbdem::scene::Scene;

@@ -389,7 +389,7 @@ fn a_seed_compacts_before_a_regular_element_under_the_same_load() {
     let text = "[lattice]\nrows = 7\ncolumns = 10\n[seeds]\nelements = [[3, 4]]\n\
                 [walls]\nstep_y = 4.08e-7\nstep_x = 1.226e-7\n[loading]\ncompressive_steps = 400\n";
     let setup = Setup::new(Scene::parse(text, "seeded").unwrap(), false).unwrap();
-    let mut engine = cbdem::engine::CpuEngine::<f64>::new(&setup, 1);
+    let mut engine = cbdem::cpu::engine::CpuEngine::<f64>::new(&setup, 1);
     let out = cbdem::run_folder::run(&setup, &mut engine, 400).unwrap();
     let compactions: Vec<_> = out
         .events

@@ -3,7 +3,8 @@
 //! with the CPU f32 twin is in tests/gpu_readings.rs).
 
 use cbdem::backend::{self as pipeline, Backend, Precision};
-use cbdem::engine::{CpuEngine, Engine, EventKind};
+use cbdem::cpu::engine::CpuEngine;
+use cbdem::engine::{Engine, EventKind};
 use cbdem::quasi_static::QuasiStatic;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;

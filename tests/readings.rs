@@ -254,7 +254,7 @@ fn stiff_walls_within_the_stability_limit_are_not_taken_for_a_run_away() {
     // touching elements before the walls' measured work has risen (the guard once stopped this
     // run at compressive step 1).
     let s = setup("[seeds]\nshape = \"diamond\"\n[walls]\nkw_factor = 100");
-    let mut engine = cbdem::engine::CpuEngine::<f64>::new(&s, 1);
+    let mut engine = cbdem::cpu::engine::CpuEngine::<f64>::new(&s, 1);
     let out = cbdem::run_folder::run(&s, &mut engine, 10).unwrap();
     assert_eq!(out.stopped, None);
     assert_eq!(out.rows.len(), 10);

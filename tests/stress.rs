@@ -7,7 +7,8 @@
 
 use std::path::Path;
 
-use cbdem::engine::{CpuEngine, Engine};
+use cbdem::cpu::engine::CpuEngine;
+use cbdem::engine::Engine;
 use cbdem::run_folder::run;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;

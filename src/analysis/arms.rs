@@ -19,7 +19,7 @@
 
 use serde::Serialize;
 
-use crate::engine::{Event, EventKind};
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 
 /// Centroid, unit principal direction and the scatter's eigenvalues (per point, mm²).

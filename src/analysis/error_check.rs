@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use serde::Serialize;
 
+use crate::cpu::engine::CpuEngine;
 use crate::drive::{drive, NoHooks, Plan};
-use crate::engine::CpuEngine;
 use crate::error::Result;
-use crate::measure::Row;
+use crate::records::Row;
 use crate::setup::Setup;
 
 #[derive(Debug, Clone, Serialize)]

@@ -13,7 +13,7 @@
 use serde::Serialize;
 
 use super::arms::gamma_deg;
-use crate::engine::{Event, EventKind};
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 
 #[derive(Debug, Clone, Serialize, Default, PartialEq)]

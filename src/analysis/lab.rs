@@ -5,11 +5,13 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::cpu::engine::CpuEngine;
 use crate::drive::{drive, Flow, Hooks, Plan, StepView};
-use crate::engine::{CpuEngine, Engine, EventKind};
+use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::material::hexagonal_layer_elastic;
 use crate::readings::WallStiffness;
+use crate::records::EventKind;
 use crate::scene::Scene;
 use crate::setup::Setup;
 

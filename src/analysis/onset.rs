@@ -17,8 +17,8 @@
 
 use serde::Serialize;
 
-use crate::engine::{Event, EventKind};
-use crate::measure::Row;
+use crate::records::Row;
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 
 #[derive(Debug, Clone, Serialize, PartialEq)]

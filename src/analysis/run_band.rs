@@ -7,8 +7,8 @@ use super::band::{segments, Band};
 use super::front_steps::{front_steps, FrontSteps};
 use super::limbs::{limbs, Limbs};
 use super::onset::{central_onset, CentralOnset};
-use crate::engine::{Event, EventKind};
-use crate::measure::Row;
+use crate::records::Row;
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 use crate::snapshot::Snapshot;
 

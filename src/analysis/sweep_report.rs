@@ -6,9 +6,9 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::run_band::{analyze, BandReport};
-use crate::engine::Event;
 use crate::error::{Error, Result};
 use crate::output;
+use crate::records::Event;
 use crate::setup::Setup;
 
 /// Everything the report says about one run folder.

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use crate::engine::{Event, EventKind};
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 use crate::state::WALL_EVENT;
 

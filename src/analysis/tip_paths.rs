@@ -14,10 +14,11 @@ use serde::Serialize;
 use super::onset::central_onset;
 use super::tip::records;
 use crate::backend::{engine, Backend, Precision};
-use crate::engine::Event;
 use crate::error::{Error, Result};
-use crate::measure::{element_stress, Row};
+use crate::measure::element_stress;
 use crate::observe::Silent;
+use crate::records::Event;
+use crate::records::Row;
 use crate::setup::Setup;
 use crate::state::State;
 
@@ -129,7 +130,7 @@ pub fn tip_paths(
     let first_step = |i: usize| {
         events
             .iter()
-            .filter(|e| e.kind == crate::engine::EventKind::Compaction && e.index == i)
+            .filter(|e| e.kind == crate::records::EventKind::Compaction && e.index == i)
             .map(|e| e.step)
             .min()
     };

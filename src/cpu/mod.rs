@@ -10,6 +10,7 @@
 
 pub mod bond_forces;
 pub mod break_check;
+pub mod engine;
 pub mod front_end;
 pub mod integrate;
 pub mod shrink;

@@ -1,15 +1,17 @@
-//! [`FastEngine`]: the fast path as an [`Engine`], equal to [`crate::engine::CpuEngine`] bit for
+//! [`FastEngine`]: the fast path as an [`Engine`], equal to [`crate::cpu::engine::CpuEngine`] bit for
 //! bit in everything it reports (events, measure rows, checkpoints, settled Fn, guard).
 
 use super::features::{Default_, Dyn, Feat, Matdem, NoShear, Variant};
 use super::soa::{Bonds, Elems};
 use super::state::FastModel;
 use super::team::FastExec;
-use crate::checkpoint::AnyState;
-use crate::engine::{check_state, log_events, restored, step_ctx, to_f64, Engine, Event};
+use crate::engine::{check_state, log_events, restored, step_ctx, to_f64, Engine};
 use crate::error::Result;
-use crate::measure::{self, Row};
+use crate::measure;
 use crate::real::Real;
+use crate::records::AnyState;
+use crate::records::Event;
+use crate::records::Row;
 use crate::setup::Setup;
 use crate::state::{status, State};
 use crate::step::StepCounts;

@@ -17,7 +17,7 @@
 //! - [`elements`]: the vectorised element pass (force sums, `wall_contacts`, `integrate`).
 //! - [`cap`]: the yield cap and the front-end marks, scalar, as the twin (they run rarely).
 //! - [`team`]: the thread team with the twin's spin barrier.
-//! - [`engine`]: [`FastEngine`], an [`crate::engine::Engine`] that equals [`crate::engine::CpuEngine`].
+//! - [`engine`]: [`FastEngine`], an [`crate::engine::Engine`] that equals [`crate::cpu::engine::CpuEngine`].
 
 pub mod bonds;
 pub mod cap;

@@ -18,10 +18,11 @@ use super::layout::GpuPath;
 use super::readback::{self, StepResult, Tally};
 use super::record;
 use super::state::GpuState;
-use crate::checkpoint::AnyState;
-use crate::engine::{Engine, Event};
+use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::measure::Row;
+use crate::records::AnyState;
+use crate::records::Event;
+use crate::records::Row;
 use crate::setup::Setup;
 use crate::state::State;
 

@@ -105,7 +105,7 @@ pub struct GpuStepCtx {
 }
 
 /// One event in the append buffer (WGSL `Event`); [`super::readback`] decodes it into a
-/// [`crate::engine::Event`].
+/// [`crate::records::Event`].
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
 pub struct GpuEvent {

@@ -1,12 +1,12 @@
 //! From GPU buffers to the host: buffer copies, and the decoding of a batch's events and
-//! measure rows into [`crate::engine::Event`]s and [`Row`]s.
+//! measure rows into [`crate::records::Event`]s and [`Row`]s.
 
 use super::context::GpuContext;
 use super::layout::{GpuEvent, Measure, EVENT_BREAK_TENSION, EVENT_COMPACTION};
 use super::state::GpuState;
-use crate::engine::{Event, EventKind};
 use crate::error::{Error, Result};
-use crate::measure::Row;
+use crate::records::Row;
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 use crate::state::{status, BondForce, ElemFlags, Kin, State, StepContacts, WALL_EVENT};
 

@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use crate::engine::{Event, EventKind};
 use crate::error::Result;
+use crate::records::{Event, EventKind};
 use crate::scene::WALL_NAMES;
 use crate::state::WALL_EVENT;
 

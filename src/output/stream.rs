@@ -6,9 +6,9 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use super::{events, stress_strain};
-use crate::engine::Event;
 use crate::error::{Error, Result};
-use crate::measure::Row;
+use crate::records::Event;
+use crate::records::Row;
 
 /// One streamed file.
 struct Writer {

@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use crate::error::Result;
-use crate::measure::Row;
+use crate::records::Row;
 
 pub const FILE: &str = "stress_strain.csv";
 

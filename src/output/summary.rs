@@ -16,8 +16,8 @@ use serde::Serialize;
 use crate::analysis::error_check::ErrorCheck;
 use crate::analysis::run_band::BandReport;
 use crate::drive::Loaded;
-use crate::engine::EventKind;
 use crate::error::{Error, Result};
+use crate::records::EventKind;
 use crate::setup::Setup;
 
 pub const FILE: &str = "summary.json";

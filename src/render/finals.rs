@@ -5,8 +5,8 @@ use std::path::Path;
 
 use super::{order, overlay, FrameStyle, Frames};
 use crate::analysis::run_band;
-use crate::engine::Event;
 use crate::error::Result;
+use crate::records::Event;
 use crate::setup::Setup;
 use crate::snapshot::Snapshot;
 

@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::{ColorMap, ViridisRGB};
 
 use super::frame::{write_png, ColorBy, FrameStyle, Frames};
-use crate::engine::{Event, EventKind};
 use crate::error::Result;
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 use crate::snapshot::Snapshot;
 

@@ -3,7 +3,7 @@
 
 use std::collections::HashMap;
 
-use crate::engine::{Event, EventKind};
+use crate::records::{Event, EventKind};
 use crate::setup::Setup;
 use crate::snapshot::{FirstCompaction, Snapshot};
 use crate::state::status;

@@ -14,10 +14,11 @@ use serde::Serialize;
 
 use crate::backend::{Backend, Precision};
 use crate::drive::{drive, Flow, Hooks, Plan, StepView};
-use crate::engine::{Engine, EventKind};
+use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::measure::Row;
 use crate::observe::{Observer, Silent};
+use crate::records::EventKind;
+use crate::records::Row;
 use crate::scene::Scene;
 use crate::setup::Setup;
 use crate::state::State;

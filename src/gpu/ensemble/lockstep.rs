@@ -12,13 +12,14 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 use super::pack::{Pack, Want};
-use crate::checkpoint::AnyState;
-use crate::engine::{Engine, Event};
+use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::gpu::context::GpuContext;
 use crate::gpu::engine::BATCH;
 use crate::gpu::readback::{decode_batch, StepResult, Tally};
-use crate::measure::Row;
+use crate::records::AnyState;
+use crate::records::Event;
+use crate::records::Row;
 use crate::setup::Setup;
 use crate::state::State;
 
