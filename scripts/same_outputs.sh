@@ -1,43 +1,58 @@
 #!/usr/bin/env bash
-# Checks that a change leaves results bit for bit as they were: runs the small model with two
-# cbdem binaries (before and after) on CPU f64 and on the GPU (lavapipe in practice) and
-# compares events.csv and stress_strain.csv byte for byte.
+# Are a refactor's results byte-identical? Builds git revision REV in a worktree of its own, runs
+# the small model's first STEPS compressive steps (default 6000, the onset and a band's start)
+# with REV's binary and with this checkout's, on CPU f64, CPU f32 and the GPU (the default
+# adapter: lavapipe here), and a two-scene GPU ensemble sweep, and compares stress_strain.csv,
+# events.csv and tip.csv. Exits 1 if any differs. GPU=0 leaves the GPU runs out (the CPU runs
+# of the whole small model take seconds; lavapipe takes minutes per 6000 steps).
 #
-#   scripts/same_outputs.sh BEFORE_BINARY AFTER_BINARY [SCENE] [GPU_STEPS]
-#
-# Build the "before" binary from the older commit, e.g.
-#   git worktree add /tmp/before <rev> && cargo build --release --manifest-path /tmp/before/Cargo.toml
-# GPU_STEPS (default: the whole scene) shortens the GPU runs, which crawl on a software adapter.
+#   scripts/same_outputs.sh REV [SCENE]
 set -euo pipefail
-before=$1
-after=$2
-scene=${3:-scenarios/small_k2.toml}
-gpu_steps=${4:-}
+rev=${1:?usage: scripts/same_outputs.sh REV [SCENE]}
+root=$(cd "$(dirname "$0")/.." && pwd)
+scene=${2:-$root/scenarios/small_k2.toml}
+steps=${STEPS:-6000}
 work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+git -C "$root" worktree add --detach "$work/old" "$rev" >/dev/null
+trap 'git -C "$root" worktree remove --force "$work/old"' EXIT
+echo "building $rev and this checkout…"
+CARGO_TARGET_DIR="$work/target" cargo build --release -q --manifest-path "$work/old/Cargo.toml"
+cargo build --release -q --manifest-path "$root/Cargo.toml"
+bins=("$work/target/release/cbdem" "$root/target/release/cbdem")
 status=0
-run_both() {
-    local label=$1
-    shift
-    for side in before after; do
-        local bin=$before
-        [ "$side" = after ] && bin=$after
-        "$bin" run "$scene" --out "$work/$label-$side" --quiet --frames-every 0 "$@"
-    done
-    for f in events.csv stress_strain.csv; do
-        if cmp -s "$work/$label-before/$f" "$work/$label-after/$f"; then
-            echo "$label $f: identical ($(wc -l <"$work/$label-after/$f") lines)"
+same() { # DIR_A DIR_B LABEL
+    for f in stress_strain.csv events.csv tip.csv; do
+        if cmp -s "$1/$f" "$2/$f"; then
+            echo "$3 $f: identical ($(wc -l < "$1/$f") lines)"
         else
-            echo "$label $f: DIFFERENT"
+            echo "$3 $f: DIFFERS"
             status=1
         fi
     done
 }
-# One thread: results are the same on any number, and a spinning team on a busy machine crawls.
-run_both cpu-f64 --backend cpu --precision f64 --threads 1
-if [ -n "$gpu_steps" ]; then
-    run_both gpu --backend gpu --steps "$gpu_steps"
-else
-    run_both gpu --backend gpu
-fi
+configs=("cpu f64" "cpu f32")
+[ "${GPU:-1}" = 0 ] || configs+=("gpu f32")
+for cfg in "${configs[@]}"; do
+    read -r backend precision <<< "$cfg"
+    flags=(--backend "$backend" --steps "$steps" --frames-every 0 --checkpoint-every 0 --quiet)
+    [ "$backend" = cpu ] && flags+=(--precision "$precision" --threads 1)
+    for k in 0 1; do
+        "${bins[$k]}" run "$scene" --out "$work/run$k-$backend-$precision" "${flags[@]}"
+    done
+    same "$work/run0-$backend-$precision" "$work/run1-$backend-$precision" "$backend $precision"
+done
+[ "${GPU:-1}" = 0 ] && exit $status
+# A GPU ensemble sweep of two scenes, each cut to STEPS compressive steps.
+mkdir -p "$work/scenes"
+for k in 0.5 2; do
+    sed -e "s/^compressive_steps = .*/compressive_steps = $steps/" \
+        "$root/scenarios/small_k$k.toml" > "$work/scenes/small_k$k.toml"
+    printf '[output]\nframes_every = 0\n' >> "$work/scenes/small_k$k.toml"
+done
+for k in 0 1; do
+    "${bins[$k]}" sweep "$work/scenes" --out "$work/sweep$k" --backend gpu > /dev/null 2>&1
+done
+for k in 0.5 2; do
+    same "$work/sweep0/small_k$k" "$work/sweep1/small_k$k" "gpu ensemble small_k$k"
+done
 exit $status
