@@ -45,7 +45,14 @@ fn uses(module: &str) -> BTreeSet<String> {
 /// (checkpoint ↔ engine ↔ measure ↔ setup).
 #[test]
 fn the_records_sit_at_the_bottom_with_no_cycle_above_them() {
-    let core = ["records", "memory", "setup", "measure", "checkpoint", "engine"];
+    let core = [
+        "records",
+        "memory",
+        "setup",
+        "measure",
+        "checkpoint",
+        "engine",
+    ];
     let edges: Vec<(&str, BTreeSet<String>)> = core
         .iter()
         .map(|&m| {
