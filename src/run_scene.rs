@@ -103,19 +103,20 @@ const ELEMENTS_PER_THREAD: usize = 256;
 /// once while another process holds it), then every check, then the claim of the folder, after
 /// which every way out leaves a status in summary.json ([`run_to_folder`]).
 pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
-    let lock = take_lock(req)?;
-    let (setup, checkpoint, style) = match &req.resume {
-        Some(_) => {
+    // A new run's scene is read once, first: its name is the default folder's. Nothing in the
+    // folder is looked at before the folder's lock is held.
+    let scene = match (&req.resume, &req.scene) {
+        (None, Some(path)) => Some(Scene::load(path)?),
+        _ => None,
+    };
+    let lock = take_lock(req, scene.as_ref())?;
+    let (setup, checkpoint, style) = match scene {
+        None => {
             let (setup, c) = open_resume(&lock, req.resume_any_version)?;
             let style = resumed_style(req, &lock, &setup)?;
             (setup, Some(c), style)
         }
-        None => {
-            let scene = req
-                .scene
-                .as_ref()
-                .expect("take_lock refuses a request without one");
-            let mut scene = Scene::load(scene)?;
+        Some(mut scene) => {
             // The run's output options, as its folder will record them.
             if let Some(n) = req.frames_every {
                 scene.output.frames_every = n;
@@ -207,9 +208,10 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
     })
 }
 
-/// The lock of the request's folder: the resumed one, `--out`, or `out/<scene name>`.
-fn take_lock(req: &Request) -> Result<FolderLock> {
-    match (&req.resume, &req.scene) {
+/// The lock of the request's folder: the resumed one, `--out`, or `out/<name>` of the new run's
+/// `scene`.
+fn take_lock(req: &Request, scene: Option<&Scene>) -> Result<FolderLock> {
+    match (&req.resume, scene) {
         (Some(dir), _) => {
             if !dir.is_dir() {
                 return Err(Error::Checkpoint(format!(
@@ -221,9 +223,7 @@ fn take_lock(req: &Request) -> Result<FolderLock> {
         }
         (None, Some(scene)) => match &req.out {
             Some(d) => FolderLock::take(d),
-            // The scene is read first for its name alone; the folder is not looked at before
-            // its lock is held.
-            None => FolderLock::take(&Path::new("out").join(Scene::load(scene)?.name)),
+            None => FolderLock::take(&Path::new("out").join(&scene.name)),
         },
         (None, None) => Err(Error::Flag {
             flag: "SCENE".into(),

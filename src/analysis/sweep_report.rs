@@ -198,7 +198,6 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
     let mut rows = Vec::new();
     for name in names {
         let dir = out.join(name);
-        let status = output::summary::status(&dir);
         match facts(&dir) {
             Ok(f) => {
                 let cells = row_cells(&f);
@@ -209,11 +208,17 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                 }
                 rows.push(ReportRow {
                     name: name.clone(),
-                    status,
+                    // The summary facts() read, not the file again.
+                    status: f
+                        .summary
+                        .get("status")
+                        .and_then(|v| v.as_str())
+                        .map(str::to_string),
                     cells: Ok(cells),
                 });
             }
             Err(e) => {
+                let status = output::summary::status(&dir);
                 let row = ReportRow {
                     name: name.clone(),
                     status: status.clone(),
