@@ -28,7 +28,7 @@ pub enum Backend {
         precision: Precision,
         threads: usize,
     },
-    /// The CPU reference ([`crate::cpu`], [`crate::step`]): the readable twin of the WGSL kernels.
+    /// The CPU reference ([`crate::cpu`], [`crate::cpu::step`]): the readable twin of the WGSL kernels.
     CpuReference {
         precision: Precision,
         threads: usize,

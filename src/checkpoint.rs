@@ -8,7 +8,7 @@
 //! and the wall and frame time spent.
 //!
 //! The file is `OUT/checkpoint.bin` ([`FILE`]), written through a temporary of its own
-//! (`OUT/.checkpoint.bin.PID.N.tmp`, [`crate::output::temp_beside`]), fsync and a rename, so a
+//! (`OUT/.checkpoint.bin.PID.N.tmp`, [`crate::files::temp_beside`]), fsync and a rename, so a
 //! killed run leaves the previous checkpoint or the new one, never half of one. Format version
 //! 2 ([`VERSION`]); every scalar little-endian:
 //!
@@ -462,7 +462,7 @@ pub fn path(dir: &Path) -> PathBuf {
 /// a failed write (a full disk) removes its temporary and leaves the previous checkpoint.
 pub fn save(dir: &Path, p: Parts<'_>) -> Result<()> {
     let path = path(dir);
-    let tmp = crate::output::temp_beside(&path);
+    let tmp = crate::files::temp_beside(&path);
     let written = write_through(&tmp, &path, p);
     if written.is_err() {
         let _ = std::fs::remove_file(&tmp);

@@ -6,10 +6,10 @@ use crate::error::{Error, Result};
 use crate::measure;
 use crate::real::Real;
 
+use crate::records::StepCounts;
 pub use crate::records::{AnyState, Event, EventKind, Row};
 use crate::setup::Setup;
 use crate::state::{status, State, StepCtx, WALL_EVENT};
-use crate::step::StepCounts;
 
 /// A backend that advances a scene one compressive step at a time.
 pub trait Engine {
@@ -60,7 +60,7 @@ pub trait Engine {
     /// (an ensemble member leaves the lockstep here, so the others run on while it writes).
     fn finish(&mut self) {}
     /// The GPU device the backend runs on, for the frame renderer to share (None: the CPU).
-    fn gpu_context(&self) -> Option<std::sync::Arc<crate::gpu::GpuContext>> {
+    fn gpu_context(&self) -> Option<std::sync::Arc<crate::device::GpuContext>> {
         None
     }
 }

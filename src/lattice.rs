@@ -224,3 +224,70 @@ mod tests {
         assert!((large.pos[mid][1] - large.height / 2.0).abs() < 1e-12);
     }
 }
+
+/// The rows of wall elements of reading `wall_stiffness = "wall_elements"`: their placement,
+/// static like the lattice (the reading's contact law is [`crate::cpu::wall_elements`]).
+pub mod wall_elements {
+    /// Spacing of the wall elements along a wall, as a multiple of d (MatDEM's box builder).
+    pub const SPACING: f64 = 0.8;
+
+    /// The static geometry of element i against wall w's two nearest wall elements, in float64:
+    /// `[δ0, δ1, h0, c0, c1]` with δk the element's offset along the wall from wall element k,
+    /// h0 the initial distance from the element's centre to the row's line of centres (measured
+    /// inwards), and ck = δk² + h0² − d² (exactly 0 for a touching pair).
+    pub fn geometry(
+        pos: &[[f64; 2]],
+        gaps: &[[f64; 4]],
+        size: [f64; 2],
+        d: f64,
+        exists: [bool; 4],
+    ) -> Vec<[[f64; 5]; 4]> {
+        let r = d / 2.0;
+        let s = SPACING * d;
+        let offsets = |w: usize, p: [f64; 2]| -> [f64; 2] {
+            // Tangent coordinate: x on the bottom and top walls, y on the side walls.
+            let (t, c) = if w >= 2 {
+                (p[0], size[0] / 2.0)
+            } else {
+                (p[1], size[1] / 2.0)
+            };
+            let m0 = ((t - c) / s).round();
+            let d0 = t - (c + m0 * s);
+            let d1 = if d0 >= 0.0 { d0 - s } else { d0 + s };
+            [d0, d1]
+        };
+        // The lift of each row beyond its plane: the touching elements nearest to a wall element
+        // touch it.
+        let lift: [f64; 4] = std::array::from_fn(|w| {
+            let nearest = pos
+                .iter()
+                .zip(gaps)
+                .filter(|(_, g)| g[w] == 0.0)
+                .map(|(p, _)| offsets(w, *p)[0].abs())
+                .fold(f64::INFINITY, f64::min);
+            if nearest.is_finite() {
+                (d * d - nearest * nearest).sqrt() - r
+            } else {
+                0.0
+            }
+        });
+        pos.iter()
+            .zip(gaps)
+            .map(|(&p, g)| {
+                std::array::from_fn(|w| {
+                    let [d0, d1] = offsets(w, p);
+                    let h0 = if exists[w] { r + g[w] + lift[w] } else { 1.0 };
+                    let c = |dk: f64| {
+                        let v = dk * dk + h0 * h0 - d * d;
+                        if v.abs() < 1e-12 * d * d {
+                            0.0
+                        } else {
+                            v
+                        }
+                    };
+                    [d0, d1, h0, c(d0), c(d1)]
+                })
+            })
+            .collect()
+    }
+}

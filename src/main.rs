@@ -7,13 +7,15 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 use clap::Parser;
 
-use cbdem::analysis::{convergence, lab, readings_report, tip};
+use cbdem::band::tip;
 use cbdem::bench;
 use cbdem::output;
 use cbdem::render::FrameStyle;
+use cbdem::reports::readings_report;
 use cbdem::run_scene::{self, BackendKind};
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
+use cbdem::studies::{convergence, lab};
 use cbdem::sweep;
 use cli::args::{Cli, Command};
 use cli::progress::Bar;
@@ -156,14 +158,14 @@ fn real_main() -> Result<()> {
             print!("{}", tip::describe(&summary, &records));
             if plot {
                 let rows = output::stress_strain::read(&dir)?;
-                let t = cbdem::analysis::tip_paths::tip_paths(&setup, &rows, &events, element)?;
+                let t = cbdem::studies::tip_paths::tip_paths(&setup, &rows, &events, element)?;
                 print!("{}", t.describe());
                 let png = dir.join("tip_paths.png");
                 let title = format!(
                     "{}: the band tip (element {}), k = {}",
                     setup.scene.name, t.element, t.k
                 );
-                cbdem::render::tip_plot::tip_paths_png(&png, &title, &t)?;
+                cbdem::studies::tip_plot::tip_paths_png(&png, &title, &t)?;
                 let json = dir.join("tip_paths.json");
                 let text = serde_json::to_string(&t).expect("tip paths serialise");
                 std::fs::write(&json, text).map_err(|source| cbdem::Error::Output {
@@ -297,7 +299,7 @@ fn real_main() -> Result<()> {
             sweep_seconds,
         } => {
             if let Some(png) = gamma_k {
-                for p in cbdem::analysis::gamma_k::write(&dirs, &png, sweep_seconds)? {
+                for p in cbdem::reports::gamma_k::write(&dirs, &png, sweep_seconds)? {
                     println!("{}", p.display());
                 }
             }

@@ -21,9 +21,9 @@ use crate::real::Real;
 use crate::records::AnyState;
 use crate::records::Event;
 use crate::records::Row;
+use crate::records::StepCounts;
 use crate::setup::Setup;
 use crate::state::{status, Model, State, WALL_EVENT};
-use crate::step::StepCounts;
 
 /// Settling rounds allowed per compressive step: far more than the compactions the model can
 /// hold (every element × max_compactions), so the bound only ever stops a logic error.
@@ -271,7 +271,7 @@ impl<B: Settles> Engine for Quasi<B> {
         self.inner.engine().restore(setup, cs, time_steps, state)
     }
 
-    fn gpu_context(&self) -> Option<std::sync::Arc<crate::gpu::GpuContext>> {
+    fn gpu_context(&self) -> Option<std::sync::Arc<crate::device::GpuContext>> {
         self.inner.engine_ref().gpu_context()
     }
 }

@@ -9,6 +9,13 @@ use serde::Serialize;
 use crate::real::Real;
 use crate::state::{State, WALL_EVENT};
 
+/// What one time step changed, for the event log.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct StepCounts {
+    pub breaks: usize,
+    pub compactions: usize,
+}
+
 /// A compaction or a bond break.
 #[derive(Debug, Clone, Copy, Serialize, PartialEq)]
 pub struct Event {
@@ -147,4 +154,18 @@ fn recast<T: Real, U: Real>(s: &State<T>) -> State<U> {
         bond: bytemuck::cast_slice(&s.bond).to_vec(),
         bond_status: s.bond_status.clone(),
     }
+}
+
+/// A run's own error estimate (its study is [`crate::studies::error_check`]), as its summary
+/// records it.
+#[derive(Debug, Clone, Serialize)]
+pub struct ErrorCheck {
+    /// Compressive steps compared (from the first).
+    pub compressive_steps: u64,
+    /// Relative L2 distance of the run's σyy curve from CPU f64 at the same dt (precision).
+    pub precision_rel_l2: f64,
+    /// The same from CPU f64 at dt/2 (time step and precision together).
+    pub sigma_yy_rel_l2: f64,
+    /// The two references' cost (s).
+    pub seconds: f64,
 }

@@ -5,7 +5,7 @@
 
 use std::path::Path;
 
-use crate::analysis::{error_check, run_band, tip};
+use crate::band::{run_band, tip};
 use crate::checkpoint::{self, Checkpoint};
 use crate::drive::{
     drive, CheckpointEvery, Checkpointed, Flow, Hooks, Loaded, NoHooks, Plan, Resume, StepView,
@@ -22,6 +22,7 @@ use crate::render::{plot, ColorBy, FrameStyle, Frames};
 use crate::setup::Setup;
 use crate::snapshot::{FirstCompaction, Snapshot};
 use crate::state::State;
+use crate::studies::error_check;
 use crate::vtk::VtkSeries;
 
 /// Everything a run produced.

@@ -195,7 +195,7 @@ impl Snapshot {
 
     pub fn save(&self, path: &Path) -> Result<()> {
         let text = serde_json::to_string(self).expect("a snapshot is plain data");
-        crate::output::write(path, &text)
+        crate::files::write(path, &text)
     }
 
     pub fn load(path: &Path) -> Result<Snapshot> {

@@ -163,7 +163,7 @@ pub struct Model<T> {
     pub elem_fixed: Vec<u32>,
     /// Per element and wall, its geometry against the wall's two nearest wall elements
     /// (reading `wall_stiffness = "wall_elements"` only, else empty; see
-    /// [`crate::cpu::wall_elements::geometry`]).
+    /// [`crate::lattice::wall_elements::geometry`]).
     pub wall_elems: Vec<[[T; 5]; 4]>,
     /// The element diameter d (m), for the wall elements' contacts.
     pub wall_elem_d: T,
@@ -247,7 +247,7 @@ impl<T: Real> Model<T> {
             .collect();
         let wall_elems =
             if scene.readings.wall_stiffness == crate::readings::WallStiffness::WallElements {
-                crate::cpu::wall_elements::geometry(
+                crate::lattice::wall_elements::geometry(
                     &lattice.pos,
                     &lattice.wall_gaps(),
                     [lattice.width, lattice.height],

@@ -83,7 +83,7 @@ pub fn replicate(scene: Scene, replicas: u32) -> Result<Vec<Scene>> {
     Ok((1..=replicas as u64)
         .map(|seed| {
             let mut s = scene.clone();
-            s.name = format!("{}_r{seed}", scene.name);
+            s.name = crate::output::folder::replica_name(&scene.name, seed);
             s.perturbation = Some(crate::scene::Perturbation {
                 seed,
                 amplitude: REPLICA_AMPLITUDE,
@@ -91,14 +91,6 @@ pub fn replicate(scene: Scene, replicas: u32) -> Result<Vec<Scene>> {
             s
         })
         .collect())
-}
-
-/// The base scene name of a replica folder (`small_k2_r3` → `small_k2`), or the name itself.
-pub fn replica_base(name: &str) -> &str {
-    match name.rsplit_once("_r") {
-        Some((base, seed)) if !seed.is_empty() && seed.bytes().all(|b| b.is_ascii_digit()) => base,
-        _ => name,
-    }
 }
 
 /// Runs every scene of `opts` (each as `replicas` perturbed copies when > 0) into
@@ -351,7 +343,7 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
         crate::output::write(&time_file, &format!("{s:.1}\n"))?;
         Some(s)
     };
-    let report = crate::analysis::sweep_report::write(&opts.out, &names, seconds)?;
+    let report = crate::reports::sweep_report::write(&opts.out, &names, seconds)?;
     let incomplete = names
         .iter()
         .filter_map(|n| {

@@ -1,6 +1,6 @@
 //! The band-angle estimator on synthetic compacted sets of known geometry (lattice sites near polylines).
 
-use cbdem::analysis::band::{segments, Band};
+use cbdem::band::segments::{segments, Band};
 use cbdem::lattice::Lattice;
 
 const D: f64 = 1.0;
@@ -25,7 +25,7 @@ fn near(poly: &[[f64; 2]], half: f64) -> Vec<[f64; 2]> {
         .collect()
 }
 
-fn longest(b: &Band, n: usize) -> Vec<&cbdem::analysis::band::Segment> {
+fn longest(b: &Band, n: usize) -> Vec<&cbdem::band::segments::Segment> {
     let mut s: Vec<_> = b.segments.iter().collect();
     s.sort_by(|a, b| b.length_mm.total_cmp(&a.length_mm));
     s.truncate(n);

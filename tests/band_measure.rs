@@ -2,8 +2,8 @@
 //! geometry: lattice sites near polylines, compacted in the order in which a band would grow from
 //! the seeds, without running the simulator.
 
-use cbdem::analysis::limbs::{limbs, Limb, Limbs};
-use cbdem::analysis::run_band::{analyze, band_elements, BandReport};
+use cbdem::band::limbs::{limbs, Limb, Limbs};
+use cbdem::band::run_band::{analyze, band_elements, BandReport};
 use cbdem::engine::{Event, EventKind};
 use cbdem::measure::Row;
 use cbdem::scene::Scene;
@@ -178,7 +178,7 @@ fn close_to(p: [f64; 2], q: [f64; 2], tol: f64, what: &str) {
 }
 
 /// Every quadrant of an arm set at γ = 45° with the slope sign of an X about the centre.
-fn assert_x_arms(set: &cbdem::analysis::arms::ArmSet, what: &str) {
+fn assert_x_arms(set: &cbdem::band::arms::ArmSet, what: &str) {
     for (q, sign, name) in [
         (&set.upper_left, -1.0, "upper left"),
         (&set.upper_right, 1.0, "upper right"),
@@ -726,7 +726,7 @@ fn the_central_onset_comes_after_the_wall_drops_and_is_told_apart_from_them() {
         .copied()
         .filter(|r| r.compressive_step % 5 == 0)
         .collect();
-    let o2 = cbdem::analysis::onset::central_onset(&s, &sparse, &ev);
+    let o2 = cbdem::band::onset::central_onset(&s, &sparse, &ev);
     assert_eq!(o2.boundary_drops[0].sigma_yy_before, sigma(5));
     assert_eq!(o2.boundary_drops[1].sigma_yy_before, sigma(10));
     assert_eq!(o2.boundary_drops[2].sigma_yy_before, sigma(15));

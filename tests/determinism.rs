@@ -121,7 +121,7 @@ fn rel_l2(a: &[f64], reference: &[f64], n: usize) -> f64 {
 
 #[test]
 fn the_error_check_separates_precision_from_time_step() {
-    use cbdem::analysis::error_check::check;
+    use cbdem::studies::error_check::check;
     let setup = small();
     let rows = |precision_f32: bool| {
         let mut e: Box<dyn Engine> = if precision_f32 {

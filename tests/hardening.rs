@@ -7,13 +7,14 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use cbdem::analysis::{convergence, lab, sweep_report};
+use cbdem::device::{self as context, pick_adapter, GpuContext};
 use cbdem::error::Error;
-use cbdem::gpu::context::{self, pick_adapter, GpuContext};
 use cbdem::lattice::Lattice;
+use cbdem::reports::sweep_report;
 use cbdem::scene::Scene;
 use cbdem::setup::{self, MemoryEstimate, Setup};
 use cbdem::snapshot::Snapshot;
+use cbdem::studies::{convergence, lab};
 
 const GB: u64 = 1_000_000_000;
 

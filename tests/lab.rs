@@ -1,8 +1,8 @@
 //! The virtual lab tests measure the lattice's own elasticity: a single hexagonal layer of Kn
 //! and Ks springs has E = 2√3·Kn(Kn+Ks)/((3Kn+Ks)·d) and ν = (Kn−Ks)/(3Kn+Ks) (docs/model.md §9).
 
-use cbdem::analysis::lab;
 use cbdem::scene::Scene;
+use cbdem::studies::lab;
 
 #[test]
 fn lab_tests_recover_the_hexagonal_layer_moduli_and_the_measured_strengths() {

@@ -1,10 +1,10 @@
 //! Analytical cases: the kernels against closed-form answers (docs/model.md §3–§5).
 
 use cbdem::cpu;
+use cbdem::cpu::step::time_step;
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 use cbdem::state::{status, Model, State, StepCtx};
-use cbdem::step::time_step;
 
 /// Two elements side by side, walls moved far away, no damping unless given.
 fn pair(extra: &str) -> (Setup, Model<f64>, State<f64>) {

@@ -4,8 +4,8 @@
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use cbdem::analysis::readings_report::{rank, ByK, Robustness, RunMeasure, GEOMETRY};
-use cbdem::analysis::tip::TipSummary;
+use cbdem::band::tip::TipSummary;
+use cbdem::reports::readings_report::{rank, ByK, Robustness, RunMeasure, GEOMETRY};
 
 fn run(arm: f64, limb: f64, onset: f64) -> RunMeasure {
     RunMeasure {
@@ -46,7 +46,7 @@ fn the_angle_outranks_every_secondary_observation() {
     let (ranked, _) = rank(&runs, &BTreeMap::new(), BOUND);
     let names: Vec<&str> = ranked.iter().map(|r| r.0.as_str()).collect();
     assert_eq!(names, ["angle", "keeps"]);
-    let ok = |v: &[cbdem::analysis::readings_report::Verdict]| {
+    let ok = |v: &[cbdem::reports::readings_report::Verdict]| {
         (
             v[..GEOMETRY].iter().filter(|x| x.ok).count(),
             v[GEOMETRY..].iter().filter(|x| x.ok).count(),
@@ -107,7 +107,7 @@ fn k1_must_stand_apart_from_both_ends_by_more_than_the_spread() {
 
 #[test]
 fn gamma_k_run_names_take_any_k_and_replicas() {
-    use cbdem::analysis::gamma_k::parse;
+    use cbdem::reports::gamma_k::parse;
     assert_eq!(parse("default_k0.75_r2"), Some(("default".into(), 0.75)));
     assert_eq!(
         parse("wall_elements_k2"),

@@ -9,13 +9,13 @@
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
-use cbdem::analysis::report_html::{escape, href};
-use cbdem::analysis::run_band::analyze;
-use cbdem::analysis::sweep_report::{self, COLUMNS};
 use cbdem::backend::{self as pipeline, Backend, Precision};
+use cbdem::band::run_band::analyze;
 use cbdem::output::snapshots::last as last_snapshot;
 use cbdem::output::{events::read as read_events, stress_strain::read as read_rows};
 use cbdem::render::FrameStyle;
+use cbdem::reports::report_html::{escape, href};
+use cbdem::reports::sweep_report::{self, COLUMNS};
 use cbdem::scene::Scene;
 use cbdem::setup::Setup;
 use quick_xml::events::Event;

@@ -149,8 +149,8 @@ fn replicas_are_named_and_perturbed_each_their_own_way() {
     let names: Vec<&str> = r.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(names, ["tiny_r1", "tiny_r2", "tiny_r3"]);
     assert_eq!(r[1].perturbation.unwrap().seed, 2);
-    assert_eq!(cbdem::sweep::replica_base("tiny_r12"), "tiny");
-    assert_eq!(cbdem::sweep::replica_base("small_k2"), "small_k2");
+    assert_eq!(cbdem::output::folder::replica_base("tiny_r12"), "tiny");
+    assert_eq!(cbdem::output::folder::replica_base("small_k2"), "small_k2");
     assert_eq!(
         cbdem::sweep::replicate(scene.clone(), 0).unwrap()[0].perturbation,
         None

@@ -54,7 +54,7 @@ fn every_shader_file_parses_on_its_own_with_common() {
     for (name, src) in shaders::FILES.iter().skip(1) {
         // Kernels call each other only through items.wgsl and the entry-point files; each
         // kernel file with common.wgsl and one scene's bindings must parse.
-        if ["scene", "items", "step", "ensemble"].contains(name) {
+        if ["scene", "items", "step", "ensemble", "probe"].contains(name) {
             continue;
         }
         let text = format!("{}\n{}\n{}", shaders::FILES[0].1, scene.1, src);
@@ -379,5 +379,102 @@ fn shared_constants_match_the_wgsl() {
             u32s.iter().any(|(n, _)| *n == name) || name == "TIE" || wgsl_only.contains(&name),
             "WGSL const {name} is neither checked against Rust nor listed as WGSL-only"
         );
+    }
+}
+
+/// The functions `body` calls, in the order the statements stand (into branches and loops).
+fn calls_in(module: &naga::Module, body: &naga::Block, out: &mut Vec<String>) {
+    for st in body.iter() {
+        match st {
+            naga::Statement::Call { function, .. } => {
+                out.push(module.functions[*function].name.clone().unwrap_or_default())
+            }
+            naga::Statement::Block(b) => calls_in(module, b, out),
+            naga::Statement::If { accept, reject, .. } => {
+                calls_in(module, accept, out);
+                calls_in(module, reject, out);
+            }
+            naga::Statement::Loop {
+                body, continuing, ..
+            } => {
+                calls_in(module, body, out);
+                calls_in(module, continuing, out);
+            }
+            naga::Statement::Switch { cases, .. } => {
+                for c in cases {
+                    calls_in(module, &c.body, out);
+                }
+            }
+            _ => {}
+        }
+    }
+}
+
+/// What function (or entry point) `name` of `module` calls, in order.
+fn calls_of(module: &naga::Module, name: &str) -> Vec<String> {
+    let body = module
+        .functions
+        .iter()
+        .find(|(_, f)| f.name.as_deref() == Some(name))
+        .map(|(_, f)| &f.body)
+        .or_else(|| {
+            module
+                .entry_points
+                .iter()
+                .find(|e| e.name == name)
+                .map(|e| &e.function.body)
+        })
+        .unwrap_or_else(|| panic!("no function {name} in the module"));
+    let mut out = vec![];
+    calls_in(module, body, &mut out);
+    out
+}
+
+/// The WGSL's time step calls the kernels in the order of the twin's pass table
+/// (`cbdem::cpu::step::PASSES`), and every path through a time step (one dispatch per phase,
+/// the fused single-workgroup path, the ensemble) runs the bond item before the element item.
+#[test]
+fn the_wgsl_calls_the_kernels_in_the_pass_tables_order() {
+    use cbdem::cpu::step::{BOND_PASSES, ELEMENT_PASSES, PASSES};
+    let names = |ks: &[cbdem::cpu::step::Kernel]| -> Vec<String> {
+        ks.iter().map(|k| k.name().to_string()).collect()
+    };
+    let kernels: Vec<String> = PASSES.iter().flat_map(|p| names(p)).collect();
+    for (label, src, _, _) in compositions() {
+        let (m, _) = parse_and_validate(&src);
+        let only_kernels = |f: &str| -> Vec<String> {
+            calls_of(&m, f)
+                .into_iter()
+                .filter(|c| kernels.contains(c))
+                .collect()
+        };
+        assert_eq!(
+            only_kernels("bond_item"),
+            names(&BOND_PASSES),
+            "{label}: bond_item"
+        );
+        assert_eq!(
+            only_kernels("element_item"),
+            names(&ELEMENT_PASSES),
+            "{label}: element_item"
+        );
+        let items = |f: &str| -> Vec<String> {
+            calls_of(&m, f)
+                .into_iter()
+                .filter(|c| c == "bond_item" || c == "element_item")
+                .collect()
+        };
+        let paths: &[(&str, &[&str])] = if label == "scene" {
+            &[
+                ("bond_phase", &["bond_item"]),
+                ("element_phase", &["element_item"]),
+                ("fused_steps", &["bond_item", "element_item"]),
+            ]
+        } else {
+            &[("ensemble_steps", &["bond_item", "element_item"])]
+        };
+        for (entry, want) in paths {
+            assert_eq!(items(entry), *want, "{label}: {entry}");
+        }
     }
 }

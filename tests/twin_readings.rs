@@ -100,7 +100,7 @@ fn boundary_elements_touch_wall_elements_at_their_offsets_and_are_pushed_sideway
     // One time step: the wall forces reach the contacts (for σ and the cap) and the sideways
     // push reaches the accelerations.
     let mut st = st;
-    cbdem::step::time_step(&model, &s.switches, &c, &mut st);
+    cbdem::cpu::step::time_step(&model, &s.switches, &c, &mut st);
     let i = s.lattice.index(0, 1);
     assert!(st.contacts[i].wall[2] > 0.0);
     let [d0, ..] = model.wall_elems[i][2];
@@ -114,7 +114,7 @@ fn boundary_elements_touch_wall_elements_at_their_offsets_and_are_pushed_sideway
     let p = small("");
     let pm = p.model::<f64>();
     let mut ps = State::new(&pm);
-    cbdem::step::time_step(&pm, &p.switches, &c, &mut ps);
+    cbdem::cpu::step::time_step(&pm, &p.switches, &c, &mut ps);
     assert!(ps.contacts[i].wall[2] > 0.0 && ps.contacts[j].wall[2] == ps.contacts[i].wall[2]);
 }
 

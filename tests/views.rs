@@ -11,8 +11,8 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use cbdem::analysis::limbs::{Limb, Turn};
-use cbdem::analysis::run_band::BandReport;
+use cbdem::band::limbs::{Limb, Turn};
+use cbdem::band::run_band::BandReport;
 use cbdem::engine::{Event, EventKind};
 use cbdem::measure::Row;
 use cbdem::render::frame::{Layout, SEED};

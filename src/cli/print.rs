@@ -117,7 +117,7 @@ pub fn check(setup: &Setup) {
 
 /// `cbdem info`: every adapter wgpu finds, with the limits that bound a scene.
 pub fn adapters() {
-    let all = cbdem::gpu::context::adapters();
+    let all = cbdem::device::adapters();
     if all.is_empty() {
         println!("no GPU adapters (install a Vulkan driver, e.g. mesa-vulkan-drivers)");
     }

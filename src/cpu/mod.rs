@@ -1,7 +1,7 @@
 //! CPU twins of the WGSL kernels: one function per `shaders/<kernel>.wgsl`, same name, same order of operations.
 //!
 //! Each function handles one invocation (one bond or one element); the
-//! stepper in [`crate::step`] turns "one invocation per item" into loops.
+//! stepper in [`crate::cpu::step`] turns "one invocation per item" into loops.
 //! They read the same Pod arrays the GPU gets.
 #![expect(
     clippy::needless_range_loop,
@@ -14,6 +14,7 @@ pub mod engine;
 pub mod front_end;
 pub mod integrate;
 pub mod shrink;
+pub mod step;
 pub mod wall_contacts;
 pub mod wall_elements;
 pub mod yield_check;

@@ -11,7 +11,7 @@
 //! Placement, decided here (the paper's lattice is regular, MatDEM's boxes are not): each row
 //! is centred on its wall, so the model stays mirror-symmetric, and lies as close as it can
 //! without overlap, so the boundary elements nearest to a wall element touch it at the start
-//! and the others start with a gap. On the small model's top and bottom walls the boundary
+//! and the others start with a gap (the placement is [`crate::lattice::wall_elements`]). On the small model's top and bottom walls the boundary
 //! elements sit 0.1·d or 0.3·d from the nearest wall element (in pairs): the first touch, the
 //! second start 39 µm away and never reach the wall. Only the two nearest wall elements of
 //! each element on each wall are considered; an element moves far less than 0.4·d.
@@ -19,69 +19,6 @@
 use super::radius_loss;
 use crate::real::Real;
 use crate::state::{ElemFlags, Kin, Model, StepCtx};
-
-/// Spacing of the wall elements along a wall, as a multiple of d (MatDEM's box builder).
-pub const SPACING: f64 = 0.8;
-
-/// The static geometry of element i against wall w's two nearest wall elements, in float64:
-/// `[δ0, δ1, h0, c0, c1]` with δk the element's offset along the wall from wall element k,
-/// h0 the initial distance from the element's centre to the row's line of centres (measured
-/// inwards), and ck = δk² + h0² − d² (exactly 0 for a touching pair).
-pub fn geometry(
-    pos: &[[f64; 2]],
-    gaps: &[[f64; 4]],
-    size: [f64; 2],
-    d: f64,
-    exists: [bool; 4],
-) -> Vec<[[f64; 5]; 4]> {
-    let r = d / 2.0;
-    let s = SPACING * d;
-    let offsets = |w: usize, p: [f64; 2]| -> [f64; 2] {
-        // Tangent coordinate: x on the bottom and top walls, y on the side walls.
-        let (t, c) = if w >= 2 {
-            (p[0], size[0] / 2.0)
-        } else {
-            (p[1], size[1] / 2.0)
-        };
-        let m0 = ((t - c) / s).round();
-        let d0 = t - (c + m0 * s);
-        let d1 = if d0 >= 0.0 { d0 - s } else { d0 + s };
-        [d0, d1]
-    };
-    // The lift of each row beyond its plane: the touching elements nearest to a wall element
-    // touch it.
-    let lift: [f64; 4] = std::array::from_fn(|w| {
-        let nearest = pos
-            .iter()
-            .zip(gaps)
-            .filter(|(_, g)| g[w] == 0.0)
-            .map(|(p, _)| offsets(w, *p)[0].abs())
-            .fold(f64::INFINITY, f64::min);
-        if nearest.is_finite() {
-            (d * d - nearest * nearest).sqrt() - r
-        } else {
-            0.0
-        }
-    });
-    pos.iter()
-        .zip(gaps)
-        .map(|(&p, g)| {
-            std::array::from_fn(|w| {
-                let [d0, d1] = offsets(w, p);
-                let h0 = if exists[w] { r + g[w] + lift[w] } else { 1.0 };
-                let c = |dk: f64| {
-                    let v = dk * dk + h0 * h0 - d * d;
-                    if v.abs() < 1e-12 * d * d {
-                        0.0
-                    } else {
-                        v
-                    }
-                };
-                [d0, d1, h0, c(d0), c(d1)]
-            })
-        })
-        .collect()
-}
 
 /// Element i's contacts with the wall elements: per wall (left, right, bottom, top) the sum of
 /// the inward normal components, the sum of the components along the wall (+x on the bottom

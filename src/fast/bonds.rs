@@ -184,9 +184,14 @@ fn bond_loop<T: Real, F: Feat>(
         xn[k] = x;
         ut[k] = u_t;
         slip[k] = slip2;
-        // integrate's per-bond force on the second element.
-        fx[k] = fn2 * n0 + fs2 * n1;
-        fy[k] = fn2 * n1 - fs2 * n0;
+        (fx[k], fy[k]) = force_on_second(fn2, fs2, n0, n1);
     }
     broke
+}
+
+/// A bond's force on its second element, `Fn·n − Fs·t`, as the twin's `integrate` forms it
+/// (kept per bond for the element phase's sums).
+#[inline(always)]
+pub fn force_on_second<T: Real>(fn_: T, fs: T, n0: T, n1: T) -> (T, T) {
+    (fn_ * n0 + fs * n1, fn_ * n1 - fs * n0)
 }

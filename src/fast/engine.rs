@@ -12,9 +12,9 @@ use crate::real::Real;
 use crate::records::AnyState;
 use crate::records::Event;
 use crate::records::Row;
+use crate::records::StepCounts;
 use crate::setup::Setup;
 use crate::state::{status, State};
-use crate::step::StepCounts;
 
 /// The fast CPU backend in precision `T`.
 pub struct FastEngine<T: Real> {

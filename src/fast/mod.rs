@@ -1,7 +1,7 @@
 //! The fast CPU path: the twin's kernels on structure-of-arrays state, monomorphised per scene
 //! variant and written as loops that LLVM vectorises, bit for bit equal to [`crate::cpu`].
 //!
-//! The twin ([`crate::cpu`], [`crate::step`]) stays the readable reference; this module computes
+//! The twin ([`crate::cpu`], [`crate::cpu::step`]) stays the readable reference; this module computes
 //! the same expression per bond and per element, in the same order, so every bit agrees in f64
 //! and f32 (tests/fast_cpu.rs). What differs is only the layout and the loop structure:
 //!
@@ -25,6 +25,7 @@ pub mod elements;
 pub mod engine;
 pub mod features;
 pub mod layout;
+pub mod order;
 pub mod simd;
 pub mod soa;
 pub mod state;

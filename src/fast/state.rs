@@ -90,6 +90,7 @@ impl<T: Real> FastModel<T> {
             b.ut[k] = f.ut;
             b.slip[k] = f.slip;
             b.status[k] = st.bond_status[tb as usize];
+            (b.fx[k], b.fy[k]) = super::bonds::force_on_second(f.fn_, f.fs, f.n[0], f.n[1]);
         }
         (e, b)
     }

@@ -1,4 +1,4 @@
-//! The thread team of the fast path: the twin's team ([`crate::step::Exec`]) and spin barrier
+//! The thread team of the fast path: the twin's team ([`crate::cpu::step::Exec`]) and spin barrier
 //! over the structure-of-arrays state, with each thread's share of the runs worked out once.
 //!
 //! Soundness is the twin's phase discipline: in the bond phase every thread views the element
@@ -10,15 +10,18 @@
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use super::cap;
-use super::features::Feat;
+use super::features::{Default_, Dyn, Feat, Matdem, NoShear, Variant};
 use super::layout::{BondRun, ElemRun};
+use super::order;
 use super::soa::{Bonds, BondsMut, BondsRaw, BondsRef, Elems, ElemsMut, ElemsRaw, ElemsRef};
 use super::state::FastModel;
 use super::{bonds, elements};
+use crate::cpu::step::Kernel;
 use crate::real::Real;
+use crate::records::StepCounts;
 use crate::state::StepCtx;
-use crate::step::{share, team_pool, SpinBarrier, StepCounts};
 use crate::switches::Switches;
+use crate::team::{share, team_pool, SpinBarrier};
 
 /// The callback that logs a time step's events, given the state.
 pub type FastEventFn<'a, T> = dyn FnMut(u32, StepCounts, &Elems<T>, &Bonds<T>) + Send + 'a;
@@ -93,7 +96,7 @@ impl FastExec {
         self.avx2
     }
 
-    /// Runs `n` time steps as [`crate::step::Exec::run_steps`] does.
+    /// Runs `n` time steps as [`crate::cpu::step::Exec::run_steps`] does.
     #[expect(
         clippy::too_many_arguments,
         reason = "the twin's arguments, the state in two parts"
@@ -197,7 +200,7 @@ impl<T: Real> Team<T> {
     }
 }
 
-/// The bond phase of one share: the vectorised runs, then the front-end marks where read.
+/// The bond phase of one share: its loops ([`order::BOND_LOOPS`]) in turn.
 fn bond_phase<T: Real, F: Feat>(
     avx2: bool,
     m: &FastModel<T>,
@@ -207,18 +210,41 @@ fn bond_phase<T: Real, F: Feat>(
     share: &Share,
     mut b: BondsMut<'_, T>,
 ) -> usize {
+    let broke = bond_forces_and_break_check(avx2, m, f, e, share, &mut b);
+    front_end(m, sw, e, share, &mut b);
+    broke
+}
+
+/// [`order::BOND_LOOPS`]\[0\]: the vectorised runs of bonds; returns the breaks.
+fn bond_forces_and_break_check<T: Real, F: Feat>(
+    avx2: bool,
+    m: &FastModel<T>,
+    f: F,
+    e: &ElemsRef<'_, T>,
+    share: &Share,
+    b: &mut BondsMut<'_, T>,
+) -> usize {
     let mut broke = 0u32;
     for r in &share.bond_runs {
         broke += bonds::bond_run(m, f, e, *r, b.sub(r.start - share.b0, r.len), avx2);
     }
-    if sw.shrink_front_end {
-        cap::front_end(m, e, share.b0, &mut b);
-    }
     broke as usize
 }
 
-/// The element phase of one share: force sums, walls and Verlet vectorised; the boundary
-/// layer, the cap and the shrink as the twin.
+/// [`order::BOND_LOOPS`]\[1\]: the front-end marks, where the reading asks for them.
+fn front_end<T: Real>(
+    m: &FastModel<T>,
+    sw: &Switches,
+    e: &ElemsRef<'_, T>,
+    share: &Share,
+    b: &mut BondsMut<'_, T>,
+) {
+    if sw.shrink_front_end {
+        cap::front_end(m, e, share.b0, b);
+    }
+}
+
+/// The element phase of one share: its loops ([`order::ELEMENT_LOOPS`]) in turn.
 #[expect(clippy::too_many_arguments, reason = "the phase's inputs")]
 fn element_phase<T: Real, F: Feat>(
     avx2: bool,
@@ -230,18 +256,48 @@ fn element_phase<T: Real, F: Feat>(
     share: &Share,
     mut e: ElemsMut<'_, T>,
 ) -> usize {
+    walls_and_integrate(avx2, m, f, ctx, b, share, &mut e);
+    // The yield check and the shrink run after integrate: the one reordering against the
+    // twin's pass table, sound under the invariant `order::check_moved_yield` holds.
+    order::check_moved_yield(sw);
+    yield_check_and_shrink(m, sw, ctx, b, share, &mut e)
+}
+
+/// [`order::ELEMENT_LOOPS`]\[0\]: force sums, walls and Verlet vectorised; the boundary
+/// layer's reactions as the twin's integrate writes them.
+fn walls_and_integrate<T: Real, F: Feat>(
+    avx2: bool,
+    m: &FastModel<T>,
+    f: F,
+    ctx: &StepCtx<T>,
+    b: &BondsRef<'_, T>,
+    share: &Share,
+    e: &mut ElemsMut<'_, T>,
+) {
     let e0 = share.e0;
     for r in &share.elem_runs {
-        elements::force_sums(b, r, e0, &mut e, avx2);
+        elements::force_sums(b, r, e0, e, avx2);
     }
     elements::integrate(m, f, ctx, e0, e.sub(0, share.en), avx2);
     if !f.wall_springs() {
-        cap::boundary_layer(m, ctx, e0, &mut e);
+        cap::boundary_layer(m, ctx, e0, e);
     }
+}
+
+/// [`order::ELEMENT_LOOPS`]\[1\]: the cap and the shrink as the twin; returns the compactions.
+fn yield_check_and_shrink<T: Real>(
+    m: &FastModel<T>,
+    sw: &Switches,
+    ctx: &StepCtx<T>,
+    b: &BondsRef<'_, T>,
+    share: &Share,
+    e: &mut ElemsMut<'_, T>,
+) -> usize {
+    let e0 = share.e0;
     let mut compacted = 0;
     if sw.cap && (ctx.check_cap || sw.repeat_after_relief) {
         for k in 0..share.en {
-            compacted += cap::yield_and_shrink(e0 + k, k, m, sw, ctx, b, &mut e) as usize;
+            compacted += cap::yield_and_shrink(e0 + k, k, m, sw, ctx, b, e) as usize;
         }
     } else if sw.cap {
         // The twin's yield_check clears the event and finds nothing it may act on.
@@ -255,4 +311,60 @@ fn element_phase<T: Real, F: Feat>(
         }
     }
     compacted
+}
+
+/// One loop of the fast path's time step alone ([`order::BOND_LOOPS`] or
+/// [`order::ELEMENT_LOOPS`], the one that starts with `first`), on one thread over the whole
+/// state, as the time step runs it: the fast side of the per-kernel tests (tests/kernels.rs).
+/// Returns the breaks or compactions it counted.
+pub fn run_loop_alone<T: Real>(
+    first: Kernel,
+    m: &FastModel<T>,
+    sw: &Switches,
+    ctx: &StepCtx<T>,
+    elems: &mut Elems<T>,
+    bonds: &mut Bonds<T>,
+) -> usize {
+    fn with<T: Real, F: Feat>(
+        f: F,
+        first: Kernel,
+        m: &FastModel<T>,
+        sw: &Switches,
+        ctx: &StepCtx<T>,
+        elems: &mut Elems<T>,
+        bonds: &mut Bonds<T>,
+    ) -> usize {
+        let share = Share {
+            b0: 0,
+            bn: m.bonds(),
+            e0: 0,
+            en: m.elements(),
+            bond_runs: m.layout.bond_runs_in(0, m.bonds()),
+            elem_runs: m.layout.elem_runs_in(0, m.elements()),
+        };
+        let avx2 = avx2_available();
+        match first {
+            Kernel::BondForces => {
+                bond_forces_and_break_check(avx2, m, f, &elems.shared(), &share, &mut bonds.part())
+            }
+            Kernel::FrontEnd => {
+                front_end(m, sw, &elems.shared(), &share, &mut bonds.part());
+                0
+            }
+            Kernel::WallContacts => {
+                walls_and_integrate(avx2, m, f, ctx, &bonds.shared(), &share, &mut elems.part());
+                0
+            }
+            Kernel::YieldCheck => {
+                yield_check_and_shrink(m, sw, ctx, &bonds.shared(), &share, &mut elems.part())
+            }
+            other => panic!("no loop of the fast path starts with {other:?}"),
+        }
+    }
+    match Variant::of(sw) {
+        Variant::Default => with(Default_::default(), first, m, sw, ctx, elems, bonds),
+        Variant::Matdem => with(Matdem::default(), first, m, sw, ctx, elems, bonds),
+        Variant::NoShear => with(NoShear::default(), first, m, sw, ctx, elems, bonds),
+        Variant::Generic => with(Dyn::of(sw), first, m, sw, ctx, elems, bonds),
+    }
 }

@@ -12,12 +12,12 @@
 use std::collections::VecDeque;
 use std::sync::Arc;
 
-use super::context::GpuContext;
 use super::kernels::Kernels;
 use super::layout::GpuPath;
 use super::readback::{self, StepResult, Tally};
 use super::record;
 use super::state::GpuState;
+use crate::device::GpuContext;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
 use crate::records::AnyState;

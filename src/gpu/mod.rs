@@ -5,15 +5,15 @@
 //! steps, [`readback`] decodes what comes back, and [`engine`] runs them as an [`crate::engine::Engine`];
 //! [`ensemble`] runs many scenes packed into one set of buffers, one workgroup each.
 
-pub mod context;
 pub mod engine;
 pub mod ensemble;
 pub mod kernels;
 pub mod layout;
+pub mod probe;
 pub mod readback;
 pub mod record;
 pub mod shaders;
 pub mod state;
 
-pub use context::GpuContext;
+pub use crate::device::GpuContext;
 pub use engine::GpuEngine;

@@ -1,9 +1,9 @@
 //! From GPU buffers to the host: buffer copies, and the decoding of a batch's events and
 //! measure rows into [`crate::records::Event`]s and [`Row`]s.
 
-use super::context::GpuContext;
 use super::layout::{GpuEvent, Measure, EVENT_BREAK_TENSION, EVENT_COMPACTION};
 use super::state::GpuState;
+use crate::device::GpuContext;
 use crate::error::{Error, Result};
 use crate::records::Row;
 use crate::records::{Event, EventKind};

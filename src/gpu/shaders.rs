@@ -4,7 +4,7 @@
 use crate::switches::Switches;
 
 /// Every compute shader file, by name; `common` first (structs, the shared bindings, switches).
-pub const FILES: [(&str, &str); 13] = [
+pub const FILES: [(&str, &str); 14] = [
     ("common", include_str!("../../shaders/common.wgsl")),
     ("scene", include_str!("../../shaders/scene.wgsl")),
     ("ensemble", include_str!("../../shaders/ensemble.wgsl")),
@@ -30,6 +30,7 @@ pub const FILES: [(&str, &str); 13] = [
     ("items", include_str!("../../shaders/items.wgsl")),
     ("measure", include_str!("../../shaders/measure.wgsl")),
     ("step", include_str!("../../shaders/step.wgsl")),
+    ("probe", include_str!("../../shaders/probe.wgsl")),
 ];
 
 /// The kernels both modules share, in the order they are composed after the bindings.
@@ -81,6 +82,12 @@ fn compose(first: &[&str], last: &[&str]) -> String {
 /// The one-scene module source.
 pub fn source() -> String {
     compose(&["common", "scene"], &["step"])
+}
+
+/// The probe module's source: the scene's bindings and kernels with one entry point per kernel
+/// (`probe_<kernel>`), for the per-kernel tests ([`crate::gpu::probe`]).
+pub fn probe_source() -> String {
+    compose(&["common", "scene"], &["probe"])
 }
 
 /// The ensemble module source.

@@ -3,10 +3,10 @@
 
 use wgpu::util::DeviceExt;
 
-use super::context::GpuContext;
 use super::kernels::{bind_group, Kernels, BINDINGS, STATE_GROUP};
 use super::layout::{BondStatic, ElemStatic, GpuEvent, GpuParams, GpuStepCtx, Measure, CTX_STRIDE};
 use super::shaders;
+use crate::device::GpuContext;
 use crate::error::{Error, Result};
 use crate::state::{BondForce, Kin, Model, State};
 

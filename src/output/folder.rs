@@ -64,3 +64,17 @@ pub fn claim(lock: &FolderLock, force: bool) -> Result<()> {
 pub fn holds_outputs(out_dir: &Path) -> bool {
     RUN_OUTPUTS.iter().any(|n| out_dir.join(n).exists())
 }
+
+/// The folder name of replica `seed` of scene `base` (`small_k2`, 3 → `small_k2_r3`), as
+/// `sweep --replicas` names them.
+pub fn replica_name(base: &str, seed: u64) -> String {
+    format!("{base}_r{seed}")
+}
+
+/// The base scene name of a replica folder (`small_k2_r3` → `small_k2`), or the name itself.
+pub fn replica_base(name: &str) -> &str {
+    match name.rsplit_once("_r") {
+        Some((base, seed)) if !seed.is_empty() && seed.bytes().all(|b| b.is_ascii_digit()) => base,
+        _ => name,
+    }
+}

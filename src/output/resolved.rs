@@ -7,9 +7,9 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::params::Derived;
-use crate::render::FrameStyle;
 use crate::scene::Scene;
 use crate::setup::Setup;
+use crate::style::FrameStyle;
 use crate::switches::Switches;
 
 pub const FILE: &str = "resolved.toml";

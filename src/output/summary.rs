@@ -13,10 +13,10 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::analysis::error_check::ErrorCheck;
-use crate::analysis::run_band::BandReport;
+use crate::band::run_band::BandReport;
 use crate::drive::Loaded;
 use crate::error::{Error, Result};
+use crate::records::ErrorCheck;
 use crate::records::EventKind;
 use crate::setup::Setup;
 

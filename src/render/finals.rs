@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::{order, overlay, FrameStyle, Frames};
-use crate::analysis::run_band;
+use crate::band::run_band;
 use crate::error::Result;
 use crate::records::Event;
 use crate::setup::Setup;

@@ -13,38 +13,7 @@ use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 use crate::snapshot::Snapshot;
 
-/// What the disc colours show.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
-pub enum ColorBy {
-    /// Intact, compacted once, compacted twice (or more), seed.
-    State,
-    /// Element σyy (Love–Weber), MPa.
-    Stress,
-    /// Compressive step of each element's first compaction (viridis); intact grey, seeds
-    /// ringed. Needs the first-compaction steps: [`Frames::set_order`].
-    Order,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct FrameStyle {
-    /// Image width in pixels (the height follows the model's aspect).
-    pub width: u32,
-    pub color_by: ColorBy,
-    /// Draw broken bonds as short segments.
-    pub bonds: bool,
-}
-
-impl Default for FrameStyle {
-    fn default() -> FrameStyle {
-        FrameStyle {
-            width: 1600,
-            color_by: ColorBy::State,
-            bonds: true,
-        }
-    }
-}
+pub use crate::style::{ColorBy, FrameStyle};
 
 /// State colours (sRGB): chosen to differ in lightness as well as hue, so they read in grey too.
 pub const INTACT_COLOR: [u8; 3] = [222, 212, 190];
@@ -557,5 +526,5 @@ pub fn write_png(
         let mut w = enc.write_header().map_err(to_io)?;
         w.write_image_data(rgb).map_err(to_io)?;
     }
-    crate::output::write_bytes(path, &bytes)
+    crate::files::write_bytes(path, &bytes)
 }

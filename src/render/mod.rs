@@ -9,7 +9,6 @@ pub mod order;
 pub mod overlay;
 pub mod plot;
 pub mod replay;
-pub mod tip_plot;
 
 pub use frame::{ColorBy, FrameStyle, Frames};
 

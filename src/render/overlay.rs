@@ -1,8 +1,8 @@
 //! What the band analysis measured, drawn over a frame: `final_analysis.png` of a run.
 //!
-//! * limbs ([`crate::analysis::limbs`]): black lines with a white halo from end to end, each
+//! * limbs ([`crate::band::limbs`]): black lines with a white halo from end to end, each
 //!   labelled with its γ (angle to σ1) beside its middle;
-//! * arms ([`crate::analysis::arms`], the set of the first 48 non-seed compactions, quadrants
+//! * arms ([`crate::band::arms`], the set of the first 48 non-seed compactions, quadrants
 //!   of three points or more, the ones the arm γ averages): purple arrows from the seed centre
 //!   along each quadrant's principal direction, 8 mm long (shortened to stay 0.5 mm inside the
 //!   walls), γ at the tip;
@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::*;
 
 use super::frame::{write_png, ColorBy, FrameStyle, Frames, Layout};
-use crate::analysis::run_band::BandReport;
+use crate::band::run_band::BandReport;
 use crate::error::{Error, Result};
 use crate::setup::Setup;
 use crate::snapshot::Snapshot;

@@ -87,11 +87,11 @@ impl VtkSeries {
             path: dir.join(&elems),
             message,
         })?;
-        crate::output::write_bytes(
+        crate::files::write_bytes(
             &dir.join(&elems),
             &xml::unstructured_grid(&elem_grid, self.compress),
         )?;
-        crate::output::write_bytes(
+        crate::files::write_bytes(
             &dir.join(&bond_file),
             &xml::unstructured_grid(&bond_grid, self.compress),
         )?;
@@ -119,7 +119,7 @@ impl VtkSeries {
     }
 
     fn write_pvd(&self) -> Result<()> {
-        crate::output::write(&self.out_dir.join(PVD), &pvd(&self.entries))
+        crate::files::write(&self.out_dir.join(PVD), &pvd(&self.entries))
     }
 }
 

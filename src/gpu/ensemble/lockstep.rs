@@ -12,9 +12,9 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 use super::pack::{Pack, Want};
+use crate::device::GpuContext;
 use crate::engine::Engine;
 use crate::error::{Error, Result};
-use crate::gpu::context::GpuContext;
 use crate::gpu::engine::BATCH;
 use crate::gpu::readback::{decode_batch, StepResult, Tally};
 use crate::records::AnyState;

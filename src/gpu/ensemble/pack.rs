@@ -10,8 +10,8 @@
 //! [`Pack::read_batch`]) and forth on the way in ([`Pack::write_state`]), so that a member's
 //! state, events and rows are, bit for bit, those of its own single-scene run.
 
+use crate::device::GpuContext;
 use crate::error::{Error, Result};
-use crate::gpu::context::GpuContext;
 use crate::gpu::kernels::{
     bind_group, EnsembleKernels, ENSEMBLE_BINDINGS, STATE_GROUP, STEP_CTX_GROUP,
 };

@@ -5,9 +5,9 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::plot::{png_plot, Area, DrawResult};
-use crate::analysis::tip_paths::TipPaths;
 use crate::error::Result;
+use crate::render::plot::{png_plot, Area, DrawResult};
+use crate::studies::tip_paths::TipPaths;
 
 /// Half the width of the σyy panel's window about the tip element (in d).
 const FIELD_HALF: f64 = 7.0;
@@ -34,7 +34,7 @@ fn colour(direction_deg: f64) -> RGBColor {
     }
 }
 
-fn label(b: &crate::analysis::tip_paths::BondPath) -> String {
+fn label(b: &crate::studies::tip_paths::BondPath) -> String {
     format!(
         "{:.0}° {}{}{}",
         b.direction_deg,

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
-use super::run_band::{analyze, BandReport};
+use crate::band::run_band::{analyze, BandReport};
 use crate::error::{Error, Result};
 use crate::output;
 use crate::records::Event;

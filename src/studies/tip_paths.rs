@@ -1,7 +1,7 @@
 //! The paper's Fig. 6 from cbdem's own runs: the force-state paths (|Fs| against Fn) of the
 //! bonds that compete at the band tip, and the σyy field around it.
 //!
-//! The tip is the element of the central onset ([`super::onset::central_onset`]): the first
+//! The tip is the element of the central onset ([`crate::band::onset::central_onset`]): the first
 //! element of the seed-connected band past the seeds, A, that the load reaches once the seeds
 //! have compacted (not one of the boundary compactions that come first). Its bonds to uncompacted neighbours are the paper's competitors: AC along the
 //! rows (horizontal) and AB across them (±60°). The run is replayed on the CPU (the fast path
@@ -11,9 +11,9 @@
 
 use serde::Serialize;
 
-use super::onset::central_onset;
-use super::tip::records;
 use crate::backend::{engine, Backend, Precision};
+use crate::band::onset::central_onset;
+use crate::band::tip::records;
 use crate::error::{Error, Result};
 use crate::measure::element_stress;
 use crate::observe::Silent;

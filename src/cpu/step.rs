@@ -1,8 +1,13 @@
-//! One time step as its list of kernel calls, in the same order on both backends.
+//! One time step as its list of kernel calls, in the same order on every implementation.
 //!
-//! A time step is two phases with a barrier between them:
+//! A time step is two phases with a barrier between them, written down once as data,
+//! [`PASSES`]:
 //! 1. per bond: `bond_forces`, `break_check`, then `front_end`;
 //! 2. per element: `wall_contacts`, `yield_check`, `integrate`, `shrink`.
+//!
+//! The twin iterates the table; the fast path states its fusions and its one reordering against
+//! it (`fast::order`); `tests/shaders.rs` checks that the WGSL's `bond_item` and `element_item`
+//! call the kernels in the table's order.
 //!
 //! Phase 1 writes only bond arrays and reads element arrays; phase 2 the
 //! reverse. Every invocation writes only its own item, so splitting a phase
@@ -12,18 +17,55 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use crate::cpu;
 use crate::real::Real;
+use crate::records::StepCounts;
 use crate::state::{BondForce, ElemFlags, Kin, Model, State, StepContacts, StepCtx};
 use crate::switches::Switches;
+use crate::team::{share, team_pool, SpinBarrier};
+
+/// One kernel of a time step: a function `cpu::<name>` here and a WGSL function `<name>` in
+/// `shaders/<name>.wgsl`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    BondForces,
+    BreakCheck,
+    FrontEnd,
+    WallContacts,
+    YieldCheck,
+    Integrate,
+    Shrink,
+}
+
+impl Kernel {
+    /// The name of its twin function and of its WGSL function.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Kernel::BondForces => "bond_forces",
+            Kernel::BreakCheck => "break_check",
+            Kernel::FrontEnd => "front_end",
+            Kernel::WallContacts => "wall_contacts",
+            Kernel::YieldCheck => "yield_check",
+            Kernel::Integrate => "integrate",
+            Kernel::Shrink => "shrink",
+        }
+    }
+}
+
+/// Phase 1: one invocation per bond, each writing only its own bond.
+pub const BOND_PASSES: [Kernel; 3] = [Kernel::BondForces, Kernel::BreakCheck, Kernel::FrontEnd];
+
+/// Phase 2: one invocation per element, each writing only its own element.
+pub const ELEMENT_PASSES: [Kernel; 4] = [
+    Kernel::WallContacts,
+    Kernel::YieldCheck,
+    Kernel::Integrate,
+    Kernel::Shrink,
+];
+
+/// A time step: the bond passes, a barrier, the element passes, a barrier.
+pub const PASSES: [&[Kernel]; 2] = [&BOND_PASSES, &ELEMENT_PASSES];
 
 /// The callback that logs a time step's events, given the state to itself.
 pub type EventFn<'a, T> = dyn FnMut(u32, StepCounts, &mut State<T>) + Send + 'a;
-
-/// What one time step changed, for the event log.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct StepCounts {
-    pub breaks: usize,
-    pub compactions: usize,
-}
 
 /// Phase 1 over bonds `first..first + bond.len()`; returns the breaks.
 pub fn bond_phase<T: Real>(
@@ -37,9 +79,16 @@ pub fn bond_phase<T: Real>(
 ) -> usize {
     let mut broke = 0;
     for (k, (force, st)) in bond.iter_mut().zip(status.iter_mut()).enumerate() {
-        cpu::bond_forces(first + k, model, sw, kin, flags, *st, force);
-        broke += cpu::break_check(model, sw, force, st) as usize;
-        cpu::front_end(first + k, model, sw, flags, st);
+        for pass in BOND_PASSES {
+            match pass {
+                Kernel::BondForces => {
+                    cpu::bond_forces(first + k, model, sw, kin, flags, *st, force)
+                }
+                Kernel::BreakCheck => broke += cpu::break_check(model, sw, force, st) as usize,
+                Kernel::FrontEnd => cpu::front_end(first + k, model, sw, flags, st),
+                other => unreachable!("{other:?} is an element pass"),
+            }
+        }
     }
     broke
 }
@@ -68,38 +117,21 @@ pub fn element_phase<T: Real>(
         .enumerate()
     {
         let i = first + k;
-        cpu::wall_contacts(i, model, sw, ctx, kin, flags, contacts);
-        compacted +=
-            cpu::yield_check(i, model, sw, ctx, bond, bond_status, kin, flags, contacts) as usize;
-        cpu::integrate(i, model, sw, ctx, bond, flags, kin, contacts);
-        cpu::shrink(flags);
+        for pass in ELEMENT_PASSES {
+            match pass {
+                Kernel::WallContacts => cpu::wall_contacts(i, model, sw, ctx, kin, flags, contacts),
+                Kernel::YieldCheck => {
+                    compacted +=
+                        cpu::yield_check(i, model, sw, ctx, bond, bond_status, kin, flags, contacts)
+                            as usize
+                }
+                Kernel::Integrate => cpu::integrate(i, model, sw, ctx, bond, flags, kin, contacts),
+                Kernel::Shrink => cpu::shrink(flags),
+                other => unreachable!("{other:?} is a bond pass"),
+            }
+        }
     }
     compacted
-}
-
-/// The thread count a team of `threads` gets (0: one per core) and the pool that runs it
-/// (none for one thread); shared by the twin's team and the fast path's.
-pub(crate) fn team_pool(threads: usize) -> (usize, Option<rayon::ThreadPool>) {
-    let threads = if threads == 0 {
-        std::thread::available_parallelism().map_or(1, |n| n.get())
-    } else {
-        threads
-    };
-    let pool = (threads > 1).then(|| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .expect("a rayon pool of a few threads can be built")
-    });
-    (threads, pool)
-}
-
-/// Thread `k`'s share of `len` items split among `threads`: (first, count), contiguous chunks
-/// of `len / threads` rounded up, the last one shorter.
-pub(crate) fn share(len: usize, threads: usize, k: usize) -> (usize, usize) {
-    let chunk = len.div_ceil(threads);
-    let start = (k * chunk).min(len);
-    (start, (start + chunk).min(len) - start)
 }
 
 /// Runs time steps on one thread or on a fixed team of threads.
@@ -263,44 +295,6 @@ impl<T: Real> Team<T> {
                     (on_events.lock().expect("event callback panicked"))(s, counts, st);
                 }
                 self.barrier.wait();
-            }
-        }
-    }
-}
-
-/// A sense-reversing barrier that spins briefly, then yields: the phases are
-/// a few microseconds long, far below a futex wake-up, but a spinning thread
-/// must not starve a descheduled team mate on a busy 2-core machine.
-pub(crate) struct SpinBarrier {
-    threads: usize,
-    arrived: AtomicUsize,
-    generation: AtomicUsize,
-}
-
-impl SpinBarrier {
-    pub(crate) fn new(threads: usize) -> SpinBarrier {
-        SpinBarrier {
-            threads,
-            arrived: AtomicUsize::new(0),
-            generation: AtomicUsize::new(0),
-        }
-    }
-
-    pub(crate) fn wait(&self) {
-        let gen = self.generation.load(Ordering::Acquire);
-        if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
-            self.arrived.store(0, Ordering::Relaxed);
-            self.generation
-                .store(gen.wrapping_add(1), Ordering::Release);
-            return;
-        }
-        let mut spins = 0u32;
-        while self.generation.load(Ordering::Acquire) == gen {
-            if spins < 2000 {
-                std::hint::spin_loop();
-                spins += 1;
-            } else {
-                std::thread::yield_now();
             }
         }
     }

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use super::sweep_report::{facts, RunFacts};
-use super::tip::{records, summarize, TipSummary};
+use crate::band::tip::{records, summarize, TipSummary};
 use crate::error::{Error, Result};
 use crate::output::snapshots::last as last_snapshot;
 use crate::render::{FrameStyle, Frames};
@@ -324,7 +324,7 @@ pub fn run_folders(d: &Path) -> Result<Vec<PathBuf>> {
 /// Splits `<combination>_k<k>[_r<seed>]` into its parts.
 pub fn parse_name(name: &str) -> Option<(String, usize, Option<u32>)> {
     // The replica suffix as the sweep names it.
-    let rest = crate::sweep::replica_base(name);
+    let rest = crate::output::folder::replica_base(name);
     let seed = name.get(rest.len() + 2..).and_then(|s| s.parse().ok());
     let (combo, k) = rest.rsplit_once("_k")?;
     let k = KS.iter().position(|x| *x == k)?;
@@ -396,7 +396,7 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
          (boundary first at every k; central onset within 24–32 MPa at every k and within 10 % across k; the trigger \
          bond's settled Fn at or below Ff − ε·R0·Kn), then, within a tier, whether the k = 2 angle holds within the \
          spread plus 5° at 25 and 100 substeps (runs `<combination>_s25_k2`, `_s100_k2`), then the size of the k \
-         effect (criteria in `src/analysis/readings_report.rs`). A combination that gets the angle but loses a \
+         effect (criteria in `src/reports/readings_report.rs`). A combination that gets the angle but loses a \
          secondary observation ranks above one that keeps every secondary observation at 66°. Where a combination ran replicas (perturbations of \
          1e-6·d, `cbdem sweep --replicas`), angles are mean ± half the range.",
         ranked.len()

@@ -4,25 +4,12 @@
 
 use std::time::Instant;
 
-use serde::Serialize;
-
 use crate::cpu::engine::CpuEngine;
 use crate::drive::{drive, NoHooks, Plan};
 use crate::error::Result;
+pub use crate::records::ErrorCheck;
 use crate::records::Row;
 use crate::setup::Setup;
-
-#[derive(Debug, Clone, Serialize)]
-pub struct ErrorCheck {
-    /// Compressive steps compared (from the first).
-    pub compressive_steps: u64,
-    /// Relative L2 distance of the run's σyy curve from CPU f64 at the same dt (precision).
-    pub precision_rel_l2: f64,
-    /// The same from CPU f64 at dt/2 (time step and precision together).
-    pub sigma_yy_rel_l2: f64,
-    /// The two references' cost (s).
-    pub seconds: f64,
-}
 
 /// σyy of the first `steps` compressive steps of `setup` with dt scaled by `factor`, on CPU f64.
 fn reference(setup: &Setup, factor: u32, steps: u64) -> Result<Vec<f64>> {

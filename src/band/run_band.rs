@@ -3,10 +3,10 @@
 use serde::Serialize;
 
 use super::arms::{arms, Arms};
-use super::band::{segments, Band};
 use super::front_steps::{front_steps, FrontSteps};
 use super::limbs::{limbs, Limbs};
 use super::onset::{central_onset, CentralOnset};
+use super::segments::{segments, Band};
 use crate::records::Row;
 use crate::records::{Event, EventKind};
 use crate::setup::Setup;

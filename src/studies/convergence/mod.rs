@@ -296,13 +296,13 @@ pub fn write_study(
     report_only: bool,
     observer: &dyn Observer,
 ) -> Result<PathBuf> {
-    crate::output::create_dir(out)?;
+    crate::files::create_dir(out)?;
     let runs = if report_only {
         read_csv(&out.join("convergence.csv"))?
     } else {
         let runs = study(scene, steps, gpu, observer)?;
         // --report-only reads the user's table; it never writes it.
-        crate::output::write(&out.join("convergence.csv"), &csv(&runs))?;
+        crate::files::write(&out.join("convergence.csv"), &csv(&runs))?;
         runs
     };
     let mut md = format!(
@@ -319,7 +319,7 @@ pub fn write_study(
         }
     }
     let path = out.join("convergence.md");
-    crate::output::write(&path, &md)?;
+    crate::files::write(&path, &md)?;
     plot(
         &out.join("error_vs_time.png"),
         &format!("{}: error against run time", scene.name),

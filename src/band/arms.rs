@@ -37,7 +37,7 @@ pub(crate) fn axis(points: &[[f64; 2]]) -> Option<Axis> {
         return None;
     }
     let n = points.len() as f64;
-    let (c, sxx, sxy, syy) = super::band::scatter(points);
+    let (c, sxx, sxy, syy) = super::segments::scatter(points);
     let (sxx, sxy, syy) = (sxx / n, sxy / n, syy / n);
     let half = 0.5 * (sxx + syy);
     let disc = (0.25 * (sxx - syy).powi(2) + sxy * sxy).sqrt();

@@ -295,9 +295,9 @@ pub fn table(r: &LabResult) -> String {
 /// Runs the three tests and writes their folder: lab.json, lab.md (the [`table`]) and a
 /// loading-curve plot per test. Returns the results and the table.
 pub fn write_folder(scene: &Scene, dir: &Path) -> Result<(LabResult, String)> {
-    crate::output::create_dir(dir)?;
+    crate::files::create_dir(dir)?;
     let r = run(scene)?;
-    crate::output::write(
+    crate::files::write(
         &dir.join("lab.json"),
         &serde_json::to_string_pretty(&r).expect("plain data"),
     )?;
@@ -335,6 +335,6 @@ pub fn write_folder(scene: &Scene, dir: &Path) -> Result<(LabResult, String)> {
         )?;
     }
     let md = table(&r);
-    crate::output::write(&dir.join("lab.md"), &md)?;
+    crate::files::write(&dir.join("lab.md"), &md)?;
     Ok((r, md))
 }

@@ -1,0 +1,35 @@
+//! What a run's pictures show and how large: the frame style a run records in its
+//! resolved.toml and every picture of it is drawn with (by [`crate::render`]).
+
+/// What the disc colours show.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum ColorBy {
+    /// Intact, compacted once, compacted twice (or more), seed.
+    State,
+    /// Element σyy (Love–Weber), MPa.
+    Stress,
+    /// Compressive step of each element's first compaction (viridis); intact grey, seeds
+    /// ringed. Needs the first-compaction steps: [`crate::render::frame::Frames::set_order`].
+    Order,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct FrameStyle {
+    /// Image width in pixels (the height follows the model's aspect).
+    pub width: u32,
+    pub color_by: ColorBy,
+    /// Draw broken bonds as short segments.
+    pub bonds: bool,
+}
+
+impl Default for FrameStyle {
+    fn default() -> FrameStyle {
+        FrameStyle {
+            width: 1600,
+            color_by: ColorBy::State,
+            bonds: true,
+        }
+    }
+}
