@@ -141,8 +141,9 @@ pub fn step_ctx<T: Real>(setup: &Setup, cs: u64, s: u32) -> ([f64; 4], StepCtx<T
     (disp, ctx)
 }
 
-/// A checkpoint's state in precision `T` for a CPU engine described as `on`, refused where it
-/// is in another precision or of another lattice than the scene's `elements` and `bonds`.
+/// A checkpoint's state in precision `T` for the engine described as `on` (every engine's
+/// `restore` starts here), refused where it is in another precision or of another lattice
+/// than the scene's `elements` and `bonds`.
 pub fn restored<T: Real>(
     state: &AnyState,
     elements: usize,

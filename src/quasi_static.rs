@@ -81,7 +81,7 @@ fn ranked_contacts<T: Real>(
         let intact = st.bond_status[b] & status::STATE_MASK == status::INTACT;
         let fn_ = f.fn_.to_f64();
         if fn_ > 0.0 && (!sw.intact_trigger || intact) {
-            let q = crate::cpu::yield_check::cap_q(fn_, f.fs.to_f64(), inv_k, sw.cap_shear);
+            let q = crate::cpu::yield_check::cap_q(fn_, f.fs.to_f64(), inv_k, sw);
             let r = q / (ff * ff);
             all.push((r, 1 + b as u32, fn_, f.fs.to_f64().abs()));
         }

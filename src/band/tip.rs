@@ -107,7 +107,7 @@ pub fn records(setup: &Setup, events: &[Event]) -> Vec<TipRecord> {
         let ff = model.elem_ff[i];
         let sw = &setup.switches;
         let inv_k = crate::cpu::yield_check::inv_k(&model, sw, i);
-        let r = crate::cpu::yield_check::cap_q(e.fn_, e.fs, inv_k, sw.cap_shear) / (ff * ff);
+        let r = crate::cpu::yield_check::cap_q(e.fn_, e.fs, inv_k, sw) / (ff * ff);
         let trigger_bond = Event::bond_of(e.trigger);
         let other = trigger_bond.map(|b| {
             let [p, q] = setup.lattice.bonds[b];

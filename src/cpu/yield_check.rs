@@ -9,9 +9,11 @@ use crate::switches::Switches;
 /// The left side of an element's cap on a contact: Fn² + (|Fs|·(1/k))², or Fn² alone where the
 /// scene compiles the shear term out. The one place the cap's formula is written in Rust: the
 /// twin, the fast path ([`cap_check`]), the quasi-static host step and the tip records use it.
+/// It takes the switches, so that a new cap shape is a switch read here and in the WGSL's
+/// `cap_q`, with no caller changed.
 #[inline(always)]
-pub fn cap_q<T: Real>(fn_: T, fs: T, inv_k: T, shear: bool) -> T {
-    let s = if shear { fs * inv_k } else { T::ZERO };
+pub fn cap_q<T: Real>(fn_: T, fs: T, inv_k: T, sw: &Switches) -> T {
+    let s = if sw.cap_shear { fs * inv_k } else { T::ZERO };
     fn_ * fn_ + s * s
 }
 
@@ -182,7 +184,7 @@ pub fn cap_check<T: Real, B: CapBonds<T>>(
         let (fn_, fs, st) = bonds.force(e);
         let intact = st & status::STATE_MASK == status::INTACT;
         if fn_ > T::ZERO && (!sw.intact_trigger || intact) {
-            let q_raw = cap_q(fn_, fs, inv_k, sw.cap_shear);
+            let q_raw = cap_q(fn_, fs, inv_k, sw);
             let code = bonds.code(e);
             // Reading `cap_strength = "weaker_end"`: the contact's cap is min(Ff_i, Ff_j); its
             // left side is rescaled to this element's Ff, so that ranking and the cap test
@@ -311,7 +313,7 @@ fn more_loaded<T: Real, B: CapBonds<T>>(
     } else {
         model.elem_ff[j]
     };
-    let q_j = cap_q(fn_, fs, inv_k(model, sw, j), sw.cap_shear);
+    let q_j = cap_q(fn_, fs, inv_k(model, sw, j), sw);
     let lhs = q_i * (ff_j * ff_j);
     let rhs = q_j * ff2_i;
     if (lhs - rhs).abs() > T::of(TIE) * lhs.max(rhs) {

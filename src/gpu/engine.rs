@@ -18,7 +18,7 @@ use super::readback::{self, StepResult, Tally};
 use super::record;
 use super::state::GpuState;
 use crate::device::GpuContext;
-use crate::engine::Engine;
+use crate::engine::{restored, Engine};
 use crate::error::{Error, Result};
 use crate::records::AnyState;
 use crate::records::Event;
@@ -231,20 +231,15 @@ impl Engine for GpuEngine {
         time_steps: u64,
         state: &AnyState,
     ) -> Result<()> {
-        let AnyState::F32(st) = state else {
-            return Err(Error::Checkpoint(format!(
-                "an {} checkpoint does not resume on the GPU, which runs f32 (resume it with --backend cpu --precision {})",
-                state.precision(),
-                state.precision()
-            )));
-        };
-        crate::engine::check_sizes(
-            self.buffers.n_elements as usize,
-            self.buffers.n_bonds as usize,
+        let (elements, bonds) = (self.buffers.n_elements, self.buffers.n_bonds);
+        let st = restored::<f32>(
             state,
+            elements as usize,
+            bonds as usize,
             cs,
+            &self.describe(),
         )?;
-        self.upload_state(st, time_steps);
+        self.upload_state(&st, time_steps);
         Ok(())
     }
 

@@ -152,12 +152,8 @@ pub fn tip_paths(
                 horizontal: (po[1] - pa[1]).abs() < 1e-3 * setup.lattice.d,
                 into_band: first_step(other).is_some_and(|s| s < rec.step),
                 trigger: rec.trigger_bond == Some(b),
-                r_at_compaction: crate::cpu::yield_check::cap_q(
-                    fn_,
-                    fs,
-                    inv_k,
-                    setup.switches.cap_shear,
-                ) / (ff * ff),
+                r_at_compaction: crate::cpu::yield_check::cap_q(fn_, fs, inv_k, &setup.switches)
+                    / (ff * ff),
                 path,
             }
         })

@@ -13,7 +13,7 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 use super::pack::{Pack, Want};
 use crate::device::GpuContext;
-use crate::engine::Engine;
+use crate::engine::{restored, Engine};
 use crate::error::{Error, Result};
 use crate::gpu::engine::BATCH;
 use crate::gpu::readback::{decode_batch, StepResult, Tally};
@@ -368,21 +368,16 @@ impl Engine for Member {
         time_steps: u64,
         state: &AnyState,
     ) -> Result<()> {
-        let AnyState::F32(st) = state else {
-            return Err(Error::Checkpoint(format!(
-                "an {} checkpoint does not resume on the GPU, which runs f32",
-                state.precision()
-            )));
-        };
+        let on = self.describe();
         let mut t = self.shared.lock();
         let (pack, index) = (t.seats[self.id].pack, t.seats[self.id].index);
         let p = t.packs[pack].places[index];
-        crate::engine::check_sizes(p.n_elements as usize, p.n_bonds as usize, state, cs)?;
-        t.packs[pack].write_state(&self.shared.gpu, index, st);
+        let st = restored::<f32>(state, p.n_elements as usize, p.n_bonds as usize, cs, &on)?;
+        t.packs[pack].write_state(&self.shared.gpu, index, &st);
         let s = &mut t.seats[self.id];
         s.steps_done = time_steps;
         s.ready.clear();
-        s.tally = Tally::of(st);
+        s.tally = Tally::of(&st);
         self.current = None;
         Ok(())
     }
