@@ -140,324 +140,22 @@ impl Scene {
     }
 
     /// Fills in defaults and checks every value against its allowed range.
+    ///
+    /// The order is part of the contract: a scene with several faults reports the first in
+    /// this order, and later sections use earlier ones (the lattice checks the cap's strips,
+    /// the seeds are placed on the lattice).
     pub fn resolve(f: SceneFile, default_name: &str) -> Result<Scene> {
-        let m = &f.material;
-        let conversion = m.conversion.unwrap_or_default();
-        let nu = m.nu.unwrap_or(0.16);
-        let limit = conversion.nu_limit();
-        check(
-            nu.is_finite() && (0.0..limit).contains(&nu),
-            "material.nu",
-            nu,
-            &format!(
-                "must be ≥ 0 and < {limit:.4} with conversion \"{}\" (ν ≥ {limit:.4} makes Ks ≤ 0)",
-                match conversion {
-                    Conversion::ThreeD => "3d",
-                    Conversion::TwoD => "2d",
-                }
-            ),
-        )?;
-        let material = Material {
-            young: positive(m.young, 15e9, "material.E")?,
-            nu,
-            tensile: positive(m.tensile, 10e6, "material.Tu")?,
-            compressive: positive(m.compressive, 180e6, "material.Cu")?,
-            mu_i: non_negative(m.mu_i, 1.0, "material.mu_i")?,
-            rho: positive(m.rho, 2250.0, "material.rho")?,
-            d: positive(m.d, 1e-3, "material.d")?,
-            conversion,
-            tested_nu: {
-                let t = m.tested_nu.unwrap_or(0.19);
-                check(
-                    t.is_finite() && (0.0..1.0 / 3.0).contains(&t),
-                    "material.tested_nu",
-                    t,
-                    "must be ≥ 0 and < 1/3 (a single hexagonal layer needs Ks > 0)",
-                )?;
-                t
-            },
-        };
-        check(
-            !(f.readings.ks == crate::readings::ShearStiffness::TestedNu
-                && f.interelement.ks.is_some()),
-            "interelement.Ks",
-            f.interelement.ks.unwrap_or(0.0),
-            "cannot be given with readings.ks = \"tested_nu\" (that reading sets Ks)",
-        )?;
-
-        let i = &f.interelement;
-        let interelement = InterelementOverrides {
-            kn: optional_positive(i.kn, "interelement.Kn")?,
-            ks: match i.ks {
-                None => None,
-                Some(x) => Some(non_negative(Some(x), x, "interelement.Ks")?),
-            },
-            fb: optional_positive(i.fb, "interelement.Fb")?,
-            fs0: optional_positive(i.fs0, "interelement.Fs0")?,
-            mu_p: match i.mu_p {
-                None => None,
-                Some(x) => Some(non_negative(Some(x), x, "interelement.mu_p")?),
-            },
-            ff: optional_positive(i.ff, "interelement.Ff")?,
-            fb_factor: positive(i.fb_factor, 1.0, "interelement.fb_factor")?,
-            shear: i.shear.unwrap_or(true),
-            breakable: i.breakable.unwrap_or(true),
-        };
-
-        let c = &f.cap;
-        let k = c.k.unwrap_or(2.0);
-        check(
-            !k.is_nan() && k > 0.0,
-            "cap.k",
-            k,
-            "must be > 0 (inf for a cap on Fn alone)",
-        )?;
-        let mut k_strips = c.k_strips.clone().unwrap_or_default();
-        for (n, ks) in k_strips.iter().enumerate() {
-            check(
-                !ks.is_nan() && *ks > 0.0,
-                &format!("cap.k_strips[{n}]"),
-                ks,
-                "must be > 0 (inf for a cap on Fn alone)",
-            )?;
-        }
-        // Strips of one k are that k everywhere: the kernels then use it as the uniform k,
-        // and resolved.toml says so instead of claiming strips the kernels would not see.
-        let k = if !k_strips.is_empty() && k_strips.iter().all(|x| *x == k_strips[0]) {
-            let uniform = k_strips[0];
-            k_strips.clear();
-            uniform
-        } else {
-            k
-        };
-        let epsilon = c.epsilon.unwrap_or(0.005);
-        check(
-            epsilon.is_finite() && epsilon > 0.0 && epsilon < 0.5,
-            "cap.epsilon",
-            epsilon,
-            "must be > 0 and < 0.5 (radius shrink per compaction as a fraction of R0)",
-        )?;
-        let max_compactions = count(
-            c.max_compactions,
-            Some(2),
-            0,
-            "cap.max_compactions",
-            "an integer ≥ 0",
-        )? as u32;
-        check(
-            epsilon * max_compactions as f64 <= 0.5,
-            "cap.max_compactions",
-            max_compactions,
-            "epsilon × max_compactions must not exceed 0.5 (an element would lose half its radius)",
-        )?;
-        let cap = Cap {
-            enabled: c.enabled.unwrap_or(true),
-            c: positive(c.c, 2.0, "cap.c")?,
-            k,
-            k_strips,
-            epsilon,
-            max_compactions,
-        };
-
-        let rows = count(
-            f.lattice.rows,
-            None,
-            1,
-            "lattice.rows",
-            "an integer ≥ 1 (rows of the hexagonal packing)",
-        )?;
-        let columns = count(
-            f.lattice.columns,
-            None,
-            2,
-            "lattice.columns",
-            "an integer ≥ 2 (elements in an even row; odd rows hold one fewer)",
-        )?;
-        check(
-            rows.checked_mul(columns).is_some_and(|n| n <= 50_000_000),
-            "lattice.rows",
-            rows,
-            "rows × columns must be at most 5e7 elements",
-        )?;
-        // A strip is a band of columns: more strips than columns would leave some with no
-        // element, their k never used while resolved.toml lists it.
-        check(
-            cap.k_strips.len() <= columns as usize,
-            "cap.k_strips",
-            format!("{} strips", cap.k_strips.len()),
-            &format!(
-                "at most one strip per column: the lattice has {columns} columns (lattice.columns)"
-            ),
-        )?;
-        let lattice = LatticeSize {
-            rows: rows as usize,
-            columns: columns as usize,
-        };
-
-        let factor = f.seeds.factor.unwrap_or(0.1);
-        check(
-            factor.is_finite() && factor > 0.0,
-            "seeds.factor",
-            factor,
-            "must be a finite number > 0 (factor on Ff of the seed elements)",
-        )?;
-        let mut elements: Vec<[usize; 2]> = Vec::new();
-        for (n, pair) in f
-            .seeds
-            .elements
-            .clone()
-            .unwrap_or_default()
-            .into_iter()
-            .enumerate()
-        {
-            let field = format!("seeds.elements[{n}]");
-            check(
-                pair.len() == 2,
-                &field,
-                format!("{pair:?}"),
-                "must be a pair [row, column]",
-            )?;
-            let (r, col) = (pair[0], pair[1]);
-            check(
-                r >= 0 && (r as usize) < lattice.rows,
-                &field,
-                format!("[{r}, {col}]"),
-                &format!("row must be in 0..{}", lattice.rows),
-            )?;
-            let in_row = lattice.columns - (r as usize % 2);
-            check(
-                col >= 0 && (col as usize) < in_row,
-                &field,
-                format!("[{r}, {col}]"),
-                &format!("column must be in 0..{in_row} in row {r}"),
-            )?;
-            check(
-                !elements.contains(&[r as usize, col as usize]),
-                &field,
-                format!("[{r}, {col}]"),
-                "each seed once (this one is listed twice)",
-            )?;
-            elements.push([r as usize, col as usize]);
-        }
-        if let Some(shape) = f.seeds.shape {
-            let placed = shape
-                .elements(lattice.rows, lattice.columns)
-                .map_err(|why| Error::Invalid {
-                    field: "seeds.shape".into(),
-                    value: format!("{shape:?}"),
-                    allowed: why,
-                })?;
-            // resolved.toml states both; a scene file gives one or the other.
-            check(
-                elements.is_empty() || elements == placed,
-                "seeds.shape",
-                format!("{shape:?}"),
-                "cannot be given with different seeds.elements (one or the other)",
-            )?;
-            elements = placed;
-        }
-        let seeds = Seeds {
-            factor,
-            elements,
-            shape: f.seeds.shape,
-        };
-
-        let w = &f.walls;
-        let moving = w
-            .moving
-            .clone()
-            .unwrap_or_else(|| WALL_NAMES.iter().map(|s| s.to_string()).collect());
-        for (n, name) in moving.iter().enumerate() {
-            check(
-                WALL_NAMES.contains(&name.as_str()),
-                &format!("walls.moving[{n}]"),
-                format!("{name:?}"),
-                "must be one of \"left\", \"right\", \"bottom\", \"top\"",
-            )?;
-        }
-        check(
-            !(w.kw.is_some() && w.kw_factor.is_some()),
-            "walls.kw_factor",
-            w.kw_factor.unwrap_or(0.0),
-            "cannot be given with walls.Kw (one or the other)",
-        )?;
-        // Under the boundary layer the walls have no springs: a stiffness given would be
-        // silently ignored.
-        for (field, v) in [("walls.Kw", w.kw), ("walls.kw_factor", w.kw_factor)] {
-            check(
-                !(v.is_some()
-                    && f.readings.wall_stiffness == crate::readings::WallStiffness::BoundaryLayer),
-                field,
-                v.unwrap_or(0.0),
-                "has no effect under readings.wall_stiffness = \"boundary_layer\" (the walls move the boundary elements, with no wall springs); remove it or choose another wall_stiffness",
-            )?;
-        }
-        let walls = Walls {
-            kw: optional_positive(w.kw, "walls.Kw")?,
-            kw_factor: optional_positive(w.kw_factor, "walls.kw_factor")?,
-            step_y: non_negative(w.step_y, 2.04e-9, "walls.step_y")?,
-            step_x: non_negative(w.step_x, 6.13e-10, "walls.step_x")?,
-            moving,
-            sides: w.sides.unwrap_or(true),
-        };
-
-        let l = &f.loading;
-        let loading = Loading {
-            compressive_steps: count(
-                l.compressive_steps,
-                None,
-                1,
-                "loading.compressive_steps",
-                "an integer ≥ 1",
-            )? as u64,
-            substeps: count(
-                l.substeps,
-                Some(50),
-                1,
-                "loading.substeps",
-                "an integer ≥ 1 (time steps per compressive step)",
-            )? as u32,
-            dt: positive(l.dt, 4e-8, "loading.dt")?,
-            eta: non_negative(l.eta, 0.5023, "loading.eta")?,
-            gravity: non_negative(l.gravity, 0.0, "loading.gravity")?,
-        };
-        loading.check_time_steps()?;
-        let output = Output {
-            every: count(
-                f.output.every,
-                Some(10),
-                1,
-                "output.every",
-                "an integer ≥ 1 (compressive steps per CSV row)",
-            )? as u64,
-            frames_every: count(
-                f.output.frames_every,
-                Some(500),
-                0,
-                "output.frames_every",
-                "an integer ≥ 0 (compressive steps per frame; 0 for none)",
-            )? as u64,
-            vtk: f.output.vtk.unwrap_or(false),
-            vtk_compress: f.output.vtk_compress.unwrap_or(true),
-        };
-        check(
-            !(f.readings.cap_check == crate::readings::CapCheck::QuasiStatic
-                && f.readings.wall_stiffness == crate::readings::WallStiffness::BoundaryLayer),
-            "readings.cap_check",
-            "\"quasi_static\"",
-            "cannot be combined with readings.wall_stiffness = \"boundary_layer\" (a settling re-runs the compressive step, whose last time step already places the boundary layer at the next wall position)",
-        )?;
-        let name = f.name.unwrap_or_else(|| default_name.to_string());
-        check(
-            !name.is_empty()
-                && name != "."
-                && name != ".."
-                && !name.contains(['/', '\\', '\0'])
-                && !name.starts_with('.'),
-            "name",
-            format!("{name:?}"),
-            "must be a plain file name (no path separators, not starting with '.'): it names the output folder",
-        )?;
+        let material = resolve_material(&f.material)?;
+        let interelement = resolve_interelement(&f.interelement, &f.readings)?;
+        let cap = resolve_cap(&f.cap)?;
+        let lattice = resolve_lattice(&f.lattice, &cap)?;
+        let seeds = resolve_seeds(&f.seeds, &lattice)?;
+        let walls = resolve_walls(&f.walls, &f.readings)?;
+        let loading = resolve_loading(&f.loading)?;
+        let output = resolve_output(&f.output)?;
+        check_readings(&f.readings)?;
+        let name = resolve_name(f.name, default_name)?;
+        let perturbation = resolve_perturbation(f.perturbation.as_ref())?;
         Ok(Scene {
             name,
             description: f.description.unwrap_or_default(),
@@ -470,24 +168,7 @@ impl Scene {
             loading,
             readings: f.readings,
             output,
-            perturbation: match &f.perturbation {
-                None => None,
-                Some(p) => {
-                    let seed = p.seed.unwrap_or(0);
-                    check(seed >= 0, "perturbation.seed", seed, "an integer ≥ 0")?;
-                    let amplitude = p.amplitude.unwrap_or(1e-6);
-                    check(
-                        amplitude.is_finite() && amplitude > 0.0 && amplitude <= 1e-6,
-                        "perturbation.amplitude",
-                        amplitude,
-                        "must be > 0 and ≤ 1e-6 (a fraction of d: a perturbation, not a new packing)",
-                    )?;
-                    Some(Perturbation {
-                        seed: seed as u64,
-                        amplitude,
-                    })
-                }
-            },
+            perturbation,
         })
     }
 
@@ -500,4 +181,371 @@ impl Scene {
     pub fn wall_exists(&self, w: usize) -> bool {
         w >= 2 || self.walls.sides
     }
+}
+
+fn resolve_material(m: &MaterialFile) -> Result<Material> {
+    let conversion = m.conversion.unwrap_or_default();
+    let nu = m.nu.unwrap_or(0.16);
+    let limit = conversion.nu_limit();
+    check(
+        nu.is_finite() && (0.0..limit).contains(&nu),
+        "material.nu",
+        nu,
+        &format!(
+            "must be ≥ 0 and < {limit:.4} with conversion \"{}\" (ν ≥ {limit:.4} makes Ks ≤ 0)",
+            match conversion {
+                Conversion::ThreeD => "3d",
+                Conversion::TwoD => "2d",
+            }
+        ),
+    )?;
+    Ok(Material {
+        young: positive(m.young, 15e9, "material.E")?,
+        nu,
+        tensile: positive(m.tensile, 10e6, "material.Tu")?,
+        compressive: positive(m.compressive, 180e6, "material.Cu")?,
+        mu_i: non_negative(m.mu_i, 1.0, "material.mu_i")?,
+        rho: positive(m.rho, 2250.0, "material.rho")?,
+        d: positive(m.d, 1e-3, "material.d")?,
+        conversion,
+        tested_nu: {
+            let t = m.tested_nu.unwrap_or(0.19);
+            check(
+                t.is_finite() && (0.0..1.0 / 3.0).contains(&t),
+                "material.tested_nu",
+                t,
+                "must be ≥ 0 and < 1/3 (a single hexagonal layer needs Ks > 0)",
+            )?;
+            t
+        },
+    })
+}
+
+fn resolve_interelement(
+    i: &InterelementFile,
+    readings: &Readings,
+) -> Result<InterelementOverrides> {
+    check(
+        !(readings.ks == crate::readings::ShearStiffness::TestedNu && i.ks.is_some()),
+        "interelement.Ks",
+        i.ks.unwrap_or(0.0),
+        "cannot be given with readings.ks = \"tested_nu\" (that reading sets Ks)",
+    )?;
+    Ok(InterelementOverrides {
+        kn: optional_positive(i.kn, "interelement.Kn")?,
+        ks: match i.ks {
+            None => None,
+            Some(x) => Some(non_negative(Some(x), x, "interelement.Ks")?),
+        },
+        fb: optional_positive(i.fb, "interelement.Fb")?,
+        fs0: optional_positive(i.fs0, "interelement.Fs0")?,
+        mu_p: match i.mu_p {
+            None => None,
+            Some(x) => Some(non_negative(Some(x), x, "interelement.mu_p")?),
+        },
+        ff: optional_positive(i.ff, "interelement.Ff")?,
+        fb_factor: positive(i.fb_factor, 1.0, "interelement.fb_factor")?,
+        shear: i.shear.unwrap_or(true),
+        breakable: i.breakable.unwrap_or(true),
+    })
+}
+
+fn resolve_cap(c: &CapFile) -> Result<Cap> {
+    let k = c.k.unwrap_or(2.0);
+    check(
+        !k.is_nan() && k > 0.0,
+        "cap.k",
+        k,
+        "must be > 0 (inf for a cap on Fn alone)",
+    )?;
+    let mut k_strips = c.k_strips.clone().unwrap_or_default();
+    for (n, ks) in k_strips.iter().enumerate() {
+        check(
+            !ks.is_nan() && *ks > 0.0,
+            &format!("cap.k_strips[{n}]"),
+            ks,
+            "must be > 0 (inf for a cap on Fn alone)",
+        )?;
+    }
+    // Strips of one k are that k everywhere: the kernels then use it as the uniform k,
+    // and resolved.toml says so instead of claiming strips the kernels would not see.
+    let k = if !k_strips.is_empty() && k_strips.iter().all(|x| *x == k_strips[0]) {
+        let uniform = k_strips[0];
+        k_strips.clear();
+        uniform
+    } else {
+        k
+    };
+    let epsilon = c.epsilon.unwrap_or(0.005);
+    check(
+        epsilon.is_finite() && epsilon > 0.0 && epsilon < 0.5,
+        "cap.epsilon",
+        epsilon,
+        "must be > 0 and < 0.5 (radius shrink per compaction as a fraction of R0)",
+    )?;
+    let max_compactions = count(
+        c.max_compactions,
+        Some(2),
+        0,
+        "cap.max_compactions",
+        "an integer ≥ 0",
+    )? as u32;
+    check(
+        epsilon * max_compactions as f64 <= 0.5,
+        "cap.max_compactions",
+        max_compactions,
+        "epsilon × max_compactions must not exceed 0.5 (an element would lose half its radius)",
+    )?;
+    Ok(Cap {
+        enabled: c.enabled.unwrap_or(true),
+        c: positive(c.c, 2.0, "cap.c")?,
+        k,
+        k_strips,
+        epsilon,
+        max_compactions,
+    })
+}
+
+/// The lattice, checked also against the cap's strips, which are bands of its columns.
+fn resolve_lattice(l: &LatticeFile, cap: &Cap) -> Result<LatticeSize> {
+    let rows = count(
+        l.rows,
+        None,
+        1,
+        "lattice.rows",
+        "an integer ≥ 1 (rows of the hexagonal packing)",
+    )?;
+    let columns = count(
+        l.columns,
+        None,
+        2,
+        "lattice.columns",
+        "an integer ≥ 2 (elements in an even row; odd rows hold one fewer)",
+    )?;
+    check(
+        rows.checked_mul(columns).is_some_and(|n| n <= 50_000_000),
+        "lattice.rows",
+        rows,
+        "rows × columns must be at most 5e7 elements",
+    )?;
+    // A strip is a band of columns: more strips than columns would leave some with no
+    // element, their k never used while resolved.toml lists it.
+    check(
+        cap.k_strips.len() <= columns as usize,
+        "cap.k_strips",
+        format!("{} strips", cap.k_strips.len()),
+        &format!(
+            "at most one strip per column: the lattice has {columns} columns (lattice.columns)"
+        ),
+    )?;
+    Ok(LatticeSize {
+        rows: rows as usize,
+        columns: columns as usize,
+    })
+}
+
+fn resolve_seeds(s: &SeedsFile, lattice: &LatticeSize) -> Result<Seeds> {
+    let factor = s.factor.unwrap_or(0.1);
+    check(
+        factor.is_finite() && factor > 0.0,
+        "seeds.factor",
+        factor,
+        "must be a finite number > 0 (factor on Ff of the seed elements)",
+    )?;
+    let mut elements = seed_elements(s, lattice)?;
+    if let Some(shape) = s.shape {
+        let placed = shape
+            .elements(lattice.rows, lattice.columns)
+            .map_err(|why| Error::Invalid {
+                field: "seeds.shape".into(),
+                value: format!("{shape:?}"),
+                allowed: why,
+            })?;
+        // resolved.toml states both; a scene file gives one or the other.
+        check(
+            elements.is_empty() || elements == placed,
+            "seeds.shape",
+            format!("{shape:?}"),
+            "cannot be given with different seeds.elements (one or the other)",
+        )?;
+        elements = placed;
+    }
+    Ok(Seeds {
+        factor,
+        elements,
+        shape: s.shape,
+    })
+}
+
+/// `seeds.elements` as `[row, column]` pairs, each on the lattice and listed once.
+fn seed_elements(s: &SeedsFile, lattice: &LatticeSize) -> Result<Vec<[usize; 2]>> {
+    let mut elements: Vec<[usize; 2]> = Vec::new();
+    for (n, pair) in s
+        .elements
+        .clone()
+        .unwrap_or_default()
+        .into_iter()
+        .enumerate()
+    {
+        let field = format!("seeds.elements[{n}]");
+        check(
+            pair.len() == 2,
+            &field,
+            format!("{pair:?}"),
+            "must be a pair [row, column]",
+        )?;
+        let (r, col) = (pair[0], pair[1]);
+        check(
+            r >= 0 && (r as usize) < lattice.rows,
+            &field,
+            format!("[{r}, {col}]"),
+            &format!("row must be in 0..{}", lattice.rows),
+        )?;
+        let in_row = lattice.columns - (r as usize % 2);
+        check(
+            col >= 0 && (col as usize) < in_row,
+            &field,
+            format!("[{r}, {col}]"),
+            &format!("column must be in 0..{in_row} in row {r}"),
+        )?;
+        check(
+            !elements.contains(&[r as usize, col as usize]),
+            &field,
+            format!("[{r}, {col}]"),
+            "each seed once (this one is listed twice)",
+        )?;
+        elements.push([r as usize, col as usize]);
+    }
+    Ok(elements)
+}
+
+fn resolve_walls(w: &WallsFile, readings: &Readings) -> Result<Walls> {
+    let moving = w
+        .moving
+        .clone()
+        .unwrap_or_else(|| WALL_NAMES.iter().map(|s| s.to_string()).collect());
+    for (n, name) in moving.iter().enumerate() {
+        check(
+            WALL_NAMES.contains(&name.as_str()),
+            &format!("walls.moving[{n}]"),
+            format!("{name:?}"),
+            "must be one of \"left\", \"right\", \"bottom\", \"top\"",
+        )?;
+    }
+    check(
+        !(w.kw.is_some() && w.kw_factor.is_some()),
+        "walls.kw_factor",
+        w.kw_factor.unwrap_or(0.0),
+        "cannot be given with walls.Kw (one or the other)",
+    )?;
+    // Under the boundary layer the walls have no springs: a stiffness given would be
+    // silently ignored.
+    for (field, v) in [("walls.Kw", w.kw), ("walls.kw_factor", w.kw_factor)] {
+        check(
+            !(v.is_some()
+                && readings.wall_stiffness == crate::readings::WallStiffness::BoundaryLayer),
+            field,
+            v.unwrap_or(0.0),
+            "has no effect under readings.wall_stiffness = \"boundary_layer\" (the walls move the boundary elements, with no wall springs); remove it or choose another wall_stiffness",
+        )?;
+    }
+    Ok(Walls {
+        kw: optional_positive(w.kw, "walls.Kw")?,
+        kw_factor: optional_positive(w.kw_factor, "walls.kw_factor")?,
+        step_y: non_negative(w.step_y, 2.04e-9, "walls.step_y")?,
+        step_x: non_negative(w.step_x, 6.13e-10, "walls.step_x")?,
+        moving,
+        sides: w.sides.unwrap_or(true),
+    })
+}
+
+fn resolve_loading(l: &LoadingFile) -> Result<Loading> {
+    let loading = Loading {
+        compressive_steps: count(
+            l.compressive_steps,
+            None,
+            1,
+            "loading.compressive_steps",
+            "an integer ≥ 1",
+        )? as u64,
+        substeps: count(
+            l.substeps,
+            Some(50),
+            1,
+            "loading.substeps",
+            "an integer ≥ 1 (time steps per compressive step)",
+        )? as u32,
+        dt: positive(l.dt, 4e-8, "loading.dt")?,
+        eta: non_negative(l.eta, 0.5023, "loading.eta")?,
+        gravity: non_negative(l.gravity, 0.0, "loading.gravity")?,
+    };
+    loading.check_time_steps()?;
+    Ok(loading)
+}
+
+fn resolve_output(o: &OutputFile) -> Result<Output> {
+    Ok(Output {
+        every: count(
+            o.every,
+            Some(10),
+            1,
+            "output.every",
+            "an integer ≥ 1 (compressive steps per CSV row)",
+        )? as u64,
+        frames_every: count(
+            o.frames_every,
+            Some(500),
+            0,
+            "output.frames_every",
+            "an integer ≥ 0 (compressive steps per frame; 0 for none)",
+        )? as u64,
+        vtk: o.vtk.unwrap_or(false),
+        vtk_compress: o.vtk_compress.unwrap_or(true),
+    })
+}
+
+/// The readings that cannot be combined; each reading's own section checks the rest.
+fn check_readings(readings: &Readings) -> Result<()> {
+    check(
+        !(readings.cap_check == crate::readings::CapCheck::QuasiStatic
+            && readings.wall_stiffness == crate::readings::WallStiffness::BoundaryLayer),
+        "readings.cap_check",
+        "\"quasi_static\"",
+        "cannot be combined with readings.wall_stiffness = \"boundary_layer\" (a settling re-runs the compressive step, whose last time step already places the boundary layer at the next wall position)",
+    )
+}
+
+/// The scene's name, which names its output folder.
+fn resolve_name(name: Option<String>, default_name: &str) -> Result<String> {
+    let name = name.unwrap_or_else(|| default_name.to_string());
+    check(
+        !name.is_empty()
+            && name != "."
+            && name != ".."
+            && !name.contains(['/', '\\', '\0'])
+            && !name.starts_with('.'),
+        "name",
+        format!("{name:?}"),
+        "must be a plain file name (no path separators, not starting with '.'): it names the output folder",
+    )?;
+    Ok(name)
+}
+
+fn resolve_perturbation(p: Option<&PerturbationFile>) -> Result<Option<Perturbation>> {
+    let Some(p) = p else {
+        return Ok(None);
+    };
+    let seed = p.seed.unwrap_or(0);
+    check(seed >= 0, "perturbation.seed", seed, "an integer ≥ 0")?;
+    let amplitude = p.amplitude.unwrap_or(1e-6);
+    check(
+        amplitude.is_finite() && amplitude > 0.0 && amplitude <= 1e-6,
+        "perturbation.amplitude",
+        amplitude,
+        "must be > 0 and ≤ 1e-6 (a fraction of d: a perturbation, not a new packing)",
+    )?;
+    Ok(Some(Perturbation {
+        seed: seed as u64,
+        amplitude,
+    }))
 }
