@@ -16,7 +16,8 @@ use crate::gpu::kernels::{
     bind_group, EnsembleKernels, ENSEMBLE_BINDINGS, STATE_GROUP, STEP_CTX_GROUP,
 };
 use crate::gpu::layout::{
-    GpuEvent, GpuMember, GpuParams, GpuStepCtx, Measure, CTX_STRIDE, EVENT_COMPACTION,
+    BondStatic, ElemStatic, GpuEvent, GpuMember, GpuParams, GpuStepCtx, Measure, CTX_STRIDE,
+    EVENT_COMPACTION,
 };
 use crate::gpu::readback::{self, read_range, read_vec};
 use crate::gpu::record::step_contexts_at;
@@ -88,13 +89,21 @@ fn shift_flags(flags: &mut [ElemFlags], by: i64) {
     }
 }
 
-impl Pack {
-    /// Packs `setups` (all of the same switches) with their initial states and room for `rows`
-    /// compressive steps per member per batch; refuses, with the numbers, a pack whose buffers
-    /// exceed the adapter's limits.
-    pub fn upload(gpu: &GpuContext, setups: &[&Setup], rows: u64) -> Result<Pack> {
-        let switches = &setups[0].switches;
-        debug_assert!(setups.iter().all(|s| &s.switches == switches));
+/// The members' statics and initial states end to end, each re-indexed by its offsets.
+struct Gathered {
+    places: Vec<Place>,
+    bonds: Vec<BondStatic>,
+    elems: Vec<ElemStatic>,
+    adj: Vec<u32>,
+    state: State<f32>,
+    /// Step-context slots of all members: a batch's time steps each.
+    slots: u64,
+    /// Every element and bond of every member.
+    want_events: u64,
+}
+
+impl Gathered {
+    fn of(setups: &[&Setup], rows: u64) -> Gathered {
         let mut places = Vec::with_capacity(setups.len());
         let (mut bonds, mut elems, mut adj) = (Vec::new(), Vec::new(), Vec::new());
         let mut state = State::<f32> {
@@ -142,33 +151,50 @@ impl Pack {
             slots += rows * substeps as u64;
             want_events += (model.elements() + model.bonds()) as u64;
         }
-        let event_bytes = std::mem::size_of::<GpuEvent>() as u64;
-        let limit = gpu
-            .limits
-            .max_storage_buffer_binding_size
-            .min(gpu.limits.max_buffer_size);
+        Gathered {
+            places,
+            bonds,
+            elems,
+            adj,
+            state,
+            slots,
+            want_events,
+        }
+    }
+
+    /// The event buffer's capacity, also written into every member's parameters.
+    fn set_event_capacity(&mut self, gpu: &GpuContext) -> u32 {
         // As for one scene: room for every element and bond to have an event in one batch.
-        let event_capacity = want_events.max(65_536).min(limit / event_bytes) as u32;
-        for p in &mut places {
+        let event_capacity = self
+            .want_events
+            .max(65_536)
+            .min(buffer_limit(gpu) / EVENT_BYTES) as u32;
+        for p in &mut self.places {
             p.params.event_capacity = event_capacity;
         }
-        let n = setups.len() as u64;
+        event_capacity
+    }
+
+    /// Refuses, with the numbers, a pack whose buffers or dispatch exceed the adapter's limits.
+    fn check_fits(&self, gpu: &GpuContext, rows: u64) -> Result<()> {
+        let limit = buffer_limit(gpu);
+        let n = self.places.len() as u64;
         let sizes = [
             (
                 "bond forces",
-                bonds.len() as u64 * std::mem::size_of::<BondForce<f32>>() as u64,
+                self.bonds.len() as u64 * std::mem::size_of::<BondForce<f32>>() as u64,
             ),
             (
                 "element kinematics",
-                elems.len() as u64 * std::mem::size_of::<Kin<f32>>() as u64,
+                self.elems.len() as u64 * std::mem::size_of::<Kin<f32>>() as u64,
             ),
             (
                 "element statics",
-                elems.len() as u64 * std::mem::size_of::<crate::gpu::layout::ElemStatic>() as u64,
+                self.elems.len() as u64 * std::mem::size_of::<ElemStatic>() as u64,
             ),
             (
                 "step contexts",
-                slots * std::mem::size_of::<GpuStepCtx>() as u64,
+                self.slots * std::mem::size_of::<GpuStepCtx>() as u64,
             ),
             ("measures", n * rows * std::mem::size_of::<Measure>() as u64),
         ];
@@ -187,109 +213,192 @@ impl Pack {
                 gpu.limits.max_compute_workgroups_per_dimension
             )));
         }
-        let device = &gpu.device;
-        let kernels = EnsembleKernels::new(device, switches);
+        Ok(())
+    }
+}
+
+const EVENT_BYTES: u64 = std::mem::size_of::<GpuEvent>() as u64;
+
+/// The largest buffer the adapter lets a kernel bind.
+fn buffer_limit(gpu: &GpuContext) -> u64 {
+    gpu.limits
+        .max_storage_buffer_binding_size
+        .min(gpu.limits.max_buffer_size)
+}
+
+/// Every buffer of a pack, those only the bind groups hold included.
+struct Buffers {
+    members: wgpu::Buffer,
+    kin: wgpu::Buffer,
+    contacts: wgpu::Buffer,
+    flags: wgpu::Buffer,
+    bond: wgpu::Buffer,
+    bond_status: wgpu::Buffer,
+    bond_static: wgpu::Buffer,
+    elem_static: wgpu::Buffer,
+    adj: wgpu::Buffer,
+    events: wgpu::Buffer,
+    event_meta: wgpu::Buffer,
+    measures: wgpu::Buffer,
+    member_steps: wgpu::Buffer,
+    progress: wgpu::Buffer,
+    batch_rows: wgpu::Buffer,
+}
+
+impl Buffers {
+    fn create(device: &wgpu::Device, g: &Gathered, event_capacity: u32, rows: u64) -> Buffers {
+        let n = g.places.len() as u64;
         let rw = STATE_USAGE;
         let init =
             |label: &str, contents: &[u8], usage| buffer_with(device, label, contents, usage);
         let empty = |label: &str, size: u64, usage| buffer_of(device, label, size, usage);
         let read_only = wgpu::BufferUsages::STORAGE;
-        let members = empty(
-            "members",
-            n * std::mem::size_of::<GpuMember>() as u64,
-            read_only | wgpu::BufferUsages::COPY_DST,
-        );
-        let kin = init("ensemble kin", bytemuck::cast_slice(&state.kin), rw);
-        let contacts = init(
-            "ensemble contacts",
-            bytemuck::cast_slice(&state.contacts),
-            rw,
-        );
-        let flags = init("ensemble flags", bytemuck::cast_slice(&state.flags), rw);
-        let bond = init("ensemble bond", bytemuck::cast_slice(&state.bond), rw);
-        let bond_status = init(
-            "ensemble status",
-            bytemuck::cast_slice(&state.bond_status),
-            rw,
-        );
-        let bond_static = init(
-            "ensemble bond statics",
-            bytemuck::cast_slice(&bonds),
-            read_only,
-        );
-        let elem_static = init(
-            "ensemble element statics",
-            bytemuck::cast_slice(&elems),
-            read_only,
-        );
-        let adj_buf = init("ensemble bond lists", bytemuck::cast_slice(&adj), read_only);
-        let events = empty("ensemble events", event_capacity as u64 * event_bytes, rw);
-        let event_meta = empty("ensemble event meta", 12, rw);
-        let measures = empty(
-            "ensemble measures",
-            n * rows * std::mem::size_of::<Measure>() as u64,
-            rw,
-        );
-        let member_steps = empty(
-            "ensemble step contexts",
-            slots * std::mem::size_of::<GpuStepCtx>() as u64,
-            read_only | wgpu::BufferUsages::COPY_DST,
-        );
-        let progress = empty("ensemble progress", n * 4, rw);
-        // Batch row k at k · CTX_STRIDE, the minimum dynamic-offset alignment.
-        let mut row_bytes = vec![0u8; (rows * CTX_STRIDE) as usize];
-        for k in 0..rows {
-            let at = (k * CTX_STRIDE) as usize;
-            row_bytes[at..at + 4].copy_from_slice(&(k as u32).to_le_bytes());
+        let state = &g.state;
+        Buffers {
+            members: empty(
+                "members",
+                n * std::mem::size_of::<GpuMember>() as u64,
+                read_only | wgpu::BufferUsages::COPY_DST,
+            ),
+            kin: init("ensemble kin", bytemuck::cast_slice(&state.kin), rw),
+            contacts: init(
+                "ensemble contacts",
+                bytemuck::cast_slice(&state.contacts),
+                rw,
+            ),
+            flags: init("ensemble flags", bytemuck::cast_slice(&state.flags), rw),
+            bond: init("ensemble bond", bytemuck::cast_slice(&state.bond), rw),
+            bond_status: init(
+                "ensemble status",
+                bytemuck::cast_slice(&state.bond_status),
+                rw,
+            ),
+            bond_static: init(
+                "ensemble bond statics",
+                bytemuck::cast_slice(&g.bonds),
+                read_only,
+            ),
+            elem_static: init(
+                "ensemble element statics",
+                bytemuck::cast_slice(&g.elems),
+                read_only,
+            ),
+            adj: init(
+                "ensemble bond lists",
+                bytemuck::cast_slice(&g.adj),
+                read_only,
+            ),
+            events: empty("ensemble events", event_capacity as u64 * EVENT_BYTES, rw),
+            event_meta: empty("ensemble event meta", 12, rw),
+            measures: empty(
+                "ensemble measures",
+                n * rows * std::mem::size_of::<Measure>() as u64,
+                rw,
+            ),
+            member_steps: empty(
+                "ensemble step contexts",
+                g.slots * std::mem::size_of::<GpuStepCtx>() as u64,
+                read_only | wgpu::BufferUsages::COPY_DST,
+            ),
+            progress: empty("ensemble progress", n * 4, rw),
+            batch_rows: init(
+                "ensemble batch rows",
+                &batch_row_bytes(rows),
+                wgpu::BufferUsages::UNIFORM,
+            ),
         }
-        let batch_rows = init(
-            "ensemble batch rows",
-            &row_bytes,
-            wgpu::BufferUsages::UNIFORM,
-        );
+    }
+
+    /// The state group: every buffer but the batch rows, by binding name.
+    fn state_group(&self, device: &wgpu::Device, kernels: &EnsembleKernels) -> wgpu::BindGroup {
         let buffer = |name: &str| -> &wgpu::Buffer {
             match name {
-                "members" => &members,
-                "progress" => &progress,
-                "kin" => &kin,
-                "contacts" => &contacts,
-                "flags" => &flags,
-                "bond" => &bond,
-                "bond_status" => &bond_status,
-                "bond_static" => &bond_static,
-                "elem_static" => &elem_static,
-                "adj" => &adj_buf,
-                "events" => &events,
-                "event_meta" => &event_meta,
-                "measures" => &measures,
-                "member_steps" => &member_steps,
+                "members" => &self.members,
+                "progress" => &self.progress,
+                "kin" => &self.kin,
+                "contacts" => &self.contacts,
+                "flags" => &self.flags,
+                "bond" => &self.bond,
+                "bond_status" => &self.bond_status,
+                "bond_static" => &self.bond_static,
+                "elem_static" => &self.elem_static,
+                "adj" => &self.adj,
+                "events" => &self.events,
+                "event_meta" => &self.event_meta,
+                "measures" => &self.measures,
+                "member_steps" => &self.member_steps,
                 _ => panic!("binding {name} has no ensemble buffer"),
             }
         };
-        let group = bind_group(
+        bind_group(
             device,
             &kernels.layout,
             &ENSEMBLE_BINDINGS,
             STATE_GROUP,
             "ensemble",
             buffer,
-        );
-        // The row group's one binding, `batch_row`: one row's slot of the buffer.
-        let row_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        )
+    }
+
+    /// The row group's one binding, `batch_row`: one row's slot of the buffer.
+    fn row_group(&self, device: &wgpu::Device, kernels: &EnsembleKernels) -> wgpu::BindGroup {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("ensemble batch row"),
             layout: &kernels.row_layout,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &batch_rows,
+                    buffer: &self.batch_rows,
                     offset: 0,
                     size: wgpu::BufferSize::new(16),
                 }),
             }],
-        });
+        })
+    }
+}
+
+/// Batch row k's index at k · CTX_STRIDE, the minimum dynamic-offset alignment.
+fn batch_row_bytes(rows: u64) -> Vec<u8> {
+    let mut row_bytes = vec![0u8; (rows * CTX_STRIDE) as usize];
+    for k in 0..rows {
+        let at = (k * CTX_STRIDE) as usize;
+        row_bytes[at..at + 4].copy_from_slice(&(k as u32).to_le_bytes());
+    }
+    row_bytes
+}
+
+impl Pack {
+    /// Packs `setups` (all of the same switches) with their initial states and room for `rows`
+    /// compressive steps per member per batch; refuses, with the numbers, a pack whose buffers
+    /// exceed the adapter's limits.
+    pub fn upload(gpu: &GpuContext, setups: &[&Setup], rows: u64) -> Result<Pack> {
+        let switches = &setups[0].switches;
+        debug_assert!(setups.iter().all(|s| &s.switches == switches));
+        let mut gathered = Gathered::of(setups, rows);
+        let event_capacity = gathered.set_event_capacity(gpu);
+        gathered.check_fits(gpu, rows)?;
+        let device = &gpu.device;
+        let kernels = EnsembleKernels::new(device, switches);
+        let buffers = Buffers::create(device, &gathered, event_capacity, rows);
+        let group = buffers.state_group(device, &kernels);
+        let row_group = buffers.row_group(device, &kernels);
+        let Buffers {
+            members,
+            kin,
+            contacts,
+            flags,
+            bond,
+            bond_status,
+            events,
+            event_meta,
+            measures,
+            member_steps,
+            progress,
+            ..
+        } = buffers;
         Ok(Pack {
             kernels,
-            places,
+            places: gathered.places,
             members,
             kin,
             contacts,
