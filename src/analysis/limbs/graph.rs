@@ -146,57 +146,43 @@ impl Graph {
         out
     }
 
-    /// One cleaning pass; whether anything changed.
+    fn junction(&self, n: usize) -> bool {
+        self.deg(n) >= 3
+    }
+
+    /// One cleaning pass; whether anything changed. A pass does the first of contracting
+    /// short branches, cutting spurs and popping bubbles that changes the graph, so that each
+    /// is decided on the branches of the graph as it then stands.
     pub(super) fn clean(&mut self, d: f64) -> bool {
         let br = self.branches();
-        let junction = |g: &Graph, n: usize| g.deg(n) >= 3;
-        // Contract junctions joined by short branches.
-        let mut rep: Vec<usize> = (0..self.pos.len()).collect();
-        fn find(rep: &mut [usize], mut x: usize) -> usize {
-            while rep[x] != x {
-                rep[x] = rep[rep[x]];
-                x = rep[x];
-            }
-            x
-        }
-        // Shortest first, and never into a cluster wider than a short branch (so a ladder of
-        // bands with close rungs is not swallowed whole).
+        self.contract_short_branches(&br, d) || self.cut_spurs(&br, d) || self.pop_bubbles(&br, d)
+    }
+
+    /// Branches between two distinct junctions shorter than a short branch, as `(length,
+    /// index in br)`, shortest first.
+    fn short_branches(&self, br: &[Vec<usize>], d: f64) -> Vec<(f64, usize)> {
         let mut short: Vec<(f64, usize)> = br
             .iter()
             .enumerate()
             .filter(|(_, b)| {
                 let (a, z) = (b[0], *b.last().unwrap());
-                b.len() >= 2 && a != z && junction(self, a) && junction(self, z)
+                b.len() >= 2 && a != z && self.junction(a) && self.junction(z)
             })
             .map(|(k, b)| (self.path_len(b), k))
             .filter(|&(len, _)| lt(len, SHORT_BRANCH * d))
             .collect();
         short.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        short
+    }
+
+    /// Contracts junctions joined by short branches; whether any were.
+    fn contract_short_branches(&mut self, br: &[Vec<usize>], d: f64) -> bool {
+        // Shortest first, and never into a cluster wider than a short branch (so a ladder of
+        // bands with close rungs is not swallowed whole).
+        let short = self.short_branches(br, d);
+        let mut rep: Vec<usize> = (0..self.pos.len()).collect();
         let mut ext = self.extent.clone();
         let mut contracted = false;
-        // The cluster of `b`'s nodes once contracted, and its extent.
-        let join = |rep: &mut Vec<usize>, ext: &mut Vec<[f64; 4]>, b: &[usize]| {
-            let mut e = ext[find(rep, b[0])];
-            for &n in b {
-                let f = ext[find(rep, n)];
-                e = [
-                    e[0].min(f[0]),
-                    e[1].min(f[1]),
-                    e[2].max(f[2]),
-                    e[3].max(f[3]),
-                ];
-            }
-            for &n in b {
-                let (ra, rn) = (find(rep, b[0]), find(rep, n));
-                if ra != rn {
-                    rep[rn.max(ra)] = rn.min(ra);
-                }
-            }
-            let r = find(rep, b[0]);
-            ext[r] = e;
-            r
-        };
-        let span = |e: [f64; 4]| ((e[2] - e[0]).powi(2) + (e[3] - e[1]).powi(2)).sqrt();
         // Branches of one length (mirror images) contract together: each that fits, but none
         // whose cluster the others then widen too far, so that neither goes first.
         let mut x = 0;
@@ -228,76 +214,90 @@ impl Graph {
             }
         }
         if contracted {
-            let n = self.pos.len();
-            let roots: Vec<usize> = (0..n).map(|i| find(&mut rep, i)).collect();
-            let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
-            for (i, &r) in roots.iter().enumerate() {
-                if self.alive[i] && r != i {
-                    groups.entry(r).or_default().push(i);
-                }
-            }
-            for (&r, members) in &groups {
-                let mut all = vec![r];
-                all.extend(members);
-                let w: Vec<f64> = all
-                    .iter()
-                    .map(|&k| self.elems[k].len().max(1) as f64)
-                    .collect();
-                let total: f64 = w.iter().sum();
-                let mut p = [0.0, 0.0];
-                for (k, &m) in all.iter().enumerate() {
-                    p[0] += self.pos[m][0] * w[k] / total;
-                    p[1] += self.pos[m][1] * w[k] / total;
-                }
-                self.pos[r] = p;
-                self.extent[r] = ext[r];
-                for &m in members {
-                    let e = std::mem::take(&mut self.elems[m]);
-                    self.elems[r].extend(e);
-                    self.alive[m] = false;
-                }
-            }
-            let old = std::mem::take(&mut self.adj);
-            self.adj = vec![BTreeSet::new(); n];
-            for (i, set) in old.iter().enumerate() {
-                for &j in set {
-                    let (ri, rj) = (roots[i], roots[j]);
-                    if ri != rj {
-                        self.adj[ri].insert(rj);
-                        self.adj[rj].insert(ri);
-                    }
-                }
-            }
-            return true;
+            self.contract(&mut rep, &ext);
         }
-        // Spurs.
+        contracted
+    }
+
+    /// Merges each cluster of `rep` into its root, at the weighted mean of its nodes and with
+    /// its extent from `ext`, and joins the roots as their members were joined.
+    fn contract(&mut self, rep: &mut [usize], ext: &[[f64; 4]]) {
+        let n = self.pos.len();
+        let roots: Vec<usize> = (0..n).map(|i| find(rep, i)).collect();
+        let mut groups: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+        for (i, &r) in roots.iter().enumerate() {
+            if self.alive[i] && r != i {
+                groups.entry(r).or_default().push(i);
+            }
+        }
+        for (&r, members) in &groups {
+            let mut all = vec![r];
+            all.extend(members);
+            let w: Vec<f64> = all
+                .iter()
+                .map(|&k| self.elems[k].len().max(1) as f64)
+                .collect();
+            let total: f64 = w.iter().sum();
+            let mut p = [0.0, 0.0];
+            for (k, &m) in all.iter().enumerate() {
+                p[0] += self.pos[m][0] * w[k] / total;
+                p[1] += self.pos[m][1] * w[k] / total;
+            }
+            self.pos[r] = p;
+            self.extent[r] = ext[r];
+            for &m in members {
+                let e = std::mem::take(&mut self.elems[m]);
+                self.elems[r].extend(e);
+                self.alive[m] = false;
+            }
+        }
+        let old = std::mem::take(&mut self.adj);
+        self.adj = vec![BTreeSet::new(); n];
+        for (i, set) in old.iter().enumerate() {
+            for &j in set {
+                let (ri, rj) = (roots[i], roots[j]);
+                if ri != rj {
+                    self.adj[ri].insert(rj);
+                    self.adj[rj].insert(ri);
+                }
+            }
+        }
+    }
+
+    /// Removes short branches from a junction to a free end, into the junction; whether any.
+    fn cut_spurs(&mut self, br: &[Vec<usize>], d: f64) -> bool {
         let mut spurs = Vec::new();
-        for b in &br {
+        for b in br {
             let (a, z) = (b[0], *b.last().unwrap());
             if b.len() < 2 || !lt(self.path_len(b), SHORT_BRANCH * d) {
                 continue;
             }
-            if self.deg(a) == 1 && junction(self, z) {
+            if self.deg(a) == 1 && self.junction(z) {
                 spurs.push((b[..b.len() - 1].to_vec(), z));
-            } else if self.deg(z) == 1 && junction(self, a) {
+            } else if self.deg(z) == 1 && self.junction(a) {
                 spurs.push((b[1..].to_vec(), a));
             }
         }
-        if !spurs.is_empty() {
-            for (nodes, heir) in spurs {
-                for n in nodes {
-                    if self.alive[n] && self.alive[heir] {
-                        self.remove(n, heir);
-                    }
+        if spurs.is_empty() {
+            return false;
+        }
+        for (nodes, heir) in spurs {
+            for n in nodes {
+                if self.alive[n] && self.alive[heir] {
+                    self.remove(n, heir);
                 }
             }
-            return true;
         }
-        // Bubbles and short loops.
+        true
+    }
+
+    /// Resolves bubbles (short branches between the same two junctions) and short loops to
+    /// one branch each, or none for a loop; whether any.
+    fn pop_bubbles(&mut self, br: &[Vec<usize>], d: f64) -> bool {
         let mut groups: BTreeMap<(usize, usize), Vec<usize>> = BTreeMap::new();
         for (k, b) in br.iter().enumerate() {
             let (a, z) = (b[0], *b.last().unwrap());
-            if b.len() >= 2 && junction(self, a) && junction(self, z) {
+            if b.len() >= 2 && self.junction(a) && self.junction(z) {
                 groups.entry((a.min(z), a.max(z))).or_default().push(k);
             }
         }
@@ -311,32 +311,11 @@ impl Graph {
             if !short || (a != z && ks.len() < 2) {
                 continue;
             }
-            // Keep the branch with most elements (a loop back to one junction keeps none), of
-            // equals the nearest to the line between the junctions, then the shortest; two
-            // still equal (mirror images of each other) merge node by node into their middle
-            // line.
+            // A loop back to one junction keeps no branch.
             let keep = if a == z {
                 None
             } else {
-                let most = ks.iter().map(|&k| self.interior_elems(&br[k])).max();
-                let mut best: Vec<usize> = ks
-                    .iter()
-                    .copied()
-                    .filter(|&k| Some(self.interior_elems(&br[k])) == most)
-                    .collect();
-                let keys: [&dyn Fn(usize) -> f64; 2] =
-                    [&|k| self.off_line(&br[k]), &|k| self.path_len(&br[k])];
-                for key in keys {
-                    let least = best.iter().map(|&k| key(k)).fold(f64::INFINITY, f64::min);
-                    best.retain(|&k| le(key(k), least));
-                }
-                if let [k1, k2] = best[..] {
-                    if br[k1].len() == br[k2].len() && br[k1].len() > 2 {
-                        overlays.push((k1, k2));
-                        best.retain(|&k| k != k2);
-                    }
-                }
-                Some(best[0])
+                Some(self.kept_branch(br, ks, &mut overlays))
             };
             for &k in ks {
                 if Some(k) == keep || overlays.iter().any(|o| o.1 == k) {
@@ -346,28 +325,8 @@ impl Graph {
                 if b.len() == 2 {
                     cuts.push((a, z));
                 }
-                // Each node's elements pass to the nearest node of the kept branch (not all to
-                // one junction, which mirror images would not share); of equally near, to a
-                // junction, else to the one with more elements, else (on a mirror line between
-                // two mirror images) to none.
                 for &n in &b[1..b.len() - 1] {
-                    let heir = keep.map_or(Some(a), |kk| {
-                        let near = |m: usize| dist(self.pos[m], self.pos[n]);
-                        let least = br[kk]
-                            .iter()
-                            .map(|&m| near(m))
-                            .fold(f64::INFINITY, f64::min);
-                        let key = |m: usize| (self.deg(m) >= 3, self.elems[m].len());
-                        let near: Vec<usize> = br[kk]
-                            .iter()
-                            .copied()
-                            .filter(|&m| le(near(m), least))
-                            .collect();
-                        let best = near.iter().map(|&m| key(m)).max();
-                        let best: Vec<usize> =
-                            near.into_iter().filter(|&m| Some(key(m)) == best).collect();
-                        (best.len() == 1).then(|| best[0])
-                    });
+                    let heir = keep.map_or(Some(a), |kk| self.heir_of(&br[kk], n));
                     moves.push((n, heir, a));
                 }
             }
@@ -388,6 +347,92 @@ impl Graph {
         }
         changed
     }
+
+    /// The branch of bubble `ks` (between two distinct junctions) that stays: the one with
+    /// most elements, of equals the nearest to the line between the junctions, then the
+    /// shortest. Two still equal (mirror images of each other) merge node by node into their
+    /// middle line: the pair goes to `overlays` and the first stays.
+    fn kept_branch(
+        &self,
+        br: &[Vec<usize>],
+        ks: &[usize],
+        overlays: &mut Vec<(usize, usize)>,
+    ) -> usize {
+        let most = ks.iter().map(|&k| self.interior_elems(&br[k])).max();
+        let mut best: Vec<usize> = ks
+            .iter()
+            .copied()
+            .filter(|&k| Some(self.interior_elems(&br[k])) == most)
+            .collect();
+        let keys: [&dyn Fn(usize) -> f64; 2] =
+            [&|k| self.off_line(&br[k]), &|k| self.path_len(&br[k])];
+        for key in keys {
+            let least = best.iter().map(|&k| key(k)).fold(f64::INFINITY, f64::min);
+            best.retain(|&k| le(key(k), least));
+        }
+        if let [k1, k2] = best[..] {
+            if br[k1].len() == br[k2].len() && br[k1].len() > 2 {
+                overlays.push((k1, k2));
+                best.retain(|&k| k != k2);
+            }
+        }
+        best[0]
+    }
+
+    /// Which node of the kept branch `kept` node `n` of a popped one passes its elements to:
+    /// the nearest (not all to one junction, which mirror images would not share); of equally
+    /// near, a junction, else the one with more elements, else (on a mirror line between two
+    /// mirror images) none.
+    fn heir_of(&self, kept: &[usize], n: usize) -> Option<usize> {
+        let near = |m: usize| dist(self.pos[m], self.pos[n]);
+        let least = kept.iter().map(|&m| near(m)).fold(f64::INFINITY, f64::min);
+        let key = |m: usize| (self.deg(m) >= 3, self.elems[m].len());
+        let near: Vec<usize> = kept
+            .iter()
+            .copied()
+            .filter(|&m| le(near(m), least))
+            .collect();
+        let best = near.iter().map(|&m| key(m)).max();
+        let best: Vec<usize> = near.into_iter().filter(|&m| Some(key(m)) == best).collect();
+        (best.len() == 1).then(|| best[0])
+    }
+}
+
+/// The root of `x`'s cluster, halving the path on the way.
+fn find(rep: &mut [usize], mut x: usize) -> usize {
+    while rep[x] != x {
+        rep[x] = rep[rep[x]];
+        x = rep[x];
+    }
+    x
+}
+
+/// Joins `b`'s nodes into one cluster, of their clusters' joint extent; its root.
+fn join(rep: &mut [usize], ext: &mut [[f64; 4]], b: &[usize]) -> usize {
+    let mut e = ext[find(rep, b[0])];
+    for &n in b {
+        let f = ext[find(rep, n)];
+        e = [
+            e[0].min(f[0]),
+            e[1].min(f[1]),
+            e[2].max(f[2]),
+            e[3].max(f[3]),
+        ];
+    }
+    for &n in b {
+        let (ra, rn) = (find(rep, b[0]), find(rep, n));
+        if ra != rn {
+            rep[rn.max(ra)] = rn.min(ra);
+        }
+    }
+    let r = find(rep, b[0]);
+    ext[r] = e;
+    r
+}
+
+/// The diagonal of an extent.
+fn span(e: [f64; 4]) -> f64 {
+    ((e[2] - e[0]).powi(2) + (e[3] - e[1]).powi(2)).sqrt()
 }
 
 /// The skeleton column of the site at `[row, col]` of a lattice `columns` wide, numbered from
