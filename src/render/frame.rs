@@ -4,6 +4,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::Instant;
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::discs::{Disc, DiscRenderer};
@@ -96,6 +97,17 @@ impl Layout {
             self.margin() + x_mm * self.px_per_mm,
             self.height as f64 - self.bottom() - y_mm * self.px_per_mm,
         )
+    }
+
+    /// [`Layout::px`] rounded to the pixel grid, for drawing over the frame.
+    pub(crate) fn pixel(&self, x_mm: f64, y_mm: f64) -> (i32, i32) {
+        let (a, b) = self.px(x_mm, y_mm);
+        (a.round() as i32, b.round() as i32)
+    }
+
+    /// A size in pixels given for the reference width, scaled to this frame: at least one.
+    pub(crate) fn size(&self, v: f64) -> i32 {
+        (v * self.scale).round().max(1.0) as i32
     }
 }
 
@@ -382,154 +394,203 @@ impl Frames {
         bonds: bool,
         range: (f32, f32),
         order_range: (u64, u64),
-    ) -> std::result::Result<(), Box<dyn std::error::Error>> {
-        let l = self.layout;
+    ) -> Drawn {
+        let l = &self.layout;
         let root = BitMapBackend::with_buffer(rgb, (l.width, l.height)).into_drawing_area();
-        let px = |x: f64, y: f64| {
-            let (a, b) = l.px(x, y);
-            (a.round() as i32, b.round() as i32)
-        };
-        // Every size below is for a 1600-px frame, scaled to this one.
-        let sz = |v: f64| (v * l.scale).round().max(1.0) as i32;
-        let [wl, wr, wb, wt] = s.walls_mm;
-        let wall = ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(sz(3.0) as u32);
-        for pts in [
-            [(wl, wb), (wl, wt)],
-            [(wr, wb), (wr, wt)],
-            [(wl, wb), (wr, wb)],
-            [(wl, wt), (wr, wt)],
-        ] {
-            root.draw(&PathElement::new(pts.map(|(x, y)| px(x, y)).to_vec(), wall))?;
-        }
+        draw_walls(&root, l, s.walls_mm)?;
         if bonds {
-            let bond = ShapeStyle::from(&BLACK).stroke_width(sz(2.0) as u32);
-            for &[i, j] in &s.broken {
-                let (i, j) = (i as usize, j as usize);
-                // A short segment across the gap: the middle third of the centre line.
-                let (xi, yi, xj, yj) = (s.x[i] as f64, s.y[i] as f64, s.x[j] as f64, s.y[j] as f64);
-                let a = (xi + (xj - xi) / 3.0, yi + (yj - yi) / 3.0);
-                let b = (xi + 2.0 * (xj - xi) / 3.0, yi + 2.0 * (yj - yi) / 3.0);
-                root.draw(&PathElement::new(vec![px(a.0, a.1), px(b.0, b.1)], bond))?;
-            }
+            draw_broken_bonds(&root, l, s)?;
         }
-        let title = TextStyle::from(("sans-serif", sz(30.0) as u32).into_font()).color(&BLACK);
-        root.draw_text(
-            &format!(
-                "{}   k = {}   σyy = {:.2} MPa   εyy = {:.3} %   compressive step {}",
-                s.scene,
-                s.k,
-                s.sigma_yy * 1e-6,
-                s.eps_yy * 100.0,
-                s.compressive_step
-            ),
-            &title,
-            (sz(MARGIN), sz(20.0)),
-        )?;
-        let text = TextStyle::from(("sans-serif", sz(24.0) as u32).into_font()).color(&BLACK);
-        let y0 = (l.height as f64 - l.bottom()) as i32 + sz(45.0);
+        draw_title(&root, l, s)?;
+        // Every size is for a 1600-px frame, scaled to this one.
+        let text = TextStyle::from(("sans-serif", l.size(24.0) as u32).into_font()).color(&BLACK);
+        let y0 = (l.height as f64 - l.bottom()) as i32 + l.size(45.0);
         match color_by {
-            ColorBy::State => {
-                let mut x = sz(MARGIN);
-                let r = sz(12.0);
-                for (c, label) in [
-                    (INTACT_COLOR, "intact"),
-                    (ONCE, "compacted once"),
-                    (TWICE, "compacted twice"),
-                    (SEED, "seed"),
-                ] {
-                    let fill = ShapeStyle::from(&RGBColor(c[0], c[1], c[2])).filled();
-                    root.draw(&Circle::new((x + r, y0 + r), r as u32, fill))?;
-                    root.draw(&Circle::new(
-                        (x + r, y0 + r),
-                        r as u32,
-                        ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1),
-                    ))?;
-                    root.draw_text(label, &text, (x + sz(32.0), y0))?;
-                    x += sz(60.0) + sz(14.0) * label.len() as i32;
-                }
-            }
-            ColorBy::Stress => {
-                let (x0, w) = (sz(MARGIN), sz(400.0));
-                for i in 0..w {
-                    let v = range.0 + (range.1 - range.0) * i as f32 / w as f32;
-                    let c = ViridisRGB.get_color_normalized(v, range.0, range.1);
-                    root.draw(&Rectangle::new(
-                        [(x0 + i, y0), (x0 + i + 1, y0 + sz(24.0))],
-                        c.filled(),
-                    ))?;
-                }
-                root.draw_text(&format!("{:.0}", range.0), &text, (x0, y0 + sz(28.0)))?;
-                root.draw_text(
-                    &format!("{:.0} MPa", range.1),
-                    &text,
-                    (x0 + w - sz(40.0), y0 + sz(28.0)),
-                )?;
-                root.draw_text("element σyy (Love–Weber)", &text, (x0 + w + sz(20.0), y0))?;
-            }
+            ColorBy::State => state_legend(&root, l, &text, y0)?,
+            ColorBy::Stress => stress_legend(&root, l, &text, y0, range)?,
             ColorBy::Order => {
-                let (lo, hi) = order_range;
-                let (x0, w) = (sz(MARGIN), sz(400.0));
-                for i in 0..w {
-                    let cs = lo as f64 + (hi.saturating_sub(lo)) as f64 * i as f64 / w as f64;
-                    let c = super::order::order_color(cs.round() as u64, lo, hi);
-                    root.draw(&Rectangle::new(
-                        [(x0 + i, y0), (x0 + i + 1, y0 + sz(24.0))],
-                        RGBColor(c[0], c[1], c[2]).filled(),
-                    ))?;
-                }
-                root.draw_text(&format!("{lo}"), &text, (x0, y0 + sz(28.0)))?;
-                let hi_label = format!("{hi}");
-                let (hw, _) = root.estimate_text_size(&hi_label, &text)?;
-                root.draw_text(&hi_label, &text, (x0 + w - hw as i32, y0 + sz(28.0)))?;
-                let label = "compressive step of first compaction";
-                root.draw_text(label, &text, (x0 + w + sz(20.0), y0))?;
-                let (lw, _) = root.estimate_text_size(label, &text)?;
-                let mut x = x0 + w + sz(20.0) + lw as i32 + sz(40.0);
-                let r = sz(12.0);
-                let grey = ORDER_INTACT;
-                root.draw(&Circle::new(
-                    (x + r, y0 + r),
-                    r as u32,
-                    RGBColor(grey[0], grey[1], grey[2]).filled(),
-                ))?;
-                root.draw(&Circle::new(
-                    (x + r, y0 + r),
-                    r as u32,
-                    ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1),
-                ))?;
-                root.draw_text("intact", &text, (x + sz(32.0), y0))?;
-                x += sz(60.0) + sz(14.0) * 6;
-                root.draw(&Circle::new(
-                    (x + r, y0 + r),
-                    r as u32,
-                    ShapeStyle::from(&RGBColor(SEED[0], SEED[1], SEED[2]))
-                        .stroke_width(sz(4.0) as u32),
-                ))?;
-                root.draw_text("seed", &text, (x + sz(32.0), y0))?;
-                // Seeds: a ring inside the disc's edge, the order colour left in its middle.
-                let ring = ShapeStyle::from(&RGBColor(SEED[0], SEED[1], SEED[2]))
-                    .stroke_width(sz(4.0) as u32);
-                for i in (0..s.x.len()).filter(|&i| s.seed[i]) {
-                    let rpx = s.r[i] as f64 * l.px_per_mm - sz(4.0) as f64;
-                    root.draw(&Circle::new(
-                        px(s.x[i] as f64, s.y[i] as f64),
-                        rpx.max(1.0).round() as u32,
-                        ring,
-                    ))?;
-                }
+                order_legend(&root, l, &text, y0, order_range)?;
+                ring_seeds(&root, l, s)?;
             }
         }
-        // Scale bar: 5 mm.
-        let bar = (5.0 * l.px_per_mm).round() as i32;
-        let xe = l.width as i32 - sz(MARGIN);
-        root.draw(&Rectangle::new(
-            [(xe - bar, y0 + sz(8.0)), (xe, y0 + sz(16.0))],
-            BLACK.filled(),
-        ))?;
-        root.draw_text("5 mm", &text, (xe - bar / 2 - sz(25.0), y0 + sz(22.0)))?;
+        scale_bar(&root, l, &text, y0)?;
         root.present()?;
         Ok(())
     }
+}
+
+type Drawn = std::result::Result<(), Box<dyn std::error::Error>>;
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+fn draw_walls(root: &Area, l: &Layout, [wl, wr, wb, wt]: [f64; 4]) -> Drawn {
+    let wall = ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(l.size(3.0) as u32);
+    for pts in [
+        [(wl, wb), (wl, wt)],
+        [(wr, wb), (wr, wt)],
+        [(wl, wb), (wr, wb)],
+        [(wl, wt), (wr, wt)],
+    ] {
+        root.draw(&PathElement::new(
+            pts.map(|(x, y)| l.pixel(x, y)).to_vec(),
+            wall,
+        ))?;
+    }
+    Ok(())
+}
+
+fn draw_broken_bonds(root: &Area, l: &Layout, s: &Snapshot) -> Drawn {
+    let bond = ShapeStyle::from(&BLACK).stroke_width(l.size(2.0) as u32);
+    for &[i, j] in &s.broken {
+        let (i, j) = (i as usize, j as usize);
+        // A short segment across the gap: the middle third of the centre line.
+        let (xi, yi, xj, yj) = (s.x[i] as f64, s.y[i] as f64, s.x[j] as f64, s.y[j] as f64);
+        let a = (xi + (xj - xi) / 3.0, yi + (yj - yi) / 3.0);
+        let b = (xi + 2.0 * (xj - xi) / 3.0, yi + 2.0 * (yj - yi) / 3.0);
+        root.draw(&PathElement::new(
+            vec![l.pixel(a.0, a.1), l.pixel(b.0, b.1)],
+            bond,
+        ))?;
+    }
+    Ok(())
+}
+
+fn draw_title(root: &Area, l: &Layout, s: &Snapshot) -> Drawn {
+    let title = TextStyle::from(("sans-serif", l.size(30.0) as u32).into_font()).color(&BLACK);
+    root.draw_text(
+        &format!(
+            "{}   k = {}   σyy = {:.2} MPa   εyy = {:.3} %   compressive step {}",
+            s.scene,
+            s.k,
+            s.sigma_yy * 1e-6,
+            s.eps_yy * 100.0,
+            s.compressive_step
+        ),
+        &title,
+        (l.size(MARGIN), l.size(20.0)),
+    )?;
+    Ok(())
+}
+
+fn state_legend(root: &Area, l: &Layout, text: &TextStyle, y0: i32) -> Drawn {
+    let mut x = l.size(MARGIN);
+    let r = l.size(12.0);
+    for (c, label) in [
+        (INTACT_COLOR, "intact"),
+        (ONCE, "compacted once"),
+        (TWICE, "compacted twice"),
+        (SEED, "seed"),
+    ] {
+        let fill = ShapeStyle::from(&RGBColor(c[0], c[1], c[2])).filled();
+        root.draw(&Circle::new((x + r, y0 + r), r as u32, fill))?;
+        root.draw(&Circle::new(
+            (x + r, y0 + r),
+            r as u32,
+            ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1),
+        ))?;
+        root.draw_text(label, text, (x + l.size(32.0), y0))?;
+        x += l.size(60.0) + l.size(14.0) * label.len() as i32;
+    }
+    Ok(())
+}
+
+fn stress_legend(root: &Area, l: &Layout, text: &TextStyle, y0: i32, range: (f32, f32)) -> Drawn {
+    let (x0, w) = (l.size(MARGIN), l.size(400.0));
+    for i in 0..w {
+        let v = range.0 + (range.1 - range.0) * i as f32 / w as f32;
+        let c = ViridisRGB.get_color_normalized(v, range.0, range.1);
+        root.draw(&Rectangle::new(
+            [(x0 + i, y0), (x0 + i + 1, y0 + l.size(24.0))],
+            c.filled(),
+        ))?;
+    }
+    root.draw_text(&format!("{:.0}", range.0), text, (x0, y0 + l.size(28.0)))?;
+    root.draw_text(
+        &format!("{:.0} MPa", range.1),
+        text,
+        (x0 + w - l.size(40.0), y0 + l.size(28.0)),
+    )?;
+    root.draw_text(
+        "element σyy (Love–Weber)",
+        text,
+        (x0 + w + l.size(20.0), y0),
+    )?;
+    Ok(())
+}
+
+/// The order colour bar from `lo` to `hi`, then the marks of an intact element and a seed.
+fn order_legend(root: &Area, l: &Layout, text: &TextStyle, y0: i32, (lo, hi): (u64, u64)) -> Drawn {
+    let sz = |v: f64| l.size(v);
+    let (x0, w) = (sz(MARGIN), sz(400.0));
+    for i in 0..w {
+        let cs = lo as f64 + (hi.saturating_sub(lo)) as f64 * i as f64 / w as f64;
+        let c = super::order::order_color(cs.round() as u64, lo, hi);
+        root.draw(&Rectangle::new(
+            [(x0 + i, y0), (x0 + i + 1, y0 + sz(24.0))],
+            RGBColor(c[0], c[1], c[2]).filled(),
+        ))?;
+    }
+    root.draw_text(&format!("{lo}"), text, (x0, y0 + sz(28.0)))?;
+    let hi_label = format!("{hi}");
+    let (hw, _) = root.estimate_text_size(&hi_label, text)?;
+    root.draw_text(&hi_label, text, (x0 + w - hw as i32, y0 + sz(28.0)))?;
+    let label = "compressive step of first compaction";
+    root.draw_text(label, text, (x0 + w + sz(20.0), y0))?;
+    let (lw, _) = root.estimate_text_size(label, text)?;
+    let mut x = x0 + w + sz(20.0) + lw as i32 + sz(40.0);
+    let r = sz(12.0);
+    let grey = ORDER_INTACT;
+    root.draw(&Circle::new(
+        (x + r, y0 + r),
+        r as u32,
+        RGBColor(grey[0], grey[1], grey[2]).filled(),
+    ))?;
+    root.draw(&Circle::new(
+        (x + r, y0 + r),
+        r as u32,
+        ShapeStyle::from(&RGBColor(60, 60, 60)).stroke_width(1),
+    ))?;
+    root.draw_text("intact", text, (x + sz(32.0), y0))?;
+    x += sz(60.0) + sz(14.0) * 6;
+    root.draw(&Circle::new(
+        (x + r, y0 + r),
+        r as u32,
+        ShapeStyle::from(&RGBColor(SEED[0], SEED[1], SEED[2])).stroke_width(sz(4.0) as u32),
+    ))?;
+    root.draw_text("seed", text, (x + sz(32.0), y0))?;
+    Ok(())
+}
+
+/// Seeds in the order colouring: a ring inside the disc's edge, the order colour left in its
+/// middle.
+fn ring_seeds(root: &Area, l: &Layout, s: &Snapshot) -> Drawn {
+    let ring =
+        ShapeStyle::from(&RGBColor(SEED[0], SEED[1], SEED[2])).stroke_width(l.size(4.0) as u32);
+    for i in (0..s.x.len()).filter(|&i| s.seed[i]) {
+        let rpx = s.r[i] as f64 * l.px_per_mm - l.size(4.0) as f64;
+        root.draw(&Circle::new(
+            l.pixel(s.x[i] as f64, s.y[i] as f64),
+            rpx.max(1.0).round() as u32,
+            ring,
+        ))?;
+    }
+    Ok(())
+}
+
+/// A 5 mm bar at the right of the legend band.
+fn scale_bar(root: &Area, l: &Layout, text: &TextStyle, y0: i32) -> Drawn {
+    let bar = (5.0 * l.px_per_mm).round() as i32;
+    let xe = l.width as i32 - l.size(MARGIN);
+    root.draw(&Rectangle::new(
+        [(xe - bar, y0 + l.size(8.0)), (xe, y0 + l.size(16.0))],
+        BLACK.filled(),
+    ))?;
+    root.draw_text(
+        "5 mm",
+        text,
+        (xe - bar / 2 - l.size(25.0), y0 + l.size(22.0)),
+    )?;
+    Ok(())
 }
 
 /// Writes RGB rows as a PNG; frames use `Compression::Fast` (~15 ms a frame instead of ~500 ms),
