@@ -14,9 +14,11 @@
 
 use std::path::{Path, PathBuf};
 
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::frame::{write_png, ColorBy, FrameStyle, Frames, Layout};
+use crate::analysis::limbs::{Limb, Turn};
 use crate::analysis::run_band::BandReport;
 use crate::error::{Error, Result};
 use crate::setup::Setup;
@@ -114,27 +116,185 @@ fn draw_analysis(
     walls_mm: [f64; 4],
 ) -> Draw {
     let root = BitMapBackend::with_buffer(rgb, (l.width, height)).into_drawing_area();
-    let px = |p: [f64; 2]| {
-        let (a, b) = l.px(p[0], p[1]);
-        (a.round() as i32, b.round() as i32)
+    let text = TextStyle::from(("sans-serif", l.size(24.0) as u32).into_font()).color(&BLACK);
+    // Lines first, then the marks and labels over them.
+    for limb in &band.limbs.limbs {
+        halo_line(
+            &root,
+            l,
+            l.pixel(limb.start[0], limb.start[1]),
+            l.pixel(limb.end[0], limb.end[1]),
+            LIMB,
+            l.size(4.0),
+        )?;
+    }
+    let arrows = arm_arrows(band, walls_mm);
+    for a in &arrows {
+        draw_arrow(&root, l, a)?;
+    }
+    for t in &band.limbs.turns {
+        draw_turn(&root, l, t)?;
+    }
+    let mut labels = Labels {
+        root: &root,
+        l,
+        height,
+        text: &text,
+        boxes: Vec::new(),
     };
-    let sz = |v: f64| (v * l.scale).round().max(1.0) as i32;
-    let text = TextStyle::from(("sans-serif", sz(24.0) as u32).into_font()).color(&BLACK);
-    // A label at the first of `spots` where its box overlaps no label drawn before (the
-    // first spot when every one does), on a translucent white box.
-    let mut boxes: Vec<[i32; 4]> = Vec::new();
-    let mut label = |spots: &[(i32, i32)], s: &str, color: RGBColor| -> Draw {
-        let style = text.color(&color);
+    // The arms' labels beyond their tips, the limbs' beside their middles.
+    for a in &arrows {
+        labels.put(
+            &[arm_label_at(l, a)],
+            &format!("γ {:.0}°", a.gamma_deg),
+            ARM,
+        )?;
+    }
+    for limb in &band.limbs.limbs {
+        labels.put(
+            &limb_label_spots(l, limb),
+            &format!("γ {:.0}°", limb.gamma_deg),
+            LIMB,
+        )?;
+    }
+    root.present()?;
+    Ok(())
+}
+
+type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+
+/// A line of `color` over a wider white one, so that it reads over any disc colour.
+fn halo_line(
+    root: &Area,
+    l: &Layout,
+    a: (i32, i32),
+    b: (i32, i32),
+    color: RGBColor,
+    width: i32,
+) -> Draw {
+    root.draw(&PathElement::new(
+        vec![a, b],
+        ShapeStyle::from(&HALO).stroke_width((width + l.size(4.0)) as u32),
+    ))?;
+    root.draw(&PathElement::new(
+        vec![a, b],
+        ShapeStyle::from(&color).stroke_width(width as u32),
+    ))?;
+    Ok(())
+}
+
+fn draw_arrow(root: &Area, l: &Layout, a: &Arrow) -> Draw {
+    let (p0, p1) = (l.pixel(a.from[0], a.from[1]), l.pixel(a.to[0], a.to[1]));
+    halo_line(root, l, p0, p1, ARM, l.size(4.0))?;
+    let (dx, dy) = ((p1.0 - p0.0) as f64, (p1.1 - p0.1) as f64);
+    let n = (dx * dx + dy * dy).sqrt().max(1e-9);
+    let (ux, uy) = (dx / n, dy / n);
+    let head = l.size(20.0) as f64;
+    let wing = |sign: f64| {
+        let (c, s) = (25f64.to_radians().cos(), sign * 25f64.to_radians().sin());
+        let (bx, by) = (-ux * c + uy * s, -uy * c - ux * s);
+        (
+            p1.0 + (bx * head).round() as i32,
+            p1.1 + (by * head).round() as i32,
+        )
+    };
+    root.draw(&Polygon::new(vec![p1, wing(1.0), wing(-1.0)], ARM.filled()))?;
+    Ok(())
+}
+
+/// A green ring, or a filled diamond for a turn at a wall.
+fn draw_turn(root: &Area, l: &Layout, t: &Turn) -> Draw {
+    let c = l.pixel(t.at[0], t.at[1]);
+    let r = l.size(11.0);
+    if t.at_wall {
+        let diamond = |r: i32| {
+            vec![
+                (c.0, c.1 - r),
+                (c.0 + r, c.1),
+                (c.0, c.1 + r),
+                (c.0 - r, c.1),
+            ]
+        };
+        root.draw(&Polygon::new(diamond(r + l.size(3.0)), HALO.filled()))?;
+        root.draw(&Polygon::new(diamond(r), TURN.filled()))?;
+    } else {
+        root.draw(&Circle::new(
+            c,
+            (r + l.size(2.0)) as u32,
+            HALO.stroke_width(l.size(7.0) as u32),
+        ))?;
+        root.draw(&Circle::new(
+            c,
+            r as u32,
+            TURN.stroke_width(l.size(3.0) as u32),
+        ))?;
+    }
+    Ok(())
+}
+
+/// Where an arm's label goes: beyond its tip, along it.
+fn arm_label_at(l: &Layout, a: &Arrow) -> (i32, i32) {
+    let (p0, p1) = (l.pixel(a.from[0], a.from[1]), l.pixel(a.to[0], a.to[1]));
+    let (dx, dy) = ((p1.0 - p0.0) as f64, (p1.1 - p0.1) as f64);
+    let n = (dx * dx + dy * dy).sqrt().max(1e-9);
+    let off = l.size(34.0) as f64;
+    (
+        p1.0 + (dx / n * off).round() as i32,
+        p1.1 + (dy / n * off).round() as i32,
+    )
+}
+
+/// Where a limb's label may go, best first: beside its middle, off the line, upwards on the
+/// picture, else below it, else a third of the way along.
+fn limb_label_spots(l: &Layout, limb: &Limb) -> Vec<(i32, i32)> {
+    let (a, b) = (
+        l.pixel(limb.start[0], limb.start[1]),
+        l.pixel(limb.end[0], limb.end[1]),
+    );
+    let (dx, dy) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
+    let n = (dx * dx + dy * dy).sqrt().max(1e-9);
+    let (mut nx, mut ny) = (-dy / n, dx / n);
+    if ny > 0.0 {
+        (nx, ny) = (-nx, -ny);
+    }
+    let off = l.size(26.0) as f64;
+    let mut spots = Vec::new();
+    for t in [0.5, 0.3, 0.7] {
+        for side in [1.0, -1.0] {
+            spots.push((
+                (a.0 as f64 + t * dx + side * nx * off).round() as i32,
+                (a.1 as f64 + t * dy + side * ny * off).round() as i32,
+            ));
+        }
+    }
+    spots
+}
+
+/// The labels drawn so far, so that a new one avoids them.
+struct Labels<'a, 'b> {
+    root: &'a Area<'b>,
+    l: &'a Layout,
+    height: u32,
+    text: &'a TextStyle<'a>,
+    boxes: Vec<[i32; 4]>,
+}
+
+impl Labels<'_, '_> {
+    /// A label at the first of `spots` where its box overlaps no label drawn before (the
+    /// first spot when every one does), on a translucent white box.
+    fn put(&mut self, spots: &[(i32, i32)], s: &str, color: RGBColor) -> Draw {
+        let (root, l, height) = (self.root, self.l, self.height);
+        let style = self.text.color(&color);
         let (w, h) = root.estimate_text_size(s, &style)?;
         let (w, h) = (w as i32, h as i32);
-        let pad = sz(3.0);
+        let pad = l.size(3.0);
         let place = |at: (i32, i32)| {
             let x = (at.0 - w / 2).clamp(pad, (l.width as i32 - w - pad).max(pad));
             let y = (at.1 - h / 2).clamp(pad, (height as i32 - h - pad).max(pad));
             [x - pad, y - pad, x + w + pad, y + h + pad]
         };
         let free = |b: &[i32; 4]| {
-            boxes
+            self.boxes
                 .iter()
                 .all(|o| b[2] <= o[0] || o[2] <= b[0] || b[3] <= o[1] || o[3] <= b[1])
         };
@@ -148,100 +308,9 @@ fn draw_analysis(
             HALO.mix(0.85).filled(),
         ))?;
         root.draw_text(s, &style, (b[0] + pad, b[1] + pad))?;
-        boxes.push(b);
+        self.boxes.push(b);
         Ok(())
-    };
-    let line = |a: (i32, i32), b: (i32, i32), color: RGBColor, width: i32| -> Draw {
-        root.draw(&PathElement::new(
-            vec![a, b],
-            ShapeStyle::from(&HALO).stroke_width((width + sz(4.0)) as u32),
-        ))?;
-        root.draw(&PathElement::new(
-            vec![a, b],
-            ShapeStyle::from(&color).stroke_width(width as u32),
-        ))?;
-        Ok(())
-    };
-    // Lines first, then the marks and labels over them.
-    for limb in &band.limbs.limbs {
-        line(px(limb.start), px(limb.end), LIMB, sz(4.0))?;
     }
-    let arrows = arm_arrows(band, walls_mm);
-    for a in &arrows {
-        let (p0, p1) = (px(a.from), px(a.to));
-        line(p0, p1, ARM, sz(4.0))?;
-        let (dx, dy) = ((p1.0 - p0.0) as f64, (p1.1 - p0.1) as f64);
-        let n = (dx * dx + dy * dy).sqrt().max(1e-9);
-        let (ux, uy) = (dx / n, dy / n);
-        let head = sz(20.0) as f64;
-        let wing = |sign: f64| {
-            let (c, s) = (25f64.to_radians().cos(), sign * 25f64.to_radians().sin());
-            let (bx, by) = (-ux * c + uy * s, -uy * c - ux * s);
-            (
-                p1.0 + (bx * head).round() as i32,
-                p1.1 + (by * head).round() as i32,
-            )
-        };
-        root.draw(&Polygon::new(vec![p1, wing(1.0), wing(-1.0)], ARM.filled()))?;
-    }
-    for t in &band.limbs.turns {
-        let c = px(t.at);
-        let r = sz(11.0);
-        if t.at_wall {
-            let diamond = |r: i32| {
-                vec![
-                    (c.0, c.1 - r),
-                    (c.0 + r, c.1),
-                    (c.0, c.1 + r),
-                    (c.0 - r, c.1),
-                ]
-            };
-            root.draw(&Polygon::new(diamond(r + sz(3.0)), HALO.filled()))?;
-            root.draw(&Polygon::new(diamond(r), TURN.filled()))?;
-        } else {
-            root.draw(&Circle::new(
-                c,
-                (r + sz(2.0)) as u32,
-                HALO.stroke_width(sz(7.0) as u32),
-            ))?;
-            root.draw(&Circle::new(c, r as u32, TURN.stroke_width(sz(3.0) as u32)))?;
-        }
-    }
-    // Labels: the arms' beyond their tips, the limbs' beside their middles (off the line,
-    // upwards on the picture, else below it or a third of the way along).
-    for a in &arrows {
-        let (p0, p1) = (px(a.from), px(a.to));
-        let (dx, dy) = ((p1.0 - p0.0) as f64, (p1.1 - p0.1) as f64);
-        let n = (dx * dx + dy * dy).sqrt().max(1e-9);
-        let off = sz(34.0) as f64;
-        let at = (
-            p1.0 + (dx / n * off).round() as i32,
-            p1.1 + (dy / n * off).round() as i32,
-        );
-        label(&[at], &format!("γ {:.0}°", a.gamma_deg), ARM)?;
-    }
-    for limb in &band.limbs.limbs {
-        let (a, b) = (px(limb.start), px(limb.end));
-        let (dx, dy) = ((b.0 - a.0) as f64, (b.1 - a.1) as f64);
-        let n = (dx * dx + dy * dy).sqrt().max(1e-9);
-        let (mut nx, mut ny) = (-dy / n, dx / n);
-        if ny > 0.0 {
-            (nx, ny) = (-nx, -ny);
-        }
-        let off = sz(26.0) as f64;
-        let mut spots = Vec::new();
-        for t in [0.5, 0.3, 0.7] {
-            for side in [1.0, -1.0] {
-                spots.push((
-                    (a.0 as f64 + t * dx + side * nx * off).round() as i32,
-                    (a.1 as f64 + t * dy + side * ny * off).round() as i32,
-                ));
-            }
-        }
-        label(&spots, &format!("γ {:.0}°", limb.gamma_deg), LIMB)?;
-    }
-    root.present()?;
-    Ok(())
 }
 
 /// The final analysis frame: `snap` in the state colouring without broken bonds, the analysis
