@@ -132,8 +132,36 @@ fn compacted(st: &State<f64>) -> std::collections::BTreeSet<usize> {
 /// Runs the study; `observer` is told each run's [`line`] as it finishes, and each run skipped. `steps` (the `--steps` of
 /// `cbdem convergence`) must be ≥ 1 and short enough for the reference's 4× substeps.
 pub fn study(base: &Scene, steps: u64, gpu: bool, observer: &dyn Observer) -> Result<Vec<ConvRun>> {
-    let dt0 = base.loading.dt;
     let n0 = base.loading.substeps;
+    check_steps(steps, n0)?;
+    let plan = planned_runs(n0, gpu);
+    let ref_setup = variant(base, steps, 0.25, n0 * 4)?;
+    let checkpoint = 1000.min(steps);
+    let reference = Reference::of(one(&ref_setup, &cpu(Precision::F64), steps, checkpoint)?);
+    let mut out = vec![reference.measure(
+        "cpu f64 dt×0.25 (reference)".into(),
+        "CPU f64 dt series".into(),
+        &ref_setup,
+        &reference.raw,
+    )];
+    observer.note(&line(&out[0]));
+    for p in plan {
+        let setup = variant(base, steps, p.dt_factor, p.substeps)?;
+        match one(&setup, &p.backend, steps, checkpoint) {
+            Ok(raw) => {
+                let r = reference.measure(p.label, p.series, &setup, &raw);
+                observer.note(&line(&r));
+                out.push(r);
+            }
+            Err(e) => observer.note(&format!("{}: skipped: {e}", p.label)),
+        }
+    }
+    Ok(out)
+}
+
+/// Refuses a `--steps` of 0, or one whose reference (4× the substeps) runs more than
+/// [`crate::scene::MAX_TIME_STEPS`] time steps.
+fn check_steps(steps: u64, n0: u32) -> Result<()> {
     if steps == 0 {
         return Err(Error::Flag {
             flag: "--steps".into(),
@@ -152,37 +180,64 @@ pub fn study(base: &Scene, steps: u64, gpu: bool, observer: &dyn Observer) -> Re
             ),
         });
     }
-    let variant = |dt_factor: f64, substeps: u32| {
-        let mut s = base.clone();
-        s.loading.dt = dt0 * dt_factor;
-        s.loading.substeps = substeps;
-        s.loading.compressive_steps = steps;
-        Setup::new(s, false)
-    };
+    Ok(())
+}
+
+/// `base` run for `steps` compressive steps at `dt_factor` × its dt and `substeps`.
+fn variant(base: &Scene, steps: u64, dt_factor: f64, substeps: u32) -> Result<Setup> {
+    let mut s = base.clone();
+    s.loading.dt = base.loading.dt * dt_factor;
+    s.loading.substeps = substeps;
+    s.loading.compressive_steps = steps;
+    Setup::new(s, false)
+}
+
+fn cpu(precision: Precision) -> Backend {
+    Backend::Cpu {
+        precision,
+        threads: 0,
+    }
+}
+
+/// One run of the study to be made, measured against the reference.
+struct Planned {
+    label: String,
+    series: String,
+    dt_factor: f64,
+    substeps: u32,
+    backend: Backend,
+}
+
+/// The runs after the reference, series by series, for a scene of `n0` substeps.
+fn planned_runs(n0: u32, gpu: bool) -> Vec<Planned> {
     // Same time per compressive step for the dt series: substeps × dt constant.
     let dt_series: Vec<(f64, u32)> = [0.5, 1.0, 2.0, 5.0]
         .iter()
         .map(|&f| (f, (n0 as f64 / f).round() as u32))
         .filter(|&(f, n)| n >= 1 && (n as f64 * f - n0 as f64).abs() < 1e-9)
         .collect();
-    let cpu = |precision| Backend::Cpu {
-        precision,
-        threads: 0,
-    };
-    let mut plan: Vec<(String, String, f64, u32, Backend)> = Vec::new();
+    let run =
+        |label: String, series: &str, dt_factor: f64, substeps: u32, backend: Backend| Planned {
+            label,
+            series: series.into(),
+            dt_factor,
+            substeps,
+            backend,
+        };
+    let mut plan = Vec::new();
     for &(f, n) in &dt_series {
-        plan.push((
+        plan.push(run(
             format!("cpu f64 dt×{f}"),
-            "CPU f64 dt series".into(),
+            "CPU f64 dt series",
             f,
             n,
             cpu(Precision::F64),
         ));
     }
     for &(f, n) in std::iter::once(&(0.25, n0 * 4)).chain(&dt_series) {
-        plan.push((
+        plan.push(run(
             format!("cpu f32 dt×{f}"),
-            "CPU f32 dt series".into(),
+            "CPU f32 dt series",
             f,
             n,
             cpu(Precision::F32),
@@ -190,9 +245,9 @@ pub fn study(base: &Scene, steps: u64, gpu: bool, observer: &dyn Observer) -> Re
     }
     for n in [10u32, 25, 100] {
         if n != n0 {
-            plan.push((
+            plan.push(run(
                 format!("cpu f64 substeps {n}"),
-                "CPU f64 substeps series (dt fixed)".into(),
+                "CPU f64 substeps series (dt fixed)",
                 1.0,
                 n,
                 cpu(Precision::F64),
@@ -201,9 +256,9 @@ pub fn study(base: &Scene, steps: u64, gpu: bool, observer: &dyn Observer) -> Re
     }
     if gpu {
         for &(f, n) in dt_series.iter().filter(|d| d.0 == 1.0 || d.0 == 2.0) {
-            plan.push((
+            plan.push(run(
                 format!("gpu f32 dt×{f}"),
-                "GPU f32 dt series".into(),
+                "GPU f32 dt series",
                 f,
                 n,
                 Backend::Gpu {
@@ -213,24 +268,46 @@ pub fn study(base: &Scene, steps: u64, gpu: bool, observer: &dyn Observer) -> Re
             ));
         }
     }
-    let ref_setup = variant(0.25, n0 * 4)?;
-    let checkpoint = 1000.min(steps);
-    let reference = one(&ref_setup, &cpu(Precision::F64), steps, checkpoint)?;
-    let first_compaction = reference
-        .rows
-        .iter()
-        .position(|r| r.compactions > 0)
-        .unwrap_or(reference.rows.len());
-    let ref_rms = (reference
-        .state
-        .kin
-        .iter()
-        .map(|k| k.u[0].powi(2) + k.u[1].powi(2))
-        .sum::<f64>()
-        / reference.state.kin.len() as f64)
-        .sqrt();
-    let ref_set = compacted(&reference.state);
-    let measure = |label: String, series: String, setup: &Setup, raw: &Raw| {
+    plan
+}
+
+/// The reference run and what every run is measured against.
+struct Reference {
+    raw: Raw,
+    /// Row of its first compaction: the σyy curve before it is elastic.
+    first_compaction: usize,
+    /// RMS of its final displacements.
+    rms: f64,
+    compacted: std::collections::BTreeSet<usize>,
+}
+
+impl Reference {
+    fn of(raw: Raw) -> Reference {
+        let first_compaction = raw
+            .rows
+            .iter()
+            .position(|r| r.compactions > 0)
+            .unwrap_or(raw.rows.len());
+        let rms = (raw
+            .state
+            .kin
+            .iter()
+            .map(|k| k.u[0].powi(2) + k.u[1].powi(2))
+            .sum::<f64>()
+            / raw.state.kin.len() as f64)
+            .sqrt();
+        let compacted = compacted(&raw.state);
+        Reference {
+            raw,
+            first_compaction,
+            rms,
+            compacted,
+        }
+    }
+
+    /// Run `raw` of `setup` measured against the reference.
+    fn measure(&self, label: String, series: String, setup: &Setup, raw: &Raw) -> ConvRun {
+        let reference = &self.raw;
         let rms = (raw
             .state
             .kin
@@ -241,16 +318,16 @@ pub fn study(base: &Scene, steps: u64, gpu: bool, observer: &dyn Observer) -> Re
             / raw.state.kin.len() as f64)
             .sqrt();
         let set = compacted(&raw.state);
-        let union = set.union(&ref_set).count();
+        let union = set.union(&self.compacted).count();
         ConvRun {
             label,
             series,
             dt: setup.scene.loading.dt,
             substeps: setup.scene.loading.substeps,
             wall_s: raw.wall_s,
-            sigma_l2_elastic: l2(&raw.rows, &reference.rows, first_compaction),
+            sigma_l2_elastic: l2(&raw.rows, &reference.rows, self.first_compaction),
             sigma_l2: l2(&raw.rows, &reference.rows, usize::MAX),
-            rms_u: rms / ref_rms.max(1e-300),
+            rms_u: rms / self.rms.max(1e-300),
             first_regular: raw.first_regular,
             first_regular_error: raw
                 .first_regular
@@ -259,30 +336,11 @@ pub fn study(base: &Scene, steps: u64, gpu: bool, observer: &dyn Observer) -> Re
             overlap: if union == 0 {
                 1.0
             } else {
-                set.intersection(&ref_set).count() as f64 / union as f64
+                set.intersection(&self.compacted).count() as f64 / union as f64
             },
             asymmetry: asymmetry(setup, &raw.checkpoint),
         }
-    };
-    let mut out = vec![measure(
-        "cpu f64 dt×0.25 (reference)".into(),
-        "CPU f64 dt series".into(),
-        &ref_setup,
-        &reference,
-    )];
-    observer.note(&line(&out[0]));
-    for (label, series, f, n, backend) in plan {
-        let setup = variant(f, n)?;
-        match one(&setup, &backend, steps, checkpoint) {
-            Ok(raw) => {
-                let r = measure(label, series, &setup, &raw);
-                observer.note(&line(&r));
-                out.push(r);
-            }
-            Err(e) => observer.note(&format!("{label}: skipped: {e}")),
-        }
     }
-    Ok(out)
 }
 
 /// Runs the study (or, with `report_only`, reads the table of an earlier one) and writes its
