@@ -283,8 +283,6 @@ pub fn rank(
         .iter()
         .map(|(c, by_k)| (c.clone(), judge(by_k, bound)))
         .collect();
-    let geometry = |v: &[Verdict]| v[..GEOMETRY].iter().filter(|x| x.ok).count();
-    let secondary = |v: &[Verdict]| v[GEOMETRY..].iter().filter(|x| x.ok).count();
     let effect = |c: &str| {
         let by_k = &runs[c];
         match (gamma(&by_k[0]), gamma(&by_k[2])) {
@@ -334,6 +332,60 @@ pub fn parse_name(name: &str) -> Option<(String, usize, Option<u32>)> {
 /// Writes the report to `doc` (and final frames beside it in `readings/`) from the run folders
 /// found in `dirs`.
 pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result<PathBuf> {
+    let Found {
+        mut runs,
+        unperturbed,
+        bound,
+    } = find_runs(dirs)?;
+    // Before the incomplete combinations go: a settling scan runs at k = 2 alone.
+    let settling = settling_scan(&runs);
+    runs.retain(|_, by_k| by_k.iter().all(|r| !r.is_empty()));
+    if runs.is_empty() {
+        return Err(Error::Flag {
+            flag: "cbdem readings DIRS".into(),
+            value: format!("{dirs:?}"),
+            allowed: "sweep folders holding finished runs named <combination>_k0.5, _k1 and _k2 (a sweep of scenarios/search); none found, so no report was written".into(),
+        });
+    }
+    let (ranked, robust) = rank(&runs, &settling, bound);
+
+    let img_dir = doc.parent().unwrap_or(Path::new(".")).join("readings");
+    std::fs::create_dir_all(&img_dir).map_err(|source| Error::Output {
+        path: img_dir.clone(),
+        source,
+    })?;
+    let mut md = introduction(ranked.len(), sweep_seconds);
+    ranking_table(&mut md, &ranked, &robust);
+    per_run_table(&mut md, &ranked, &runs);
+    final_frames(&mut md, &ranked, &unperturbed, &img_dir)?;
+    std::fs::write(doc, md).map_err(|source| Error::Output {
+        path: doc.to_path_buf(),
+        source,
+    })?;
+    Ok(doc.to_path_buf())
+}
+
+/// How many of a combination's geometry verdicts hold.
+fn geometry(v: &[Verdict]) -> usize {
+    v[..GEOMETRY].iter().filter(|x| x.ok).count()
+}
+
+/// How many of a combination's secondary verdicts hold.
+fn secondary(v: &[Verdict]) -> usize {
+    v[GEOMETRY..].iter().filter(|x| x.ok).count()
+}
+
+/// The finished runs of the sweep folders.
+struct Found {
+    runs: ByK,
+    /// The run each combination and k shows its final frame from: the unperturbed one, else
+    /// the first replica.
+    unperturbed: BTreeMap<(String, usize), PathBuf>,
+    /// Ff − ε·R0·Kn, the bound on the trigger bond's settled Fn, of the last run read.
+    bound: f64,
+}
+
+fn find_runs(dirs: &[PathBuf]) -> Result<Found> {
     let mut runs: ByK = BTreeMap::new();
     let mut unperturbed: BTreeMap<(String, usize), PathBuf> = BTreeMap::new();
     let mut bound = f64::NAN;
@@ -355,9 +407,17 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
             runs.entry(combo).or_default()[k].push(measure(&f, &dir)?);
         }
     }
-    // `<combination>_s<N>` at k = 2 is the combination at N substeps (the settling scan).
+    Ok(Found {
+        runs,
+        unperturbed,
+        bound,
+    })
+}
+
+/// `<combination>_s<N>` at k = 2 is the combination at N substeps (the settling scan).
+fn settling_scan(runs: &ByK) -> BTreeMap<String, Vec<(u32, Vec<RunMeasure>)>> {
     let mut settling: BTreeMap<String, Vec<(u32, Vec<RunMeasure>)>> = BTreeMap::new();
-    for (c, by_k) in &runs {
+    for (c, by_k) in runs {
         if let Some((base, n)) = c.rsplit_once("_s") {
             if let (Ok(n), false) = (n.parse::<u32>(), by_k[2].is_empty()) {
                 settling
@@ -367,23 +427,11 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
             }
         }
     }
-    runs.retain(|_, by_k| by_k.iter().all(|r| !r.is_empty()));
-    if runs.is_empty() {
-        return Err(Error::Flag {
-            flag: "cbdem readings DIRS".into(),
-            value: format!("{dirs:?}"),
-            allowed: "sweep folders holding finished runs named <combination>_k0.5, _k1 and _k2 (a sweep of scenarios/search); none found, so no report was written".into(),
-        });
-    }
-    let (ranked, robust) = rank(&runs, &settling, bound);
-    let geometry = |v: &[Verdict]| v[..GEOMETRY].iter().filter(|x| x.ok).count();
-    let secondary = |v: &[Verdict]| v[GEOMETRY..].iter().filter(|x| x.ok).count();
+    settling
+}
 
-    let img_dir = doc.parent().unwrap_or(Path::new(".")).join("readings");
-    std::fs::create_dir_all(&img_dir).map_err(|source| Error::Output {
-        path: img_dir.clone(),
-        source,
-    })?;
+/// The title and what the report measured and how it ranks.
+fn introduction(combinations: usize, sweep_seconds: Option<f64>) -> String {
     let mut md =
         String::from("# Which reading reproduces the paper? A search over combinations\n\n");
     let _ = write!(
@@ -399,7 +447,7 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
          effect (criteria in `src/analysis/readings_report.rs`). A combination that gets the angle but loses a \
          secondary observation ranks above one that keeps every secondary observation at 66°. Where a combination ran replicas (perturbations of \
          1e-6·d, `cbdem sweep --replicas`), angles are mean ± half the range.",
-        ranked.len()
+        combinations
     );
     if let Some(s) = sweep_seconds {
         let _ = write!(
@@ -409,11 +457,16 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
     }
     md += "\n\nγ is the angle to σ1: 90° is a band perpendicular to σ1. *Limbs*: length-weighted mean γ of the band skeleton's straight limbs. \
            *Arms*: γ of the first 48 non-seed compactions about the seeds. *Front*: share of the front's single steps along a horizontal bond.\n\n";
-    md += "## Ranking\n\n| rank | combination | geometry | secondary | settling | ";
+    md
+}
+
+/// The ranking, one row per combination with its verdicts, and the first tier named.
+fn ranking_table(md: &mut String, ranked: &Ranked, robust: &BTreeMap<String, Robustness>) {
+    *md += "## Ranking\n\n| rank | combination | geometry | secondary | settling | ";
     for v in &ranked.first().map(|r| r.1.clone()).unwrap_or_default() {
         let _ = write!(md, "{} | ", v.name);
     }
-    md += "\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    *md += "\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (n, (c, v)) in ranked.iter().enumerate() {
         let _ = write!(
             md,
@@ -427,7 +480,7 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
         for x in v {
             let _ = write!(md, "{} {} | ", if x.ok { "✔" } else { "✘" }, x.value);
         }
-        md += "\n";
+        *md += "\n";
     }
     let first_tier: Vec<&str> = ranked
         .iter()
@@ -435,7 +488,7 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
         .map(|(c, _)| c.as_str())
         .collect();
     if first_tier.is_empty() {
-        md += "\nNo combination reaches the first tier (all three geometry observations).\n";
+        *md += "\nNo combination reaches the first tier (all three geometry observations).\n";
     } else {
         let _ = writeln!(
             md,
@@ -443,8 +496,12 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
             first_tier.join(", ")
         );
     }
-    md += "\n## Angles, onset and tip per run\n\n| combination | k | runs | limbs γ | arms γ | limbs | turns at wall | front horizontal | central onset (MPa) | boundary first | trigger horizontal | runner-up within 5 % | both ends shrank | settled Fn (N) | compactions |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    for (c, _) in &ranked {
+}
+
+/// One row per combination and k, in ranking order, its replicas pooled.
+fn per_run_table(md: &mut String, ranked: &Ranked, runs: &ByK) {
+    *md += "\n## Angles, onset and tip per run\n\n| combination | k | runs | limbs γ | arms γ | limbs | turns at wall | front horizontal | central onset (MPa) | boundary first | trigger horizontal | runner-up within 5 % | both ends shrank | settled Fn (N) | compactions |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    for (c, _) in ranked {
         for (k, rs) in runs[c].iter().enumerate() {
             let n = rs.len();
             let avg =
@@ -471,9 +528,19 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
             );
         }
     }
-    md += "\n## Final frames (unperturbed run of each combination, k = 0.5 · 1 · 2)\n\n";
+}
+
+/// Each combination's final frames at k = 0.5, 1, 2, written to `img_dir` and linked. The
+/// renderer opens at the first frame; where none opens, the report goes without pictures.
+fn final_frames(
+    md: &mut String,
+    ranked: &Ranked,
+    unperturbed: &BTreeMap<(String, usize), PathBuf>,
+    img_dir: &Path,
+) -> Result<()> {
+    *md += "\n## Final frames (unperturbed run of each combination, k = 0.5 · 1 · 2)\n\n";
     let mut renderer: Option<Frames> = None;
-    for (c, _) in &ranked {
+    for (c, _) in ranked {
         let _ = writeln!(md, "`{c}`\n");
         for (k, k_name) in KS.iter().enumerate() {
             let Some(dir) = unperturbed.get(&(c.clone(), k)) else {
@@ -507,11 +574,7 @@ pub fn write(dirs: &[PathBuf], doc: &Path, sweep_seconds: Option<f64>) -> Result
                 let _ = write!(md, "![{c} k = {k_name}](readings/{name}) ");
             }
         }
-        md += "\n\n";
+        *md += "\n\n";
     }
-    std::fs::write(doc, md).map_err(|source| Error::Output {
-        path: doc.to_path_buf(),
-        source,
-    })?;
-    Ok(doc.to_path_buf())
+    Ok(())
 }
