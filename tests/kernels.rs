@@ -6,9 +6,10 @@
 //! some of them into one loop (`cbdem::fast::order`), so against it a loop is compared with the
 //! twin's kernels of that loop in turn; the WGSL runs each kernel alone (`cbdem::gpu::probe`).
 //! Both are compared bit for bit: the fast path in f64 and f32, the WGSL in f32. Every case
-//! starts from the state after 300 compressive steps with the cap strengths and the bond
-//! strengths lowered to 0.6 of their values, so that many contacts sit at the cap and many
-//! bonds at their limits in the same time step.
+//! starts from the twin's state after 300 compressive steps with the cap strengths and the
+//! bond strengths lowered to 0.6 of their values, so that many contacts sit at the cap and many
+//! bonds at their limits in the same time step, and one compaction more on every third element
+//! (see `start`).
 
 #[macro_use]
 mod common;
@@ -17,12 +18,12 @@ use std::sync::{Arc, OnceLock};
 
 use cbdem::checkpoint::AnyState;
 use cbdem::cpu;
+use cbdem::cpu::engine::CpuEngine;
 use cbdem::cpu::step::Kernel::{self, *};
 use cbdem::drive::{drive, NoHooks, Plan};
 use cbdem::engine::{step_ctx, Engine};
 use cbdem::fast::order::{BOND_LOOPS, ELEMENT_LOOPS};
 use cbdem::fast::state::FastModel;
-use cbdem::fast::FastEngine;
 use cbdem::gpu::probe::Probe;
 use cbdem::gpu::GpuContext;
 use cbdem::real::Real;
@@ -85,10 +86,11 @@ struct Case {
 
 const LOADED_STEPS: u64 = 300;
 
-/// The state after [`LOADED_STEPS`] compressive steps (the fast path, which is the twin's bit
-/// for bit: tests/fast_cpu.rs) and the model with its strengths at 0.6.
+/// The twin's state after [`LOADED_STEPS`] compressive steps (the reference's, so that a
+/// change in the fast path or the WGSL changes only its own comparisons) and the model with
+/// its strengths at 0.6.
 fn loaded<T: Real>(s: &Setup) -> (Model<T>, State<T>) {
-    let mut engine = FastEngine::<T>::new(s, 1);
+    let mut engine = CpuEngine::<T>::new(s, 2);
     drive(s, &mut engine, &Plan::new(LOADED_STEPS), None, &mut NoHooks).unwrap();
     let (state, _): (AnyState, u64) = engine.saved_state().unwrap().unwrap();
     let mut model = s.model::<T>();
@@ -210,9 +212,11 @@ fn first_difference<T: Real>(a: &State<T>, b: &State<T>) -> Option<String> {
         .or_else(|| first("bond_status", &a.bond_status, &b.bond_status))
 }
 
-/// The state `kernel` starts from: the loaded state; for `front_end`, which marks bonds by the
-/// compactions about them, that state after the twin's yield check and shrink (about a hundred
-/// compactions) with last step's marks cleared.
+/// The state `kernel` starts from: the loaded state with one compaction more on every third
+/// element (so that shrunk radii meet the walls and the bonds), and then
+/// * for `front_end`, which marks bonds by the compactions about them, the twin's yield check
+///   and shrink (about a hundred compactions) with last step's marks cleared;
+/// * for `shrink`, which acts on this step's events, the twin's yield check.
 fn start<T: Real>(
     kernel: Kernel,
     s: &Setup,
@@ -220,13 +224,21 @@ fn start<T: Real>(
     st: &State<T>,
     c: &StepCtx<T>,
 ) -> State<T> {
-    if kernel != FrontEnd {
-        return st.clone();
+    let mut st = st.clone();
+    let max = m.params.max_compactions;
+    for f in st.flags.iter_mut().step_by(3) {
+        f.compactions = (f.compactions + 1).min(max);
     }
-    let (mut st, _) = twin(&[YieldCheck, Shrink], s, m, st, c);
-    let marks = cbdem::state::status::FRONT_I | cbdem::state::status::FRONT_J;
-    st.bond_status.iter_mut().for_each(|x| *x &= !marks);
-    st
+    match kernel {
+        FrontEnd => {
+            let (mut st, _) = twin(&[YieldCheck, Shrink], s, m, &st, c);
+            let marks = cbdem::state::status::FRONT_I | cbdem::state::status::FRONT_J;
+            st.bond_status.iter_mut().for_each(|x| *x &= !marks);
+            st
+        }
+        Shrink => twin(&[YieldCheck], s, m, &st, c).0,
+        _ => st,
+    }
 }
 
 /// How many items of `st` the kernels changed (all arrays together).
@@ -456,6 +468,6 @@ fn integrate_wgsl_equals_twin() -> Outcome {
 
 fn shrink_wgsl_equals_twin() -> Outcome {
     let per_case = wgsl_kernel(Shrink)?;
-    println!("{per_case:?}");
+    assert!(per_case.iter().all(|&(n, _)| n > 10), "{per_case:?}");
     Ok(())
 }

@@ -12,17 +12,14 @@
 use std::collections::VecDeque;
 use std::sync::Arc;
 
+use super::batched::Batched;
 use super::kernels::Kernels;
 use super::layout::GpuPath;
 use super::readback::{self, StepResult, Tally};
 use super::record;
 use super::state::GpuState;
 use crate::device::GpuContext;
-use crate::engine::{restored, Engine};
 use crate::error::{Error, Result};
-use crate::records::AnyState;
-use crate::records::Event;
-use crate::records::Row;
 use crate::setup::Setup;
 use crate::state::State;
 
@@ -167,8 +164,8 @@ impl GpuEngine {
     }
 }
 
-impl Engine for GpuEngine {
-    fn describe(&self) -> String {
+impl Batched for GpuEngine {
+    fn label(&self) -> String {
         let path = match self.path {
             GpuPath::Dispatches => "dispatches",
             GpuPath::Fused => "fused",
@@ -176,74 +173,51 @@ impl Engine for GpuEngine {
         format!("gpu f32 {path} {}", self.gpu.describe())
     }
 
-    fn set_horizon(&mut self, last: u64) {
+    fn set_last(&mut self, last: u64) {
         self.horizon = last;
     }
 
-    fn compressive_step(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
+    fn next_step(&mut self, setup: &Setup, cs: u64) -> Result<StepResult> {
         if self.done.front().is_none_or(|d| d.cs != cs) {
             self.done.clear();
             let count = BATCH.min(self.horizon.max(cs) - cs + 1);
             self.run_batch(setup, cs, count)?;
         }
-        let d = self.done.pop_front().expect("a batch was just run");
-        events.extend_from_slice(&d.events);
-        self.current = Some(d);
-        Ok(())
+        Ok(self.done.pop_front().expect("a batch was just run"))
     }
 
-    fn measure(&mut self, _setup: &Setup, _cs: u64) -> Row {
-        self.current
-            .as_ref()
-            .expect("measure after a compressive step")
-            .row
+    fn queued(&self) -> bool {
+        !self.done.is_empty()
     }
 
-    fn state_f64(&mut self) -> State<f64> {
+    fn time_steps(&self) -> u64 {
+        self.steps_done
+    }
+
+    fn read_state(&self) -> Result<State<f32>> {
         self.state_f32()
-            .map(|s| crate::engine::to_f64(&s))
-            .expect("GPU state readback")
     }
 
-    fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
-        self.current
-            .as_ref()
-            .expect("guard after a compressive step")
-            .guard(setup, cs, || self.state_f32())
+    fn sizes(&self) -> (usize, usize) {
+        (
+            self.buffers.n_elements as usize,
+            self.buffers.n_bonds as usize,
+        )
     }
 
-    fn can_save(&mut self) -> bool {
-        // The buffers hold the state of the step just handed out only once its batch is used up.
-        self.current.is_some() && self.done.is_empty()
+    fn write_state(&mut self, state: &State<f32>, time_steps: u64) {
+        self.upload_state(state, time_steps);
     }
 
-    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
-        self.can_save().then(|| {
-            self.state_f32()
-                .map(|s| (AnyState::F32(s), self.steps_done))
-        })
+    fn device(&self) -> Arc<GpuContext> {
+        self.gpu.clone()
     }
 
-    fn restore(
-        &mut self,
-        _setup: &Setup,
-        cs: u64,
-        time_steps: u64,
-        state: &AnyState,
-    ) -> Result<()> {
-        let (elements, bonds) = (self.buffers.n_elements, self.buffers.n_bonds);
-        let st = restored::<f32>(
-            state,
-            elements as usize,
-            bonds as usize,
-            cs,
-            &self.describe(),
-        )?;
-        self.upload_state(&st, time_steps);
-        Ok(())
+    fn current(&self) -> Option<&StepResult> {
+        self.current.as_ref()
     }
 
-    fn gpu_context(&self) -> Option<Arc<GpuContext>> {
-        Some(self.gpu.clone())
+    fn set_current(&mut self, step: Option<StepResult>) {
+        self.current = step;
     }
 }

@@ -13,13 +13,10 @@ use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 use super::pack::{Pack, Want};
 use crate::device::GpuContext;
-use crate::engine::{restored, Engine};
 use crate::error::{Error, Result};
+use crate::gpu::batched::Batched;
 use crate::gpu::engine::BATCH;
 use crate::gpu::readback::{decode_batch, StepResult, Tally};
-use crate::records::AnyState;
-use crate::records::Event;
-use crate::records::Row;
 use crate::setup::Setup;
 use crate::state::State;
 
@@ -277,8 +274,8 @@ impl Drop for Member {
     }
 }
 
-impl Engine for Member {
-    fn describe(&self) -> String {
+impl Batched for Member {
+    fn label(&self) -> String {
         format!(
             "gpu f32 ensemble of {} {}",
             self.members,
@@ -286,11 +283,11 @@ impl Engine for Member {
         )
     }
 
-    fn set_horizon(&mut self, last: u64) {
+    fn set_last(&mut self, last: u64) {
         self.shared.lock().seats[self.id].horizon = last;
     }
 
-    fn compressive_step(&mut self, _setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()> {
+    fn next_step(&mut self, _setup: &Setup, cs: u64) -> Result<StepResult> {
         let mut t = self.shared.lock();
         loop {
             if let Some(f) = &t.failed {
@@ -306,10 +303,7 @@ impl Engine for Member {
                 )));
             }
             if s.ready.front().is_some_and(|d| d.cs == cs) {
-                let d = s.ready.pop_front().expect("just looked");
-                events.extend_from_slice(&d.events);
-                self.current = Some(d);
-                return Ok(());
+                return Ok(s.ready.pop_front().expect("just looked"));
             }
             // After a restore the queue holds steps of another course.
             s.ready.clear();
@@ -325,68 +319,48 @@ impl Engine for Member {
         }
     }
 
-    fn measure(&mut self, _setup: &Setup, _cs: u64) -> Row {
-        self.current
-            .as_ref()
-            .expect("measure after a compressive step")
-            .row
+    fn queued(&self) -> bool {
+        !self.shared.lock().seats[self.id].ready.is_empty()
     }
 
-    fn state_f64(&mut self) -> State<f64> {
+    fn time_steps(&self) -> u64 {
+        self.shared.lock().seats[self.id].steps_done
+    }
+
+    fn read_state(&self) -> Result<State<f32>> {
         self.state_f32()
-            .map(|s| crate::engine::to_f64(&s))
-            .expect("GPU state readback")
     }
 
-    fn guard(&mut self, setup: &Setup, cs: u64) -> Result<()> {
-        self.current
-            .as_ref()
-            .expect("guard after a compressive step")
-            .guard(setup, cs, || self.state_f32())
-    }
-
-    fn can_save(&mut self) -> bool {
+    fn sizes(&self) -> (usize, usize) {
         let t = self.shared.lock();
-        self.current.is_some() && t.seats[self.id].ready.is_empty()
+        let s = &t.seats[self.id];
+        let p = t.packs[s.pack].places[s.index];
+        (p.n_elements as usize, p.n_bonds as usize)
     }
 
-    fn saved_state(&mut self) -> Option<Result<(AnyState, u64)>> {
-        // The buffers hold the state of the step just handed out once its batch is used up.
-        let (empty, steps) = {
-            let t = self.shared.lock();
-            let s = &t.seats[self.id];
-            (s.ready.is_empty(), s.steps_done)
-        };
-        (self.current.is_some() && empty)
-            .then(|| self.state_f32().map(|s| (AnyState::F32(s), steps)))
-    }
-
-    fn restore(
-        &mut self,
-        _setup: &Setup,
-        cs: u64,
-        time_steps: u64,
-        state: &AnyState,
-    ) -> Result<()> {
-        let on = self.describe();
+    fn write_state(&mut self, state: &State<f32>, time_steps: u64) {
         let mut t = self.shared.lock();
         let (pack, index) = (t.seats[self.id].pack, t.seats[self.id].index);
-        let p = t.packs[pack].places[index];
-        let st = restored::<f32>(state, p.n_elements as usize, p.n_bonds as usize, cs, &on)?;
-        t.packs[pack].write_state(&self.shared.gpu, index, &st);
+        t.packs[pack].write_state(&self.shared.gpu, index, state);
         let s = &mut t.seats[self.id];
         s.steps_done = time_steps;
         s.ready.clear();
-        s.tally = Tally::of(&st);
-        self.current = None;
-        Ok(())
+        s.tally = Tally::of(state);
     }
 
-    fn finish(&mut self) {
-        self.leave();
+    fn device(&self) -> Arc<GpuContext> {
+        self.shared.gpu.clone()
     }
 
-    fn gpu_context(&self) -> Option<Arc<GpuContext>> {
-        Some(self.shared.gpu.clone())
+    fn current(&self) -> Option<&StepResult> {
+        self.current.as_ref()
+    }
+
+    fn set_current(&mut self, step: Option<StepResult>) {
+        self.current = step;
+    }
+
+    fn leave(&mut self) {
+        Member::leave(self);
     }
 }
