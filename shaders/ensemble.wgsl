@@ -1,7 +1,7 @@
 // An ensemble: many scenes of the same switches packed into one set of buffers, one workgroup
 // per scene (src/gpu/ensemble). Member `w`'s elements are `e0..e0 + n_elements` of the packed
 // arrays and its bonds `b0..b0 + n_bonds`; its statics were packed with those offsets added, so
-// the kernels of items.wgsl run unchanged on packed indices. Its parameters live in the member
+// the kernels of phases.wgsl run unchanged on packed indices. Its parameters live in the member
 // table, copied into the private `params` the kernels read.
 
 struct Member {

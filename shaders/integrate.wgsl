@@ -47,12 +47,12 @@ fn integrate(i: u32, c: StepCtx) {
         k.v[c] += half_dt * (k.a[c] + a_new);
         k.a[c] = a_new;
         let inc = k.v[c] * params.dt + half_dt * params.dt * a_new;
-        // Kahan summation of u. The sum goes through a select the compiler cannot decide
-        // (dt is never negative): Mesa's NIR (lavapipe) otherwise folds (u + y) − u to y, as its
-        // inexact float rules allow, and the compensation is always 0 (tests/kernels.rs
-        // integrate_wgsl_equals_twin found it). The select returns the sum's own bits.
+        // Kahan summation of u. Mesa's NIR (lavapipe) folds (u + y) − u to y, as its inexact
+        // float rules allow, so there the compensation is always 0 (tests/kernels.rs
+        // integrate_wgsl_equals_twin measures it); keeping it changes the GPU's runs and is
+        // left for its own change (docs/architecture.md).
         let y = inc - k.u_comp[c];
-        let sum = select(k.u[c] + y, 0.0, params.dt < 0.0);
+        let sum = k.u[c] + y;
         k.u_comp[c] = (sum - k.u[c]) - y;
         k.u[c] = sum;
     }

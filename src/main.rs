@@ -198,7 +198,7 @@ fn real_main() -> Result<()> {
                 bonds: !no_bonds,
             };
             if finals {
-                cbdem::render::finals::write_for_folder(&dir, style)?;
+                cbdem::render::final_pictures::write_for_folder(&dir, style)?;
                 println!("{}", dir.join("final_order.png").display());
                 return Ok(());
             }

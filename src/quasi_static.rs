@@ -32,20 +32,20 @@ fn max_rounds(setup: &Setup) -> usize {
 }
 
 /// A backend with the quasi-static cap check.
-pub struct Quasi<B: Settles> {
+pub struct QuasiCheck<B: SettleAndCompact> {
     pub inner: B,
 }
 
 /// The CPU engine with the quasi-static cap check.
-pub type QuasiStatic<T> = Quasi<CpuEngine<T>>;
+pub type QuasiStatic<T> = QuasiCheck<CpuEngine<T>>;
 
 /// The GPU engine with the quasi-static cap check.
-pub type GpuQuasiStatic = Quasi<GpuHost>;
+pub type GpuQuasiStatic = QuasiCheck<GpuHost>;
 
 /// What the quasi-static check needs of a backend besides being an [`Engine`]: one settling
 /// of a compressive step's time steps, the cap not checked and bond breaks logged, and one
 /// host round of [`compact_round`] on its state.
-pub trait Settles {
+pub trait SettleAndCompact {
     fn engine(&mut self) -> &mut dyn Engine;
     fn engine_ref(&self) -> &dyn Engine;
     fn settle(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) -> Result<()>;
@@ -102,14 +102,14 @@ fn ranked_contacts<T: Real>(
 
 impl<T: Real> QuasiStatic<T> {
     pub fn new(setup: &Setup, threads: usize) -> QuasiStatic<T> {
-        Quasi {
+        QuasiCheck {
             inner: CpuEngine::new(setup, threads),
         }
     }
 }
 
 /// On the CPU the host step works on the state in place.
-impl<T: Real> Settles for CpuEngine<T> {
+impl<T: Real> SettleAndCompact for CpuEngine<T> {
     fn engine(&mut self) -> &mut dyn Engine {
         self
     }
@@ -224,7 +224,7 @@ pub fn compact_round<T: Real>(
     chosen.len()
 }
 
-impl<B: Settles> Engine for Quasi<B> {
+impl<B: SettleAndCompact> Engine for QuasiCheck<B> {
     fn describe(&self) -> String {
         format!("{} (quasi-static cap)", self.inner.engine_ref().describe())
     }
@@ -287,7 +287,7 @@ pub struct GpuHost {
 
 impl GpuQuasiStatic {
     pub fn new(gpu: GpuEngine, setup: &Setup) -> GpuQuasiStatic {
-        Quasi {
+        QuasiCheck {
             inner: GpuHost {
                 gpu,
                 model: setup.model::<f32>(),
@@ -296,7 +296,7 @@ impl GpuQuasiStatic {
     }
 }
 
-impl Settles for GpuHost {
+impl SettleAndCompact for GpuHost {
     fn engine(&mut self) -> &mut dyn Engine {
         &mut self.gpu
     }

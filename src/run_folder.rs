@@ -306,7 +306,7 @@ fn run_inner(
     if frames_every > 0 {
         output::create_dir(&snap_dir)?;
         if let Some(c) = &resume {
-            let mut again = Refeed {
+            let mut again = Redraw {
                 frames: &mut frames,
                 vtk: &mut vtk,
                 bonds: &setup.lattice.bonds,
@@ -379,7 +379,7 @@ fn run_inner(
     if let Some(last) = output.rows.last().filter(|_| analysed) {
         let snap = Snapshot::new(setup, &engine.state_f64(), last);
         let band = run_band::analyze(setup, &snap, &output.rows, &output.events);
-        crate::render::finals::write(
+        crate::render::final_pictures::write(
             setup,
             out_dir,
             &snap,
@@ -449,7 +449,7 @@ fn write_outputs(
 }
 
 /// What a resumed run draws its kept snapshots into again.
-struct Refeed<'a> {
+struct Redraw<'a> {
     frames: &'a mut Option<Frames>,
     vtk: &'a mut Option<VtkSeries>,
     bonds: &'a [[u32; 2]],
@@ -465,7 +465,7 @@ fn refeed_frames(
     frames_every: u64,
     cs: u64,
     style: FrameStyle,
-    again: &mut Refeed<'_>,
+    again: &mut Redraw<'_>,
 ) -> Result<()> {
     let frame_dir = out_dir.join(Frames::names(style.color_by).0);
     let vtk_dir = out_dir.join(crate::vtk::DIR);

@@ -52,9 +52,9 @@ fn every_shader_file_parses_on_its_own_with_common() {
     let scene = shaders::FILES[1];
     assert_eq!(scene.0, "scene");
     for (name, src) in shaders::FILES.iter().skip(1) {
-        // Kernels call each other only through items.wgsl and the entry-point files; each
+        // Kernels call each other only through phases.wgsl and the entry-point files; each
         // kernel file with common.wgsl and one scene's bindings must parse.
-        if ["scene", "items", "step", "ensemble", "probe"].contains(name) {
+        if ["scene", "phases", "step", "ensemble", "probe"].contains(name) {
             continue;
         }
         let text = format!("{}\n{}\n{}", shaders::FILES[0].1, scene.1, src);

@@ -1,7 +1,7 @@
 //! The CPU reference engine: the twins of the WGSL kernels ([`crate::cpu::step`]) stepping a scene
 //! in float64 or float32, on one thread or a team.
 
-use crate::cpu::step::Exec;
+use crate::cpu::step::TwinTeam;
 use crate::engine::{check_state, log_events, restored, step_ctx, to_f64, Engine};
 use crate::error::Result;
 use crate::measure;
@@ -15,7 +15,7 @@ use crate::state::{Model, State};
 pub struct CpuEngine<T: Real> {
     pub model: Model<T>,
     pub state: State<T>,
-    pub exec: Exec,
+    pub exec: TwinTeam,
     /// Time steps done.
     pub steps: u64,
 }
@@ -27,7 +27,7 @@ impl<T: Real> CpuEngine<T> {
         CpuEngine {
             model,
             state,
-            exec: Exec::new(threads),
+            exec: TwinTeam::new(threads),
             steps: 0,
         }
     }

@@ -139,16 +139,16 @@ pub fn element_phase<T: Real>(
 /// With several threads the team stays together for a whole batch of time
 /// steps (one compressive step) and meets at a barrier between phases: a
 /// rayon fork–join per phase costs as much as the phase itself at 618 elements.
-pub struct Exec {
+pub struct TwinTeam {
     pool: Option<rayon::ThreadPool>,
     threads: usize,
 }
 
-impl Exec {
+impl TwinTeam {
     /// `threads` = 0 means one per core.
-    pub fn new(threads: usize) -> Exec {
+    pub fn new(threads: usize) -> TwinTeam {
         let (threads, pool) = team_pool(threads);
-        Exec { pool, threads }
+        TwinTeam { pool, threads }
     }
 
     pub fn threads(&self) -> usize {
@@ -308,7 +308,7 @@ pub fn time_step<T: Real>(
     st: &mut State<T>,
 ) -> StepCounts {
     let mut counts = StepCounts::default();
-    Exec {
+    TwinTeam {
         pool: None,
         threads: 1,
     }

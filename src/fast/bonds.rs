@@ -2,7 +2,7 @@
 //! order of operations, over a run of bonds whose ends step by one element (contiguous slices of
 //! the element arrays, no gathers).
 
-use super::features::Feat;
+use super::features::Features;
 use super::layout::BondRun;
 use super::simd::{call, pos, sel, versions};
 use super::soa::{BondsMut, ElemsRef};
@@ -21,7 +21,7 @@ struct BondParams<T> {
 }
 
 /// Bond forces and break check of one run (`out` holds exactly the run's bonds); returns the breaks.
-pub fn bond_run<T: Real, F: Feat>(
+pub fn bond_run<T: Real, F: Features>(
     m: &FastModel<T>,
     f: F,
     e: &ElemsRef<'_, T>,
@@ -71,7 +71,7 @@ pub fn bond_run<T: Real, F: Feat>(
     )
 }
 
-versions!(fn bond_loop => bond_loop_base, bond_loop_avx2 <T: Real, F: Feat> (
+versions!(fn bond_loop => bond_loop_base, bond_loop_avx2 <T: Real, F: Features> (
     bp: BondParams<T>, f: F,
     uxi: &[T], uyi: &[T], uxj: &[T], uyj: &[T], dri: &[T], drj: &[T],
     r0x: &[T], r0y: &[T], l0: &[T], ov0: &[T],
@@ -81,7 +81,7 @@ versions!(fn bond_loop => bond_loop_base, bond_loop_avx2 <T: Real, F: Feat> (
 
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn bond_loop<T: Real, F: Feat>(
+fn bond_loop<T: Real, F: Features>(
     bp: BondParams<T>,
     f: F,
     uxi: &[T],

@@ -2,7 +2,7 @@
 //! `Model::adj` order, from slices at constant offsets), then `wall_contacts` and velocity Verlet
 //! with the Kahan-summed displacement.
 
-use super::features::Feat;
+use super::features::Features;
 use super::layout::ElemRun;
 use super::simd::{call, pos, versions};
 use super::soa::{BondsRef, ElemsMut};
@@ -74,8 +74,8 @@ struct ElemParams<T> {
 
 /// Wall contacts and velocity Verlet of elements `base..base + e.ux.len()`, after [`force_sums`].
 /// Without wall springs the boundary layer's reactions and prescribed motion are applied
-/// afterwards by [`super::cap::boundary_layer`].
-pub fn integrate<T: Real, F: Feat>(
+/// afterwards by [`super::scalar::boundary_layer`].
+pub fn integrate<T: Real, F: Features>(
     m: &FastModel<T>,
     f: F,
     ctx: &StepCtx<T>,
@@ -127,7 +127,7 @@ pub fn integrate<T: Real, F: Feat>(
     )
 }
 
-versions!(fn elem_loop => elem_loop_base, elem_loop_avx2 <T: Real, F: Feat> (
+versions!(fn elem_loop => elem_loop_base, elem_loop_avx2 <T: Real, F: Features> (
     ep: ElemParams<T>, f: F,
     g0: &[T], g1: &[T], g2: &[T], g3: &[T], dr: &[T], sx: &[T], sy: &[T],
     ux: &mut [T], uy: &mut [T], cx: &mut [T], cy: &mut [T],
@@ -137,7 +137,7 @@ versions!(fn elem_loop => elem_loop_base, elem_loop_avx2 <T: Real, F: Feat> (
 
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn elem_loop<T: Real, F: Feat>(
+fn elem_loop<T: Real, F: Features>(
     ep: ElemParams<T>,
     f: F,
     g0: &[T],

@@ -1,10 +1,10 @@
 //! [`FastEngine`]: the fast path as an [`Engine`], equal to [`crate::cpu::engine::CpuEngine`] bit for
 //! bit in everything it reports (events, measure rows, checkpoints, settled Fn, guard).
 
-use super::features::{Default_, Dyn, Feat, Matdem, NoShear, Variant};
+use super::features::{Features, Matdem, NoShear, PaperFeatures, RuntimeFeatures, Variant};
 use super::soa::{Bonds, Elems};
 use super::state::FastModel;
-use super::team::FastExec;
+use super::team::FastTeam;
 use crate::engine::{check_state, log_events, restored, step_ctx, to_f64, Engine};
 use crate::error::Result;
 use crate::measure;
@@ -21,7 +21,7 @@ pub struct FastEngine<T: Real> {
     pub model: FastModel<T>,
     pub elems: Elems<T>,
     pub bonds: Bonds<T>,
-    pub exec: FastExec,
+    pub exec: FastTeam,
     pub variant: Variant,
     /// Time steps done.
     pub steps: u64,
@@ -34,7 +34,7 @@ impl<T: Real> FastEngine<T> {
         let model = FastModel::new(setup.model::<T>());
         let st = setup.initial_state(&model.model);
         let (elems, bonds) = model.from_state(&st);
-        let exec = FastExec::new(&model, threads);
+        let exec = FastTeam::new(&model, threads);
         FastEngine {
             model,
             elems,
@@ -53,14 +53,16 @@ impl<T: Real> FastEngine<T> {
     /// Runs the substeps of compressive step `cs`, logging events.
     pub fn advance(&mut self, setup: &Setup, cs: u64, events: &mut Vec<Event>) {
         match self.variant {
-            Variant::Default => self.advance_as(Default_::default(), setup, cs, events),
+            Variant::Default => self.advance_as(PaperFeatures::default(), setup, cs, events),
             Variant::Matdem => self.advance_as(Matdem::default(), setup, cs, events),
             Variant::NoShear => self.advance_as(NoShear::default(), setup, cs, events),
-            Variant::Generic => self.advance_as(Dyn::of(&setup.switches), setup, cs, events),
+            Variant::Generic => {
+                self.advance_as(RuntimeFeatures::of(&setup.switches), setup, cs, events)
+            }
         }
     }
 
-    fn advance_as<F: Feat>(&mut self, f: F, setup: &Setup, cs: u64, events: &mut Vec<Event>) {
+    fn advance_as<F: Features>(&mut self, f: F, setup: &Setup, cs: u64, events: &mut Vec<Event>) {
         let first = self.steps;
         let disp = setup.wall_disp(cs);
         let ctx = |s: u32| step_ctx::<T>(setup, cs, s).1;

@@ -1,14 +1,14 @@
 //! The switches the fast inner loops test, resolved at compile time per scene variant.
 //!
-//! The WGSL kernels take the switches as `override` constants; here a [`Feat`] type carries
+//! The WGSL kernels take the switches as `override` constants; here a [`Features`] type carries
 //! them, so a monomorphised loop has no test per bond. [`Fixed`] bakes them in as const
-//! generics; [`Dyn`] reads them at run time (loop-invariant) for the combinations not
+//! generics; [`RuntimeFeatures`] reads them at run time (loop-invariant) for the combinations not
 //! specialised, and computes the same bits.
 
 use crate::switches::Switches;
 
 /// The switches the bond and element loops need.
-pub trait Feat: Copy + Send + Sync + 'static {
+pub trait Features: Copy + Send + Sync + 'static {
     fn shear(self) -> bool;
     fn breakage(self) -> bool;
     fn tension_limit_fs0(self) -> bool;
@@ -21,7 +21,7 @@ pub trait Feat: Copy + Send + Sync + 'static {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Fixed<const S: bool, const B: bool, const T: bool, const W: bool, const G: bool>;
 
-impl<const S: bool, const B: bool, const T: bool, const W: bool, const G: bool> Feat
+impl<const S: bool, const B: bool, const T: bool, const W: bool, const G: bool> Features
     for Fixed<S, B, T, W, G>
 {
     #[inline(always)]
@@ -48,7 +48,7 @@ impl<const S: bool, const B: bool, const T: bool, const W: bool, const G: bool> 
 
 /// Any combination, read at run time.
 #[derive(Debug, Clone, Copy)]
-pub struct Dyn {
+pub struct RuntimeFeatures {
     pub shear: bool,
     pub breakage: bool,
     pub tension_limit_fs0: bool,
@@ -56,7 +56,7 @@ pub struct Dyn {
     pub gravity: bool,
 }
 
-impl Feat for Dyn {
+impl Features for RuntimeFeatures {
     #[inline(always)]
     fn shear(self) -> bool {
         self.shear
@@ -79,9 +79,9 @@ impl Feat for Dyn {
     }
 }
 
-impl Dyn {
-    pub fn of(sw: &Switches) -> Dyn {
-        Dyn {
+impl RuntimeFeatures {
+    pub fn of(sw: &Switches) -> RuntimeFeatures {
+        RuntimeFeatures {
             shear: sw.shear,
             breakage: sw.breakage,
             tension_limit_fs0: sw.tension_limit_fs0,
@@ -92,7 +92,7 @@ impl Dyn {
 }
 
 /// The default reading (shear, breakage, the paper's tension limit, wall springs, no gravity).
-pub type Default_ = Fixed<true, true, false, true, false>;
+pub type PaperFeatures = Fixed<true, true, false, true, false>;
 /// The default with MatDEM's tension limit.
 pub type Matdem = Fixed<true, true, true, true, false>;
 /// No shear springs.
@@ -104,7 +104,7 @@ pub enum Variant {
     Default,
     Matdem,
     NoShear,
-    /// Not specialised: [`Dyn`].
+    /// Not specialised: [`RuntimeFeatures`].
     Generic,
 }
 

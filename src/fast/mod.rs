@@ -20,12 +20,12 @@
 //! - [`engine`]: [`FastEngine`], an [`crate::engine::Engine`] that equals [`crate::cpu::engine::CpuEngine`].
 
 pub mod bonds;
-pub mod cap;
 pub mod elements;
 pub mod engine;
 pub mod features;
 pub mod layout;
 pub mod order;
+pub mod scalar;
 pub mod simd;
 pub mod soa;
 pub mod state;

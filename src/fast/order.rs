@@ -6,7 +6,7 @@
 //!   over runs of bonds; `front_end` follows as in the twin.
 //! * Elements: the wall springs (`wall_contacts`) are summed inside the vectorised
 //!   `integrate` ([`super::elements`]), from the positions before the update as the twin's
-//!   `wall_contacts` reads them; under the boundary layer [`super::cap::boundary_layer`] writes
+//!   `wall_contacts` reads them; under the boundary layer [`super::scalar::boundary_layer`] writes
 //!   the reactions after the update, where the twin's `integrate` writes them too.
 //! * **Moved:** `yield_check` runs after `integrate` (with `shrink` after it, as in the twin),
 //!   so that a compressive step's one cap check (the default reading) is a separate, rare loop.
@@ -37,7 +37,7 @@ pub const BOND_LOOPS: [Fused; 2] = [
     },
     Fused {
         kernels: &[FrontEnd],
-        by: "fast::cap::front_end",
+        by: "fast::scalar::front_end",
     },
 ];
 
@@ -45,11 +45,11 @@ pub const BOND_LOOPS: [Fused; 2] = [
 pub const ELEMENT_LOOPS: [Fused; 2] = [
     Fused {
         kernels: &[WallContacts, Integrate],
-        by: "fast::elements::{force_sums, integrate}, fast::cap::boundary_layer",
+        by: "fast::elements::{force_sums, integrate}, fast::scalar::boundary_layer",
     },
     Fused {
         kernels: &[YieldCheck, Shrink],
-        by: "fast::cap::yield_and_shrink",
+        by: "fast::scalar::yield_and_shrink",
     },
 ];
 

@@ -1,4 +1,4 @@
-//! The thread team of the fast path: the twin's team ([`crate::cpu::step::Exec`]) and spin barrier
+//! The thread team of the fast path: the twin's team ([`crate::cpu::step::TwinTeam`]) and spin barrier
 //! over the structure-of-arrays state, with each thread's share of the runs worked out once.
 //!
 //! Soundness is the twin's phase discipline: in the bond phase every thread views the element
@@ -9,10 +9,10 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use super::cap;
-use super::features::{Default_, Dyn, Feat, Matdem, NoShear, Variant};
+use super::features::{Features, Matdem, NoShear, PaperFeatures, RuntimeFeatures, Variant};
 use super::layout::{BondRun, ElemRun};
 use super::order;
+use super::scalar;
 use super::soa::{Bonds, BondsMut, BondsRaw, BondsRef, Elems, ElemsMut, ElemsRaw, ElemsRef};
 use super::state::FastModel;
 use super::{bonds, elements};
@@ -38,7 +38,7 @@ pub struct Share {
 }
 
 /// The thread team and the shares of one model.
-pub struct FastExec {
+pub struct FastTeam {
     pool: Option<rayon::ThreadPool>,
     threads: usize,
     shares: Vec<Share>,
@@ -62,9 +62,9 @@ pub fn avx2_available() -> bool {
     }
 }
 
-impl FastExec {
+impl FastTeam {
     /// `threads` = 0 means one per core.
-    pub fn new<T: Real>(m: &FastModel<T>, threads: usize) -> FastExec {
+    pub fn new<T: Real>(m: &FastModel<T>, threads: usize) -> FastTeam {
         let (threads, pool) = team_pool(threads);
         let shares = (0..threads)
             .map(|k| {
@@ -80,7 +80,7 @@ impl FastExec {
                 }
             })
             .collect();
-        FastExec {
+        FastTeam {
             pool,
             threads,
             shares,
@@ -96,12 +96,12 @@ impl FastExec {
         self.avx2
     }
 
-    /// Runs `n` time steps as [`crate::cpu::step::Exec::run_steps`] does.
+    /// Runs `n` time steps as [`crate::cpu::step::TwinTeam::run_steps`] does.
     #[expect(
         clippy::too_many_arguments,
         reason = "the twin's arguments, the state in two parts"
     )]
-    pub fn run_steps<T: Real, F: Feat>(
+    pub fn run_steps<T: Real, F: Features>(
         &self,
         m: &FastModel<T>,
         sw: &Switches,
@@ -148,7 +148,7 @@ unsafe impl<T: Send> Send for Team<T> {}
 
 impl<T: Real> Team<T> {
     #[expect(clippy::too_many_arguments, reason = "the team's inputs")]
-    fn work<F: Feat>(
+    fn work<F: Features>(
         &self,
         k: usize,
         share: &Share,
@@ -201,7 +201,7 @@ impl<T: Real> Team<T> {
 }
 
 /// The bond phase of one share: its loops ([`order::BOND_LOOPS`]) in turn.
-fn bond_phase<T: Real, F: Feat>(
+fn bond_phase<T: Real, F: Features>(
     avx2: bool,
     m: &FastModel<T>,
     sw: &Switches,
@@ -216,7 +216,7 @@ fn bond_phase<T: Real, F: Feat>(
 }
 
 /// [`order::BOND_LOOPS`]\[0\]: the vectorised runs of bonds; returns the breaks.
-fn bond_forces_and_break_check<T: Real, F: Feat>(
+fn bond_forces_and_break_check<T: Real, F: Features>(
     avx2: bool,
     m: &FastModel<T>,
     f: F,
@@ -240,13 +240,13 @@ fn front_end<T: Real>(
     b: &mut BondsMut<'_, T>,
 ) {
     if sw.shrink_front_end {
-        cap::front_end(m, e, share.b0, b);
+        scalar::front_end(m, e, share.b0, b);
     }
 }
 
 /// The element phase of one share: its loops ([`order::ELEMENT_LOOPS`]) in turn.
 #[expect(clippy::too_many_arguments, reason = "the phase's inputs")]
-fn element_phase<T: Real, F: Feat>(
+fn element_phase<T: Real, F: Features>(
     avx2: bool,
     m: &FastModel<T>,
     sw: &Switches,
@@ -265,7 +265,7 @@ fn element_phase<T: Real, F: Feat>(
 
 /// [`order::ELEMENT_LOOPS`]\[0\]: force sums, walls and Verlet vectorised; the boundary
 /// layer's reactions as the twin's integrate writes them.
-fn walls_and_integrate<T: Real, F: Feat>(
+fn walls_and_integrate<T: Real, F: Features>(
     avx2: bool,
     m: &FastModel<T>,
     f: F,
@@ -280,7 +280,7 @@ fn walls_and_integrate<T: Real, F: Feat>(
     }
     elements::integrate(m, f, ctx, e0, e.sub(0, share.en), avx2);
     if !f.wall_springs() {
-        cap::boundary_layer(m, ctx, e0, e);
+        scalar::boundary_layer(m, ctx, e0, e);
     }
 }
 
@@ -297,7 +297,7 @@ fn yield_check_and_shrink<T: Real>(
     let mut compacted = 0;
     if sw.cap && (ctx.check_cap || sw.repeat_after_relief) {
         for k in 0..share.en {
-            compacted += cap::yield_and_shrink(e0 + k, k, m, sw, ctx, b, e) as usize;
+            compacted += scalar::yield_and_shrink(e0 + k, k, m, sw, ctx, b, e) as usize;
         }
     } else if sw.cap {
         // The twin's yield_check clears the event and finds nothing it may act on.
@@ -325,7 +325,7 @@ pub fn run_loop_alone<T: Real>(
     elems: &mut Elems<T>,
     bonds: &mut Bonds<T>,
 ) -> usize {
-    fn with<T: Real, F: Feat>(
+    fn with<T: Real, F: Features>(
         f: F,
         first: Kernel,
         m: &FastModel<T>,
@@ -362,9 +362,9 @@ pub fn run_loop_alone<T: Real>(
         }
     }
     match Variant::of(sw) {
-        Variant::Default => with(Default_::default(), first, m, sw, ctx, elems, bonds),
+        Variant::Default => with(PaperFeatures::default(), first, m, sw, ctx, elems, bonds),
         Variant::Matdem => with(Matdem::default(), first, m, sw, ctx, elems, bonds),
         Variant::NoShear => with(NoShear::default(), first, m, sw, ctx, elems, bonds),
-        Variant::Generic => with(Dyn::of(sw), first, m, sw, ctx, elems, bonds),
+        Variant::Generic => with(RuntimeFeatures::of(sw), first, m, sw, ctx, elems, bonds),
     }
 }

@@ -15,7 +15,7 @@ use std::sync::Arc;
 use super::batched::Batched;
 use super::kernels::Kernels;
 use super::layout::GpuPath;
-use super::readback::{self, StepResult, Tally};
+use super::readback::{self, RowCounts, StepResult};
 use super::record;
 use super::state::GpuState;
 use crate::device::GpuContext;
@@ -39,7 +39,7 @@ pub struct GpuEngine {
     done: VecDeque<StepResult>,
     /// The compressive step handed out last.
     current: Option<StepResult>,
-    tally: Tally,
+    tally: RowCounts,
 }
 
 impl GpuEngine {
@@ -83,7 +83,7 @@ impl GpuEngine {
         Ok(GpuEngine {
             kernels,
             path,
-            tally: Tally::new(buffers.n_elements as usize),
+            tally: RowCounts::new(buffers.n_elements as usize),
             buffers,
             steps_done: 0,
             horizon: setup.scene.loading.compressive_steps,
@@ -155,7 +155,7 @@ impl GpuEngine {
         self.steps_done = time_steps;
         self.done.clear();
         self.current = None;
-        self.tally = Tally::of(state);
+        self.tally = RowCounts::of(state);
     }
 
     /// Reads the whole state back.

@@ -144,23 +144,23 @@ impl StepResult {
 }
 
 /// What the rows count from the events: each element's compactions and the broken bonds.
-pub struct Tally {
+pub struct RowCounts {
     pub compactions: Vec<u32>,
     pub broken: usize,
 }
 
-impl Tally {
+impl RowCounts {
     /// Nothing compacted or broken yet.
-    pub fn new(n_elements: usize) -> Tally {
-        Tally {
+    pub fn new(n_elements: usize) -> RowCounts {
+        RowCounts {
             compactions: vec![0; n_elements],
             broken: 0,
         }
     }
 
     /// The counts of `state`.
-    pub fn of(state: &State<f32>) -> Tally {
-        Tally {
+    pub fn of(state: &State<f32>) -> RowCounts {
+        RowCounts {
             compactions: state.flags.iter().map(|f| f.compactions).collect(),
             broken: state
                 .bond_status
@@ -213,7 +213,7 @@ pub fn decode_batch(
     steps_done: u64,
     events: Vec<GpuEvent>,
     measures: Vec<Measure>,
-    tally: &mut Tally,
+    tally: &mut RowCounts,
 ) -> Vec<StepResult> {
     let substeps = setup.scene.loading.substeps as u64;
     let mut events = events.into_iter().peekable();

@@ -27,7 +27,7 @@ pub const FILES: [(&str, &str); 14] = [
     ),
     ("integrate", include_str!("../../shaders/integrate.wgsl")),
     ("shrink", include_str!("../../shaders/shrink.wgsl")),
-    ("items", include_str!("../../shaders/items.wgsl")),
+    ("phases", include_str!("../../shaders/phases.wgsl")),
     ("measure", include_str!("../../shaders/measure.wgsl")),
     ("step", include_str!("../../shaders/step.wgsl")),
     ("probe", include_str!("../../shaders/probe.wgsl")),
@@ -42,7 +42,7 @@ const KERNELS: [&str; 9] = [
     "yield_check",
     "integrate",
     "shrink",
-    "items",
+    "phases",
     "measure",
 ];
 

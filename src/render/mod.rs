@@ -2,7 +2,7 @@
 //! the compaction-order view ([`order`]) and the band analysis drawn over the final frame ([`overlay`]).
 
 pub mod discs;
-pub mod finals;
+pub mod final_pictures;
 pub mod frame;
 pub mod movie;
 pub mod order;

@@ -16,7 +16,7 @@ use crate::device::GpuContext;
 use crate::error::{Error, Result};
 use crate::gpu::batched::Batched;
 use crate::gpu::engine::BATCH;
-use crate::gpu::readback::{decode_batch, StepResult, Tally};
+use crate::gpu::readback::{decode_batch, RowCounts, StepResult};
 use crate::setup::Setup;
 use crate::state::State;
 
@@ -34,7 +34,7 @@ struct Seat {
     /// Time steps run (those of results not handed out yet included).
     steps_done: u64,
     ready: VecDeque<StepResult>,
-    tally: Tally,
+    tally: RowCounts,
     /// This member's batch failed (its dispatch cut short): it alone stops, with these words.
     error: Option<String>,
 }
@@ -105,7 +105,7 @@ pub fn ensemble(gpu: Arc<GpuContext>, setups: &[&Setup]) -> Result<Vec<Member>> 
                 horizon: setup.scene.loading.compressive_steps,
                 steps_done: 0,
                 ready: VecDeque::new(),
-                tally: Tally::new(setup.lattice.len()),
+                tally: RowCounts::new(setup.lattice.len()),
                 error: None,
                 setup,
             });
@@ -345,7 +345,7 @@ impl Batched for Member {
         let s = &mut t.seats[self.id];
         s.steps_done = time_steps;
         s.ready.clear();
-        s.tally = Tally::of(state);
+        s.tally = RowCounts::of(state);
     }
 
     fn device(&self) -> Arc<GpuContext> {
