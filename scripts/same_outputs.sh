@@ -6,7 +6,7 @@
 # events.csv and tip.csv. Exits 1 if any differs. GPU=0 leaves the GPU runs out (the CPU runs
 # of the whole small model take seconds; lavapipe takes minutes per 6000 steps).
 #
-#   scripts/same_outputs.sh REV [SCENE]
+#   scripts/same_outputs.sh REV [SCENE]   (OLD_TARGET_DIR: where REV builds, default a fresh one)
 set -euo pipefail
 rev=${1:?usage: scripts/same_outputs.sh REV [SCENE]}
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -16,9 +16,10 @@ work=$(mktemp -d)
 git -C "$root" worktree add --detach "$work/old" "$rev" >/dev/null
 trap 'git -C "$root" worktree remove --force "$work/old"' EXIT
 echo "building $rev and this checkout…"
-CARGO_TARGET_DIR="$work/target" cargo build --release -q --manifest-path "$work/old/Cargo.toml"
+old_target=${OLD_TARGET_DIR:-$work/target}
+CARGO_TARGET_DIR="$old_target" cargo build --release -q --manifest-path "$work/old/Cargo.toml"
 cargo build --release -q --manifest-path "$root/Cargo.toml"
-bins=("$work/target/release/cbdem" "$root/target/release/cbdem")
+bins=("$old_target/release/cbdem" "$root/target/release/cbdem")
 status=0
 same() { # DIR_A DIR_B LABEL
     for f in stress_strain.csv events.csv tip.csv; do
