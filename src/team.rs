@@ -4,6 +4,8 @@
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
+use crate::records::StepCounts;
+
 /// The thread count a team of `threads` gets (0: one per core) and the pool that runs it
 /// (none for one thread); shared by the twin's team and the fast path's.
 pub(crate) fn team_pool(threads: usize) -> (usize, Option<rayon::ThreadPool>) {
@@ -63,6 +65,55 @@ impl SpinBarrier {
             } else {
                 std::thread::yield_now();
             }
+        }
+    }
+}
+
+/// Breaks and compactions of a team's last time steps, in three rotating slots: a step's slot
+/// is cleared (by thread 0) two steps ahead, so no thread ever adds into a slot being read.
+pub(crate) type StepSlots = [[AtomicUsize; 2]; 3];
+
+/// Thread `k`'s part of `n` time steps of a team that meets at `barrier`: the one loop both
+/// the twin's team ([`crate::cpu::step`]) and the fast path's ([`crate::fast::team`]) run.
+///
+/// `bond_phase(s)` and `element_phase(s)` run thread `k`'s share of time step `s`'s two phases
+/// and return the breaks and the compactions they counted; `on_events(s, counts)` runs on
+/// thread 0 alone after a step that broke or compacted anything.
+///
+/// The phase discipline that makes the callers' shared views of the state sound: in the bond
+/// phase every thread views the element arrays shared (nobody writes them then) and its own
+/// disjoint range of the bond arrays mutably; in the element phase the reverse. Every view of
+/// a phase is dropped before the barrier that ends it (the closures return before it), and
+/// `on_events` runs between two barriers while every other thread waits holding no view.
+pub(crate) fn team_steps(
+    k: usize,
+    n: u32,
+    barrier: &SpinBarrier,
+    slots: &StepSlots,
+    mut bond_phase: impl FnMut(u32) -> usize,
+    mut element_phase: impl FnMut(u32) -> usize,
+    mut on_events: impl FnMut(u32, StepCounts),
+) {
+    for s in 0..n {
+        let slot = &slots[s as usize % 3];
+        if k == 0 {
+            for c in &slots[(s as usize + 1) % 3] {
+                c.store(0, Ordering::Relaxed);
+            }
+        }
+        slot[0].fetch_add(bond_phase(s), Ordering::Relaxed);
+        barrier.wait();
+        slot[1].fetch_add(element_phase(s), Ordering::Relaxed);
+        barrier.wait();
+        let counts = StepCounts {
+            breaks: slot[0].load(Ordering::Relaxed),
+            compactions: slot[1].load(Ordering::Relaxed),
+        };
+        if counts.breaks + counts.compactions > 0 {
+            if k == 0 {
+                on_events(s, counts);
+            }
+            barrier.wait();
         }
     }
 }

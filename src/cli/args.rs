@@ -40,214 +40,246 @@ impl From<PathArg> for GpuPath {
 #[derive(Subcommand)]
 pub enum Command {
     /// Simulate a scene and write its output folder.
-    Run {
-        /// The scene file (not with --resume, which reads the folder's resolved.toml).
-        #[arg(required_unless_present = "resume")]
-        scene: Option<PathBuf>,
-        /// Output folder (default: out/<scene name>).
-        #[arg(long)]
-        out: Option<PathBuf>,
-        #[arg(long, value_enum, default_value = "cpu")]
-        backend: Backend,
-        /// GPU adapter whose name contains this (else WGPU_ADAPTER_NAME, else the default).
-        #[arg(long)]
-        adapter: Option<String>,
-        /// GPU path (default: fused for small scenes on a real GPU, dispatches otherwise).
-        #[arg(long, value_enum)]
-        gpu_path: Option<PathArg>,
-        /// Precision of the CPU backend (default f64, the reference); the GPU runs f32 only.
-        #[arg(long, value_enum)]
-        precision: Option<Precision>,
-        /// CPU threads (0: one per core).
-        #[arg(long, default_value_t = 0)]
-        threads: usize,
-        /// Run only the first N compressive steps.
-        #[arg(long)]
-        steps: Option<u64>,
-        /// Run a dt above the stability limit (the run is then watched and stopped when it blows up).
-        #[arg(long)]
-        allow_unstable: bool,
-        /// No progress bar and no summary.
-        #[arg(long)]
-        quiet: bool,
-        /// Clear another run's outputs from the output folder first (otherwise it is refused).
-        #[arg(long)]
-        force: bool,
-        /// Compressive steps between frames (default: the scene's output.frames_every; 0: none).
-        #[arg(long)]
-        frames_every: Option<u64>,
-        /// What the frames' colours show (default: state; a resume's are its run's).
-        #[arg(long, value_enum)]
-        color_by: Option<ColorBy>,
-        /// Leave broken bonds out of the frames.
-        #[arg(long)]
-        no_bonds: bool,
-        /// Write OUT/checkpoint.bin every N compressive steps (default: about every 2 minutes
-        /// of wall time; 0: never); a run that completes removes it.
-        #[arg(long)]
-        checkpoint_every: Option<u64>,
-        /// Write the VTK series (vtu/NNNNNN.vtu, run.pvd) at every frame, for ParaView.
-        #[arg(long)]
-        vtk: bool,
-        /// Continue the run in this output folder from its checkpoint.bin, with its scene, its
-        /// length and its outputs (frames, their colours, VTK); the backend comes from the flags
-        /// (an f64 checkpoint resumes on the CPU in f64, an f32 one on the CPU in f32 or the GPU).
-        #[arg(long, value_name = "OUT_DIR", conflicts_with_all = ["scene", "out", "steps", "force", "frames_every", "allow_unstable"])]
-        resume: Option<PathBuf>,
-        /// With --resume: resume a checkpoint written by another build of cbdem (refused
-        /// otherwise: its physics may differ).
-        #[arg(long, requires = "resume")]
-        resume_any_version: bool,
-    },
+    Run(RunArgs),
     /// The band tip of a finished run: which bonds trigger, how close the runner-up is,
     /// which ends shrink, the settled force and the avalanche sizes.
-    Tip {
-        /// A run's output folder.
-        dir: PathBuf,
-        /// Also replay the run on the CPU (f64) to the tip element's compaction and draw the
-        /// force-state paths of its bonds with the cap, beside the σyy field (tip_paths.png
-        /// and tip_paths.json in the folder).
-        #[arg(long)]
-        plot: bool,
-        /// With --plot: the tip element (default: the central onset's, the first element of the
-        /// seed-connected band past the seeds).
-        #[arg(long, requires = "plot")]
-        element: Option<usize>,
-    },
+    Tip(TipArgs),
     /// Remake frames (and band.gif) from a finished run's snapshots.
-    Render {
-        /// The run's output folder.
-        dir: PathBuf,
-        /// Only the snapshot of this compressive step (no movie).
-        #[arg(long)]
-        step: Option<u64>,
-        #[arg(long, value_enum, default_value = "state")]
-        color_by: ColorBy,
-        #[arg(long)]
-        no_bonds: bool,
-        /// Frame width in pixels (200 to 8192).
-        #[arg(long, default_value_t = 1600, value_parser = clap::value_parser!(u32).range(200..=8192))]
-        width: u32,
-        /// Write the VTK series (vtu/, run.pvd) from the snapshots instead of frames.
-        #[arg(long, conflicts_with_all = ["step", "color_by", "no_bonds", "width"])]
-        vtk: bool,
-        /// With --vtk: raw (uncompressed) VTK files.
-        #[arg(long, requires = "vtk")]
-        no_compress: bool,
-        /// Only final_order.png and final_analysis.png, from the last snapshot and the events
-        /// (for a folder of a run from before these pictures).
-        #[arg(long, conflicts_with_all = ["step", "color_by", "vtk"])]
-        finals: bool,
-    },
+    Render(RenderArgs),
     /// Validate a scene and print its derived parameters.
     Check { scene: PathBuf },
     /// Element-steps per second of the backends on the small and large lattices (and larger with --backend gpu).
-    Bench {
-        /// Compressive steps (of 50 time steps) to time per configuration.
-        #[arg(long, default_value_t = 40)]
-        steps: u64,
-        /// Time these scenes (files or folders) whole instead, end to end through the loading
-        /// driver: the fast CPU path in f64 and f32 and the reference in f64, on 1 and 2 threads.
-        #[arg(long, num_args = 1..)]
-        scenes: Vec<PathBuf>,
-        /// Time the sweep of these scenes (files or folders) whole, four ways in one run: the
-        /// fast CPU path in f64 and f32 a scene per core, the GPU each scene its own engine,
-        /// and GPU ensembles; the folders go under DIR/bench_sweep (see --out).
-        #[arg(long, num_args = 1.., conflicts_with = "scenes")]
-        sweep: Vec<PathBuf>,
-        /// Where --sweep writes its folders.
-        #[arg(long, default_value = "out")]
-        out: PathBuf,
-        #[arg(long, value_enum, default_value = "cpu")]
-        backend: Backend,
-        #[arg(long)]
-        adapter: Option<String>,
-    },
+    Bench(BenchArgs),
     /// List the GPU adapters with the limits that matter here.
     Info,
     /// Error against run time across dt, substeps, backends and precisions, against the finest CPU f64 run.
-    Convergence {
-        scene: PathBuf,
-        /// Compressive steps of each run (default: the scene's).
-        #[arg(long)]
-        steps: Option<u64>,
-        #[arg(long)]
-        out: PathBuf,
-        /// Leave the GPU runs out.
-        #[arg(long)]
-        no_gpu: bool,
-        /// Only rebuild convergence.md and error_vs_time.png from DIR/convergence.csv.
-        #[arg(long)]
-        report_only: bool,
-    },
+    Convergence(ConvergenceArgs),
     /// Rank combinations of readings by the observations of the paper they reproduce (docs/results/paper/readings.md).
-    Readings {
-        /// Sweep output folders holding `<combination>_k<k>[_r<seed>]` runs.
-        #[arg(required = true)]
-        dirs: Vec<PathBuf>,
-        /// Markdown file to write (final frames go to a `readings/` folder beside it).
-        #[arg(long, required_unless_present = "gamma_k")]
-        doc: Option<PathBuf>,
-        /// Also (or only) plot γ(k), one line per reading, from runs named `<reading>_k<k>` at any
-        /// k: this PNG, with its table as .md and .csv beside it.
-        #[arg(long, value_name = "PNG")]
-        gamma_k: Option<PathBuf>,
-        /// Wall time of the sweep to state in the report (s).
-        #[arg(long)]
-        sweep_seconds: Option<f64>,
-    },
+    Readings(ReadingsArgs),
     /// Virtual lab tests on the scene's lattice: E, ν, tensile strength, UCS, yield stress.
-    Lab {
-        scene: PathBuf,
-        /// Output folder (default: out/<scene name>_lab).
-        #[arg(long)]
-        out: Option<PathBuf>,
-    },
+    Lab(LabArgs),
     /// Run many scenes (one per core on the CPU) and write report.md and contact_sheet.png.
-    Sweep {
-        /// Scene files and folders of scene files.
-        #[arg(required = true)]
-        scenes: Vec<PathBuf>,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long, value_enum, default_value = "cpu")]
-        backend: Backend,
-        #[arg(long, value_enum, default_value = "f64")]
-        precision: Precision,
-        /// Scenes at a time (0: one per core).
-        #[arg(long, default_value_t = 0)]
-        jobs: usize,
-        /// Only rebuild report.md and contact_sheet.png from the folders of an earlier sweep.
-        #[arg(long)]
-        report_only: bool,
-        /// Clear earlier outputs from the scenes' folders first (otherwise they are refused).
-        #[arg(long)]
-        force: bool,
-        /// Run each scene this many times, each with its own tiny reproducible perturbation
-        /// of the initial positions (folders `<name>_r1` …); 0: once, unperturbed.
-        #[arg(long, default_value_t = 0)]
-        replicas: u32,
-        /// Run only scene N of the sweep (scene files in order, replicas expanded; from 0),
-        /// skipping it when its folder is already complete: one task of a job array.
-        #[arg(long, value_name = "N", conflicts_with = "report_only")]
-        task: Option<usize>,
-        /// Write a job array for a scheduler instead of running: `--emit slurm DIR` writes
-        /// DIR/array.sbatch (one scene per task), DIR/report.sbatch and DIR/submit.sh.
-        #[arg(long, num_args = 2, value_names = ["KIND", "DIR"], conflicts_with_all = ["task", "report_only"])]
-        emit: Vec<String>,
-        /// With --emit: at most this many array tasks at once (Slurm's %K; 0: no limit).
-        #[arg(long, default_value_t = 0, requires = "emit")]
-        max_running: usize,
-        /// With --emit: the cluster's MaxArraySize (slurm.conf; Slurm's default is 1001), the
-        /// most tasks an array may have.
-        #[arg(long, default_value_t = cbdem::slurm::DEFAULT_MAX_ARRAY_SIZE, requires = "emit")]
-        max_array_size: usize,
-        /// With --task: resume a checkpoint written by another build of cbdem.
-        #[arg(long, requires = "task")]
-        resume_any_version: bool,
-        /// On the GPU, run each scene as its own engine instead of packing the scenes one
-        /// workgroup reaches into ensembles (each batch of all of them one submission).
-        #[arg(long)]
-        no_ensemble: bool,
-    },
+    Sweep(SweepArgs),
+}
+
+/// The arguments of `cbdem run`.
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// The scene file (not with --resume, which reads the folder's resolved.toml).
+    #[arg(required_unless_present = "resume")]
+    pub scene: Option<PathBuf>,
+    /// Output folder (default: out/<scene name>).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    /// GPU adapter whose name contains this (else WGPU_ADAPTER_NAME, else the default).
+    #[arg(long)]
+    pub adapter: Option<String>,
+    /// GPU path (default: fused for small scenes on a real GPU, dispatches otherwise).
+    #[arg(long, value_enum)]
+    pub gpu_path: Option<PathArg>,
+    /// Precision of the CPU backend (default f64, the reference); the GPU runs f32 only.
+    #[arg(long, value_enum)]
+    pub precision: Option<Precision>,
+    /// CPU threads (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+    /// Run only the first N compressive steps.
+    #[arg(long)]
+    pub steps: Option<u64>,
+    /// Run a dt above the stability limit (the run is then watched and stopped when it blows up).
+    #[arg(long)]
+    pub allow_unstable: bool,
+    /// No progress bar and no summary.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Clear another run's outputs from the output folder first (otherwise it is refused).
+    #[arg(long)]
+    pub force: bool,
+    /// Compressive steps between frames (default: the scene's output.frames_every; 0: none).
+    #[arg(long)]
+    pub frames_every: Option<u64>,
+    /// What the frames' colours show (default: state; a resume's are its run's).
+    #[arg(long, value_enum)]
+    pub color_by: Option<ColorBy>,
+    /// Leave broken bonds out of the frames.
+    #[arg(long)]
+    pub no_bonds: bool,
+    /// Write OUT/checkpoint.bin every N compressive steps (default: about every 2 minutes
+    /// of wall time; 0: never); a run that completes removes it.
+    #[arg(long)]
+    pub checkpoint_every: Option<u64>,
+    /// Write the VTK series (vtu/NNNNNN.vtu, run.pvd) at every frame, for ParaView.
+    #[arg(long)]
+    pub vtk: bool,
+    /// Continue the run in this output folder from its checkpoint.bin, with its scene, its
+    /// length and its outputs (frames, their colours, VTK); the backend comes from the flags
+    /// (an f64 checkpoint resumes on the CPU in f64, an f32 one on the CPU in f32 or the GPU).
+    #[arg(long, value_name = "OUT_DIR", conflicts_with_all = ["scene", "out", "steps", "force", "frames_every", "allow_unstable"])]
+    pub resume: Option<PathBuf>,
+    /// With --resume: resume a checkpoint written by another build of cbdem (refused
+    /// otherwise: its physics may differ).
+    #[arg(long, requires = "resume")]
+    pub resume_any_version: bool,
+}
+
+/// The arguments of `cbdem tip`.
+#[derive(clap::Args)]
+pub struct TipArgs {
+    /// A run's output folder.
+    pub dir: PathBuf,
+    /// Also replay the run on the CPU (f64) to the tip element's compaction and draw the
+    /// force-state paths of its bonds with the cap, beside the σyy field (tip_paths.png
+    /// and tip_paths.json in the folder).
+    #[arg(long)]
+    pub plot: bool,
+    /// With --plot: the tip element (default: the central onset's, the first element of the
+    /// seed-connected band past the seeds).
+    #[arg(long, requires = "plot")]
+    pub element: Option<usize>,
+}
+
+/// The arguments of `cbdem render`.
+#[derive(clap::Args)]
+pub struct RenderArgs {
+    /// The run's output folder.
+    pub dir: PathBuf,
+    /// Only the snapshot of this compressive step (no movie).
+    #[arg(long)]
+    pub step: Option<u64>,
+    #[arg(long, value_enum, default_value = "state")]
+    pub color_by: ColorBy,
+    #[arg(long)]
+    pub no_bonds: bool,
+    /// Frame width in pixels (200 to 8192).
+    #[arg(long, default_value_t = 1600, value_parser = clap::value_parser!(u32).range(200..=8192))]
+    pub width: u32,
+    /// Write the VTK series (vtu/, run.pvd) from the snapshots instead of frames.
+    #[arg(long, conflicts_with_all = ["step", "color_by", "no_bonds", "width"])]
+    pub vtk: bool,
+    /// With --vtk: raw (uncompressed) VTK files.
+    #[arg(long, requires = "vtk")]
+    pub no_compress: bool,
+    /// Only final_order.png and final_analysis.png, from the last snapshot and the events
+    /// (for a folder of a run from before these pictures).
+    #[arg(long, conflicts_with_all = ["step", "color_by", "vtk"])]
+    pub finals: bool,
+}
+
+/// The arguments of `cbdem bench`.
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Compressive steps (of 50 time steps) to time per configuration.
+    #[arg(long, default_value_t = 40)]
+    pub steps: u64,
+    /// Time these scenes (files or folders) whole instead, end to end through the loading
+    /// driver: the fast CPU path in f64 and f32 and the reference in f64, on 1 and 2 threads.
+    #[arg(long, num_args = 1..)]
+    pub scenes: Vec<PathBuf>,
+    /// Time the sweep of these scenes (files or folders) whole, four ways in one run: the
+    /// fast CPU path in f64 and f32 a scene per core, the GPU each scene its own engine,
+    /// and GPU ensembles; the folders go under DIR/bench_sweep (see --out).
+    #[arg(long, num_args = 1.., conflicts_with = "scenes")]
+    pub sweep: Vec<PathBuf>,
+    /// Where --sweep writes its folders.
+    #[arg(long, default_value = "out")]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    #[arg(long)]
+    pub adapter: Option<String>,
+}
+
+/// The arguments of `cbdem convergence`.
+#[derive(clap::Args)]
+pub struct ConvergenceArgs {
+    pub scene: PathBuf,
+    /// Compressive steps of each run (default: the scene's).
+    #[arg(long)]
+    pub steps: Option<u64>,
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Leave the GPU runs out.
+    #[arg(long)]
+    pub no_gpu: bool,
+    /// Only rebuild convergence.md and error_vs_time.png from DIR/convergence.csv.
+    #[arg(long)]
+    pub report_only: bool,
+}
+
+/// The arguments of `cbdem readings`.
+#[derive(clap::Args)]
+pub struct ReadingsArgs {
+    /// Sweep output folders holding `<combination>_k<k>[_r<seed>]` runs.
+    #[arg(required = true)]
+    pub dirs: Vec<PathBuf>,
+    /// Markdown file to write (final frames go to a `readings/` folder beside it).
+    #[arg(long, required_unless_present = "gamma_k")]
+    pub doc: Option<PathBuf>,
+    /// Also (or only) plot γ(k), one line per reading, from runs named `<reading>_k<k>` at any
+    /// k: this PNG, with its table as .md and .csv beside it.
+    #[arg(long, value_name = "PNG")]
+    pub gamma_k: Option<PathBuf>,
+    /// Wall time of the sweep to state in the report (s).
+    #[arg(long)]
+    pub sweep_seconds: Option<f64>,
+}
+
+/// The arguments of `cbdem lab`.
+#[derive(clap::Args)]
+pub struct LabArgs {
+    pub scene: PathBuf,
+    /// Output folder (default: out/<scene name>_lab).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// The arguments of `cbdem sweep`.
+#[derive(clap::Args)]
+pub struct SweepArgs {
+    /// Scene files and folders of scene files.
+    #[arg(required = true)]
+    pub scenes: Vec<PathBuf>,
+    #[arg(long)]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value = "cpu")]
+    pub backend: Backend,
+    #[arg(long, value_enum, default_value = "f64")]
+    pub precision: Precision,
+    /// Scenes at a time (0: one per core).
+    #[arg(long, default_value_t = 0)]
+    pub jobs: usize,
+    /// Only rebuild report.md and contact_sheet.png from the folders of an earlier sweep.
+    #[arg(long)]
+    pub report_only: bool,
+    /// Clear earlier outputs from the scenes' folders first (otherwise they are refused).
+    #[arg(long)]
+    pub force: bool,
+    /// Run each scene this many times, each with its own tiny reproducible perturbation
+    /// of the initial positions (folders `<name>_r1` …); 0: once, unperturbed.
+    #[arg(long, default_value_t = 0)]
+    pub replicas: u32,
+    /// Run only scene N of the sweep (scene files in order, replicas expanded; from 0),
+    /// skipping it when its folder is already complete: one task of a job array.
+    #[arg(long, value_name = "N", conflicts_with = "report_only")]
+    pub task: Option<usize>,
+    /// Write a job array for a scheduler instead of running: `--emit slurm DIR` writes
+    /// DIR/array.sbatch (one scene per task), DIR/report.sbatch and DIR/submit.sh.
+    #[arg(long, num_args = 2, value_names = ["KIND", "DIR"], conflicts_with_all = ["task", "report_only"])]
+    pub emit: Vec<String>,
+    /// With --emit: at most this many array tasks at once (Slurm's %K; 0: no limit).
+    #[arg(long, default_value_t = 0, requires = "emit")]
+    pub max_running: usize,
+    /// With --emit: the cluster's MaxArraySize (slurm.conf; Slurm's default is 1001), the
+    /// most tasks an array may have.
+    #[arg(long, default_value_t = cbdem::slurm::DEFAULT_MAX_ARRAY_SIZE, requires = "emit")]
+    pub max_array_size: usize,
+    /// With --task: resume a checkpoint written by another build of cbdem.
+    #[arg(long, requires = "task")]
+    pub resume_any_version: bool,
+    /// On the GPU, run each scene as its own engine instead of packing the scenes one
+    /// workgroup reaches into ensembles (each batch of all of them one submission).
+    #[arg(long)]
+    pub no_ensemble: bool,
 }

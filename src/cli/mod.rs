@@ -2,5 +2,6 @@
 //! it prints.
 
 pub mod args;
+pub mod commands;
 pub mod print;
 pub mod progress;

@@ -13,14 +13,12 @@
 //! reverse. Every invocation writes only its own item, so splitting a phase
 //! over threads cannot change a single bit of the result.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use crate::cpu;
 use crate::real::Real;
 use crate::records::StepCounts;
 use crate::state::{BondForce, ElemFlags, Kin, Model, State, StepContacts, StepCtx};
 use crate::switches::Switches;
-use crate::team::{share, team_pool, SpinBarrier};
+use crate::team::{share, team_pool, team_steps, SpinBarrier, StepSlots};
 
 /// One kernel of a time step: a function `cpu::<name>` here and a WGSL function `<name>` in
 /// `shaders/<name>.wgsl`.
@@ -211,8 +209,7 @@ struct Team<T> {
     elements: usize,
     bonds: usize,
     barrier: SpinBarrier,
-    /// Breaks and compactions of the last steps, in three rotating slots.
-    counts: [[AtomicUsize; 2]; 3],
+    counts: StepSlots,
 }
 
 // SAFETY: the pointers are only dereferenced under the phase discipline of `work`.
@@ -236,14 +233,8 @@ impl<T: Real> Team<T> {
         }
     }
 
-    /// Thread `k`'s share of `n` time steps.
-    ///
-    /// Soundness: in phase 1 every thread makes shared slices of the element
-    /// arrays (which nobody writes in phase 1) and a mutable slice of its own
-    /// disjoint chunk of the bond arrays; in phase 2 the reverse. All slices of
-    /// a phase are dropped before the barrier that ends it. The event callback
-    /// runs on thread 0 between two barriers, while every other thread waits
-    /// holding no slice.
+    /// Thread `k`'s share of `n` time steps: [`team_steps`], whose phase discipline makes the
+    /// views of the state sound.
     fn work(
         &self,
         k: usize,
@@ -255,48 +246,35 @@ impl<T: Real> Team<T> {
     ) {
         let (b0, bn) = share(self.bonds, self.threads, k);
         let (e0, en) = share(self.elements, self.threads, k);
-        for s in 0..n {
-            let slot = &self.counts[s as usize % 3];
-            if k == 0 {
-                for c in &self.counts[(s as usize + 1) % 3] {
-                    c.store(0, Ordering::Relaxed);
-                }
-            }
-            let c = ctx(s);
-            // SAFETY: see above; phase 1.
-            let broke = unsafe {
+        team_steps(
+            k,
+            n,
+            &self.barrier,
+            &self.counts,
+            // SAFETY: the bond phase of `team_steps`'s discipline.
+            |_| unsafe {
                 let kin = std::slice::from_raw_parts(self.kin, self.elements);
                 let flags = std::slice::from_raw_parts(self.flags, self.elements);
                 let bond = std::slice::from_raw_parts_mut(self.bond.add(b0), bn);
                 let status = std::slice::from_raw_parts_mut(self.status.add(b0), bn);
                 bond_phase(model, sw, kin, flags, b0, bond, status)
-            };
-            slot[0].fetch_add(broke, Ordering::Relaxed);
-            self.barrier.wait();
-            // SAFETY: see above; phase 2.
-            let compacted = unsafe {
+            },
+            // SAFETY: the element phase of `team_steps`'s discipline.
+            |s| unsafe {
+                let c = ctx(s);
                 let bond = std::slice::from_raw_parts(self.bond, self.bonds);
                 let status = std::slice::from_raw_parts(self.status, self.bonds);
                 let kin = std::slice::from_raw_parts_mut(self.kin.add(e0), en);
                 let contacts = std::slice::from_raw_parts_mut(self.contacts.add(e0), en);
                 let flags = std::slice::from_raw_parts_mut(self.flags.add(e0), en);
                 element_phase(model, sw, &c, bond, status, e0, kin, contacts, flags)
-            };
-            slot[1].fetch_add(compacted, Ordering::Relaxed);
-            self.barrier.wait();
-            let counts = StepCounts {
-                breaks: slot[0].load(Ordering::Relaxed),
-                compactions: slot[1].load(Ordering::Relaxed),
-            };
-            if counts.breaks + counts.compactions > 0 {
-                if k == 0 {
-                    // SAFETY: every other thread is waiting at the barrier below.
-                    let st = unsafe { &mut *self.state };
-                    (on_events.lock().expect("event callback panicked"))(s, counts, st);
-                }
-                self.barrier.wait();
-            }
-        }
+            },
+            |s, counts| {
+                // SAFETY: every other thread waits at a barrier, holding no view.
+                let st = unsafe { &mut *self.state };
+                (on_events.lock().expect("event callback panicked"))(s, counts, st);
+            },
+        );
     }
 }
 

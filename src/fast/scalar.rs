@@ -5,10 +5,11 @@
 
 use super::soa::{BondsMut, BondsRef, ElemsMut, ElemsRef};
 use super::state::FastModel;
+use crate::cpu::front_end::{compacted_neighbours, front_marks};
 use crate::cpu::radius_loss;
 use crate::cpu::yield_check::{cap_check, CapBonds};
 use crate::real::Real;
-use crate::state::{status, StepCtx};
+use crate::state::StepCtx;
 use crate::switches::Switches;
 
 /// The twin's `yield_check` and `shrink` for element `i` (index `k` of `e`); returns whether it compacts.
@@ -104,7 +105,8 @@ fn yield_check<T: Real>(
     }
 }
 
-/// The twin's `front_end` for fast bonds `start..start + out.status.len()`.
+/// The twin's `front_end` for fast bonds (its rule and its count, [`front_marks`] and
+/// [`compacted_neighbours`], over the fast layout) `start..start + out.status.len()`.
 pub fn front_end<T: Real>(
     m: &FastModel<T>,
     e: &ElemsRef<'_, T>,
@@ -112,30 +114,15 @@ pub fn front_end<T: Real>(
     out: &mut BondsMut<'_, T>,
 ) {
     let max = m.params().max_compactions;
-    let compacted = |i: usize, other: usize| -> u32 {
-        let mut n = 0;
-        for &en in adj(m, i) {
-            let j = m.ends[(en >> 1) as usize][(1 - (en & 1)) as usize] as usize;
-            if j != other && e.compactions[j] > 0 {
-                n += 1;
-            }
-        }
-        n
-    };
+    let other = |entry: u32| m.ends[(entry >> 1) as usize][(1 - (entry & 1)) as usize] as usize;
+    let compacted = |j: usize| e.compactions[j] > 0;
     for (k, st) in out.status.iter_mut().enumerate() {
         let [i, j] = m.ends[start + k].map(|x| x as usize);
         let open_i = e.compactions[i] < max;
         let open_j = e.compactions[j] < max;
-        let n_i = compacted(i, j);
-        let n_j = compacted(j, i);
-        let mut marks = 0;
-        if open_i && (!open_j || n_i <= n_j) {
-            marks |= status::FRONT_I;
-        }
-        if open_j && (!open_i || n_j <= n_i) {
-            marks |= status::FRONT_J;
-        }
-        *st |= marks;
+        let n_i = compacted_neighbours(adj(m, i), other, j, compacted);
+        let n_j = compacted_neighbours(adj(m, j), other, i, compacted);
+        *st |= front_marks(open_i, open_j, n_i, n_j);
     }
 }
 

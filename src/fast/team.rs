@@ -1,13 +1,8 @@
 //! The thread team of the fast path: the twin's team ([`crate::cpu::step::TwinTeam`]) and spin barrier
 //! over the structure-of-arrays state, with each thread's share of the runs worked out once.
 //!
-//! Soundness is the twin's phase discipline: in the bond phase every thread views the element
-//! arrays shared (nobody writes them then) and its own disjoint range of the bond arrays
-//! mutably; in the element phase the reverse. Every view of a phase is dropped before the
-//! barrier that ends it, and the event callback runs on thread 0 between two barriers while
-//! every other thread waits holding no view.
-
-use std::sync::atomic::{AtomicUsize, Ordering};
+//! The loop over time steps is the twin's own ([`crate::team::team_steps`]), whose phase
+//! discipline makes the views of the structure-of-arrays state sound.
 
 use super::features::{Features, Matdem, NoShear, PaperFeatures, RuntimeFeatures, Variant};
 use super::layout::{BondRun, ElemRun};
@@ -21,7 +16,7 @@ use crate::real::Real;
 use crate::records::StepCounts;
 use crate::state::StepCtx;
 use crate::switches::Switches;
-use crate::team::{share, team_pool, SpinBarrier};
+use crate::team::{share, team_pool, team_steps, SpinBarrier, StepSlots};
 
 /// The callback that logs a time step's events, given the state.
 pub type FastEventFn<'a, T> = dyn FnMut(u32, StepCounts, &Elems<T>, &Bonds<T>) + Send + 'a;
@@ -138,8 +133,7 @@ struct Team<T> {
     elems: *mut Elems<T>,
     bonds: *mut Bonds<T>,
     barrier: SpinBarrier,
-    /// Breaks and compactions of the last steps, in three rotating slots.
-    counts: [[AtomicUsize; 2]; 3],
+    counts: StepSlots,
 }
 
 // SAFETY: the pointers are only dereferenced under the phase discipline of the module doc.
@@ -160,43 +154,30 @@ impl<T: Real> Team<T> {
         ctx: &(dyn Fn(u32) -> StepCtx<T> + Sync),
         on_events: &std::sync::Mutex<&mut FastEventFn<'_, T>>,
     ) {
-        for s in 0..n {
-            let slot = &self.counts[s as usize % 3];
-            if k == 0 {
-                for c in &self.counts[(s as usize + 1) % 3] {
-                    c.store(0, Ordering::Relaxed);
-                }
-            }
-            let c = ctx(s);
-            // SAFETY: the bond phase (module doc).
-            let broke = unsafe {
+        team_steps(
+            k,
+            n,
+            &self.barrier,
+            &self.counts,
+            // SAFETY: the bond phase of `team_steps`'s discipline.
+            |_| unsafe {
                 let e = self.e.shared();
                 let b = self.b.part(share.b0, share.bn);
                 bond_phase(avx2, m, sw, f, &e, share, b)
-            };
-            slot[0].fetch_add(broke, Ordering::Relaxed);
-            self.barrier.wait();
-            // SAFETY: the element phase (module doc).
-            let compacted = unsafe {
+            },
+            // SAFETY: the element phase of `team_steps`'s discipline.
+            |s| unsafe {
+                let c = ctx(s);
                 let b = self.b.shared();
                 let e = self.e.part(share.e0, share.en);
                 element_phase(avx2, m, sw, f, &c, &b, share, e)
-            };
-            slot[1].fetch_add(compacted, Ordering::Relaxed);
-            self.barrier.wait();
-            let counts = StepCounts {
-                breaks: slot[0].load(Ordering::Relaxed),
-                compactions: slot[1].load(Ordering::Relaxed),
-            };
-            if counts.breaks + counts.compactions > 0 {
-                if k == 0 {
-                    // SAFETY: every other thread is waiting at the barrier below.
-                    let (e, b) = unsafe { (&*self.elems, &*self.bonds) };
-                    (on_events.lock().expect("event callback panicked"))(s, counts, e, b);
-                }
-                self.barrier.wait();
-            }
-        }
+            },
+            |s, counts| {
+                // SAFETY: every other thread waits at a barrier, holding no view.
+                let (e, b) = unsafe { (&*self.elems, &*self.bonds) };
+                (on_events.lock().expect("event callback panicked"))(s, counts, e, b);
+            },
+        );
     }
 }
 

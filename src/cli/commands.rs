@@ -1,0 +1,387 @@
+//! One function per command: each turns its arguments into one library call and prints what
+//! came of it.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+
+use super::args::{
+    BenchArgs, ConvergenceArgs, LabArgs, ReadingsArgs, RenderArgs, RunArgs, SweepArgs, TipArgs,
+};
+use super::progress::Bar;
+use cbdem::band::tip;
+use cbdem::bench;
+use cbdem::output;
+use cbdem::render::FrameStyle;
+use cbdem::reports::readings_report;
+use cbdem::run_scene::{self, BackendKind};
+use cbdem::scene::Scene;
+use cbdem::setup::Setup;
+use cbdem::studies::{convergence, lab};
+use cbdem::sweep;
+
+/// `cbdem run`.
+pub fn run(a: RunArgs) -> Result<()> {
+    let RunArgs {
+        scene,
+        out,
+        backend,
+        adapter,
+        gpu_path,
+        precision,
+        threads,
+        steps,
+        allow_unstable,
+        quiet,
+        force,
+        frames_every,
+        color_by,
+        no_bonds,
+        checkpoint_every,
+        vtk,
+        resume,
+        resume_any_version,
+    } = a;
+    let what = resume.clone().or(scene.clone()).unwrap_or_default();
+    let req = run_scene::Request {
+        scene,
+        resume,
+        out,
+        backend,
+        precision,
+        threads,
+        adapter,
+        gpu_path: gpu_path.map(Into::into),
+        steps,
+        allow_unstable,
+        force,
+        frames_every,
+        color_by,
+        no_bonds,
+        checkpoint_every,
+        vtk,
+        resume_any_version,
+    };
+    let done = run_scene::run(&req, &Bar::new(quiet))
+        .with_context(|| format!("running {}", what.display()))?;
+    let (s, dir) = (&done.output.summary, &done.dir);
+    if !quiet {
+        super::print::summary(&done.output, dir);
+        if done.frames.frames > 0 {
+            println!(
+                "  {} frames (every {} compressive steps) in {:.2} s = {:.1} % of the wall time; band.gif closed in {:.2} s",
+                done.frames.frames, done.frames_every, s.frame_time_s,
+                100.0 * s.frame_time_s / s.wall_time_s, done.frames.gif_seconds
+            );
+        }
+    }
+    if let Some(why) = &done.output.stopped {
+        bail!("{why} (outputs up to there are in {})", dir.display());
+    }
+    match s.status.as_str() {
+        "complete" => Ok(()),
+        "interrupted" => bail!(
+            "interrupted after compressive step {}; every output up to there is in {} (status \"interrupted\"; continue with cbdem run --resume {})",
+            s.compressive_steps,
+            dir.display(),
+            dir.display()
+        ),
+        "unstable" => bail!(
+            "ran with dt above the stability limit (--allow-unstable, dt = {:.2} × dt_crit): status \"unstable\", its band not analysed as a result; outputs in {}",
+            done.dt_fraction,
+            dir.display()
+        ),
+        other => bail!("status \"{other}\"; outputs in {}", dir.display()),
+    }
+}
+
+/// `cbdem check`.
+pub fn check(scene: &Path) -> Result<()> {
+    super::print::check(&Setup::new(Scene::load(scene)?, false)?);
+    Ok(())
+}
+
+/// `cbdem tip`.
+pub fn tip(a: TipArgs) -> Result<()> {
+    let TipArgs { dir, plot, element } = a;
+    let setup = output::resolved::setup_of(&dir)?;
+    match output::summary::status(&dir).as_deref() {
+        Some("complete") => {}
+        st => {
+            eprintln!(
+            "note: {} is not a complete run (status {}): the tip records cover the steps it ran",
+            dir.display(),
+            st.map_or("unknown: no summary.json".to_string(), |s| format!("\"{s}\""))
+        )
+        }
+    }
+    let events = output::events::read(&dir)?;
+    let records = tip::records(&setup, &events);
+    let summary = tip::summarize(&setup, &records);
+    println!("{} (k = {})", setup.scene.name, setup.scene.cap.k);
+    print!("{}", tip::describe(&summary, &records));
+    if plot {
+        let rows = output::stress_strain::read(&dir)?;
+        let t = cbdem::studies::tip_paths::tip_paths(&setup, &rows, &events, element)?;
+        print!("{}", t.describe());
+        let png = dir.join("tip_paths.png");
+        let title = format!(
+            "{}: the band tip (element {}), k = {}",
+            setup.scene.name, t.element, t.k
+        );
+        cbdem::studies::tip_plot::tip_paths_png(&png, &title, &t)?;
+        let json = dir.join("tip_paths.json");
+        let text = serde_json::to_string(&t).expect("tip paths serialise");
+        std::fs::write(&json, text).map_err(|source| cbdem::Error::Output {
+            path: json.clone(),
+            source,
+        })?;
+        println!("wrote {} and {}", png.display(), json.display());
+    }
+    Ok(())
+}
+
+/// `cbdem render`.
+pub fn render(a: RenderArgs) -> Result<()> {
+    let RenderArgs {
+        dir,
+        step,
+        color_by,
+        no_bonds,
+        width,
+        vtk,
+        no_compress,
+        finals,
+    } = a;
+    if vtk {
+        let n = cbdem::vtk::render_folder(&dir, !no_compress)?;
+        let pvd = dir.join(cbdem::vtk::PVD);
+        println!("{n} VTK frame(s); open with: paraview {}", pvd.display());
+        return Ok(());
+    }
+    let style = FrameStyle {
+        width,
+        color_by,
+        bonds: !no_bonds,
+    };
+    if finals {
+        cbdem::render::final_pictures::write_for_folder(&dir, style)?;
+        println!("{}", dir.join("final_order.png").display());
+        return Ok(());
+    }
+    let r = cbdem::render::replay::render_folder(&dir, step, style)?;
+    if step.is_some() {
+        r.frames.iter().for_each(|f| println!("{}", f.display()));
+    }
+    println!(
+        "{} frame(s) in {:.2} s into {}",
+        r.frames.len(),
+        r.seconds,
+        r.folder.display()
+    );
+    Ok(())
+}
+
+/// `cbdem sweep`.
+pub fn sweep(a: SweepArgs) -> Result<()> {
+    let SweepArgs {
+        scenes,
+        out,
+        backend,
+        precision,
+        jobs,
+        report_only,
+        force,
+        replicas,
+        task,
+        emit,
+        max_running,
+        max_array_size,
+        resume_any_version,
+        no_ensemble,
+    } = a;
+    let files = sweep::scene_files(&scenes)?;
+    if let [kind, dir] = emit.as_slice() {
+        let limits = (max_running, max_array_size);
+        return emit_job(kind, Path::new(dir), &files, replicas, limits, &out);
+    }
+    let opts = sweep::SweepOptions {
+        out,
+        // One thread a scene: the sweep runs one scene per core.
+        backend: backend.backend(precision, 1, None, None),
+        jobs,
+        replicas,
+        force,
+        report_only,
+        ensemble: !no_ensemble,
+        resume_any_version,
+    };
+    if let Some(task) = task {
+        return match sweep::run_task(&files, &opts, task, &Bar::new(false))? {
+            sweep::TaskOutcome::Ran { name, status } if status == "complete" => {
+                println!("{name}: complete");
+                Ok(())
+            }
+            // Slurm records the task as failed, and a resubmission resumes it.
+            sweep::TaskOutcome::Ran { name, status } => {
+                bail!("{name}: status \"{status}\", not complete")
+            }
+            sweep::TaskOutcome::Skipped { name } => {
+                println!("{name}: already complete, skipped");
+                Ok(())
+            }
+        };
+    }
+    let done = sweep::sweep(&files, &opts, &Bar::new(false))?;
+    println!("{}", done.report.display());
+    for (name, status) in &done.incomplete {
+        eprintln!("{name}: {status}");
+    }
+    // Rebuilding the report is done whatever the runs' state; a sweep that ran is
+    // complete only when each of its scenes is.
+    if !done.incomplete.is_empty() && !report_only {
+        bail!(
+            "{} of the sweep's scenes are not complete (listed above; marked in {})",
+            done.incomplete.len(),
+            done.report.display()
+        );
+    }
+    Ok(())
+}
+
+/// `cbdem lab`.
+pub fn lab(a: LabArgs) -> Result<()> {
+    let LabArgs { scene, out } = a;
+    let scene = Scene::load(&scene)?;
+    let dir = out.unwrap_or_else(|| Path::new("out").join(format!("{}_lab", scene.name)));
+    let t = std::time::Instant::now();
+    let (_, table) = lab::write_folder(&scene, &dir)?;
+    println!(
+        "virtual lab tests of {} ({:.1} s); results in {}",
+        scene.name,
+        t.elapsed().as_secs_f64(),
+        dir.display()
+    );
+    print!("{table}");
+    Ok(())
+}
+
+/// `cbdem readings`.
+pub fn readings(a: ReadingsArgs) -> Result<()> {
+    let ReadingsArgs {
+        dirs,
+        doc,
+        gamma_k,
+        sweep_seconds,
+    } = a;
+    if let Some(png) = gamma_k {
+        for p in cbdem::reports::gamma_k::write(&dirs, &png, sweep_seconds)? {
+            println!("{}", p.display());
+        }
+    }
+    if let Some(doc) = doc {
+        let path = readings_report::write(&dirs, &doc, sweep_seconds)?;
+        println!("{}", path.display());
+    }
+    Ok(())
+}
+
+/// `cbdem convergence`.
+pub fn convergence(a: ConvergenceArgs) -> Result<()> {
+    let ConvergenceArgs {
+        scene,
+        steps,
+        out,
+        no_gpu,
+        report_only,
+    } = a;
+    let scene = Scene::load(&scene)?;
+    let steps = steps.unwrap_or(scene.loading.compressive_steps);
+    let bar = Bar::new(false);
+    let md = convergence::write_study(&scene, steps, &out, !no_gpu, report_only, &bar)?;
+    println!("{}", md.display());
+    Ok(())
+}
+
+/// `cbdem info`.
+pub fn info() -> Result<()> {
+    super::print::adapters();
+    Ok(())
+}
+
+/// `cbdem bench`.
+pub fn bench(a: BenchArgs) -> Result<()> {
+    let BenchArgs {
+        steps,
+        scenes,
+        sweep: sweep_scenes,
+        out,
+        backend,
+        adapter,
+    } = a;
+    if !sweep_scenes.is_empty() {
+        let files = sweep::scene_files(&sweep_scenes)?;
+        let scratch = out.join("bench_sweep");
+        let rows =
+            cbdem::sweep_bench::sweep_ways(&files, &scratch, adapter.as_deref(), &Bar::new(false))?;
+        print!("{}", cbdem::sweep_bench::table(&rows));
+        return Ok(());
+    }
+    if !scenes.is_empty() {
+        let files = sweep::scene_files(&scenes)?;
+        let rows = bench::scenes(&files, &bench::scene_backends(), &Bar::new(false))?;
+        print!("{}", bench::scene_table(&rows));
+        return Ok(());
+    }
+    let grid = match backend {
+        BackendKind::Cpu | BackendKind::CpuReference => bench::Grid::Cpu,
+        BackendKind::Gpu | BackendKind::Auto => bench::Grid::Gpu,
+    };
+    let rows = bench::grid(grid, steps, adapter.as_deref(), &Bar::new(false))?;
+    print!("{}", bench::table(&rows));
+    Ok(())
+}
+
+/// `cbdem sweep … --emit slurm DIR`: the job array of this very sweep, its arguments as given.
+fn emit_job(
+    kind: &str,
+    dir: &Path,
+    files: &[std::path::PathBuf],
+    replicas: u32,
+    (max_running, max_array_size): (usize, usize),
+    out: &Path,
+) -> Result<()> {
+    if kind != "slurm" {
+        bail!("--emit {kind}: the one scheduler cbdem writes jobs for is slurm");
+    }
+    // The sweep's own arguments, without --emit and --max-running and their values.
+    let mut args: Vec<String> = Vec::new();
+    let mut raw = std::env::args().skip_while(|a| a != "sweep").skip(1);
+    while let Some(a) = raw.next() {
+        match a.as_str() {
+            "--emit" => drop((raw.next(), raw.next())),
+            "--max-running" | "--max-array-size" => drop(raw.next()),
+            s if s.starts_with("--max-running=") || s.starts_with("--max-array-size=") => {}
+            _ => args.push(a),
+        }
+    }
+    let workdir = std::env::current_dir()?;
+    let job = cbdem::slurm::Job {
+        binary: std::env::current_exe()?,
+        out: workdir.join(out),
+        workdir,
+        sweep_args: args,
+        tasks: sweep::task_scenes(files, replicas)?.len(),
+        max_running,
+        max_array_size,
+    };
+    let e = cbdem::slurm::emit(&job, dir)?;
+    println!(
+        "{} tasks: submit with {} (or sbatch {} and then {})",
+        job.tasks,
+        e.submit.display(),
+        e.array.display(),
+        e.report.display()
+    );
+    Ok(())
+}
