@@ -228,7 +228,70 @@ fn run_inner(
         vtk,
         adapter,
     } = opts;
-    if let Some(c) = &resume {
+    let opened = open(
+        setup,
+        engine,
+        compressive_steps,
+        out_dir,
+        resume.as_ref(),
+        frames_every,
+        style,
+        vtk,
+        checkpoint_every,
+    )?;
+    let mut hooks = replay(
+        setup,
+        engine,
+        compressive_steps,
+        out_dir,
+        resume.as_ref(),
+        frames_every,
+        style,
+        adapter.as_deref(),
+        &opened,
+        observer,
+    )?;
+    let (output, frames) = drive_folder(
+        setup,
+        engine,
+        compressive_steps,
+        resume,
+        frames_every,
+        checkpoint_every,
+        &opened,
+        &mut hooks,
+        observer,
+    )?;
+    finish(
+        setup, engine, out_dir, style, &opened, output, frames, observer,
+    )
+}
+
+/// What the run's start decided: the scene as the folder records it, the backends in turn,
+/// where it starts, whether it writes VTK.
+struct Opened {
+    recorded: crate::scene::Scene,
+    history: Vec<String>,
+    backend: String,
+    from: u64,
+    vtk: bool,
+}
+
+/// The run's start in its folder: the checkpoint resumed, the disk checked, resolved.toml and
+/// a `running` summary written.
+#[expect(clippy::too_many_arguments, reason = "the run's options, taken apart")]
+fn open(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    out_dir: &Path,
+    resume: Option<&Checkpoint>,
+    frames_every: u64,
+    style: FrameStyle,
+    vtk: bool,
+    checkpoint_every: CheckpointEvery,
+) -> Result<Opened> {
+    if let Some(c) = resume {
         if c.mark.total != compressive_steps {
             return Err(Error::Checkpoint(format!(
                 "the checkpoint is of a run of {} compressive steps, not {compressive_steps}",
@@ -242,7 +305,7 @@ fn run_inner(
     let mut recorded = setup.scene.clone();
     recorded.output.frames_every = frames_every;
     recorded.output.vtk = vtk;
-    let from = resume.as_ref().map_or(0, |c| c.mark.cs);
+    let from = resume.map_or(0, |c| c.mark.cs);
     output::disk::DiskEstimate::of(
         setup,
         from,
@@ -254,7 +317,7 @@ fn run_inner(
     )
     .check(out_dir, output::disk::free_space(out_dir))?;
     let history = crate::provenance::extend(
-        resume.as_ref().map_or_else(Vec::new, |c| c.history.clone()),
+        resume.map_or_else(Vec::new, |c| c.history.clone()),
         &engine.describe(),
     );
     let backend = crate::provenance::label(&history);
@@ -268,12 +331,37 @@ fn run_inner(
         style,
     )?;
     output::summary::write_running(out_dir, &setup.scene.name, &backend)?;
+    Ok(Opened {
+        recorded,
+        history,
+        backend,
+        from,
+        vtk,
+    })
+}
+
+/// The run's pictures and streams opened: the frames (on the engine's device where it has
+/// one), each element's first compaction, the VTK series, a resumed run's kept snapshots drawn
+/// again and its rows and events streamed again.
+#[expect(clippy::too_many_arguments, reason = "the run's options, taken apart")]
+fn replay<'a>(
+    setup: &'a Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    out_dir: &'a Path,
+    resume: Option<&Checkpoint>,
+    frames_every: u64,
+    style: FrameStyle,
+    adapter: Option<&str>,
+    opened: &Opened,
+    observer: &'a dyn Observer,
+) -> Result<FolderHooks<'a>> {
     let extent = [setup.lattice.width * 1e3, setup.lattice.height * 1e3];
     let mut frames = if frames_every > 0 {
         // On the GPU engine's device where it has one, else on the adapter asked for.
         let opened = match engine.gpu_context() {
             Some(gpu) => Frames::on(gpu, out_dir, extent, style, true),
-            None => Frames::open(adapter.as_deref(), out_dir, extent, style, true),
+            None => Frames::open(adapter, out_dir, extent, style, true),
         };
         match opened {
             Ok(f) => Some(f),
@@ -287,7 +375,7 @@ fn run_inner(
     };
     // Each element's first compaction, for the snapshots and the order colours.
     let mut first = FirstCompaction::new(setup);
-    if let Some(c) = &resume {
+    if let Some(c) = resume {
         first.record(&c.events);
     }
     if let Some(f) = frames
@@ -297,7 +385,7 @@ fn run_inner(
         // One colour map across the movie: from the first compressive step to the last.
         f.set_order(OrderColors::with_range(first.steps(), 1, compressive_steps));
     }
-    let mut vtk = if vtk {
+    let mut vtk = if opened.vtk {
         Some(VtkSeries::new(out_dir, setup.scene.output.vtk_compress)?)
     } else {
         None
@@ -305,7 +393,7 @@ fn run_inner(
     let snap_dir = out_dir.join("snapshots");
     if frames_every > 0 {
         output::create_dir(&snap_dir)?;
-        if let Some(c) = &resume {
+        if let Some(c) = resume {
             let mut again = Redraw {
                 frames: &mut frames,
                 vtk: &mut vtk,
@@ -322,21 +410,37 @@ fn run_inner(
         }
     }
     let mut stream = Stream::open(out_dir, setup.scene.output.every)?;
-    if let Some(c) = &resume {
+    if let Some(c) = resume {
         stream.replay(&c.rows, &c.events[..c.mark.pending_from])?;
     }
-    let mut hooks = FolderHooks {
+    Ok(FolderHooks {
         setup,
         out_dir,
         frames,
         vtk,
         first,
         stream,
-        scene_text: toml::to_string(&recorded).expect("the scene is plain data"),
+        scene_text: toml::to_string(&opened.recorded).expect("the scene is plain data"),
         backend: engine.describe(),
-        history: history.clone(),
+        history: opened.history.clone(),
         observer,
-    };
+    })
+}
+
+/// The loading driven with the folder's hooks; the movie's trailer and the VTK series' run.pvd
+/// written on every way out.
+#[expect(clippy::too_many_arguments, reason = "the run's options, taken apart")]
+fn drive_folder(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    resume: Option<Checkpoint>,
+    frames_every: u64,
+    checkpoint_every: CheckpointEvery,
+    opened: &Opened,
+    hooks: &mut FolderHooks<'_>,
+    observer: &dyn Observer,
+) -> Result<(RunOutput, Option<Frames>)> {
     let plan = Plan {
         total: compressive_steps,
         guards: true,
@@ -348,7 +452,7 @@ fn run_inner(
     observer.begin(Task {
         what: "compressive steps",
         total: compressive_steps,
-        first: from,
+        first: opened.from,
         work_per_unit: setup.lattice.len() as f64 * setup.scene.loading.substeps as f64,
         work: "element-steps",
     });
@@ -357,7 +461,7 @@ fn run_inner(
         rows: c.rows,
         events: c.events,
     });
-    let run = drive(setup, engine, &plan, resume, &mut hooks);
+    let run = drive(setup, engine, &plan, resume, hooks);
     observer.end();
     let frames = hooks.frames.take();
     // The movie gets its trailer, and the VTK series its run.pvd, on every exit path.
@@ -373,7 +477,23 @@ fn run_inner(
     };
     vtk?;
     let mut output = RunOutput::of(setup, run);
-    output.summary.backend = backend;
+    output.summary.backend = opened.backend.clone();
+    Ok((output, frames))
+}
+
+/// A finished run's band analysis, final pictures, error check, movie and files; a complete
+/// run's checkpoint removed.
+#[expect(clippy::too_many_arguments, reason = "the run's options, taken apart")]
+fn finish(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    out_dir: &Path,
+    style: FrameStyle,
+    opened: &Opened,
+    mut output: RunOutput,
+    frames: Option<Frames>,
+    observer: &dyn Observer,
+) -> Result<(RunOutput, FrameReport)> {
     // An unstable run's final state is no band: it is reported, not analysed.
     let analysed = output.summary.status != "unstable";
     if let Some(last) = output.rows.last().filter(|_| analysed) {
@@ -407,7 +527,7 @@ fn run_inner(
         f.finish()?;
     }
     rep.gif_seconds = gif_start.elapsed().as_secs_f64();
-    write_outputs(out_dir, setup, &recorded, style, &output)?;
+    write_outputs(out_dir, setup, &opened.recorded, style, &output)?;
     if matches!(output.summary.status.as_str(), "complete" | "unstable") {
         let path = checkpoint::path(out_dir);
         match std::fs::remove_file(&path) {
