@@ -156,30 +156,7 @@ pub fn drive(
     let start = Instant::now();
     let total = plan.total;
     let (first, mut rows, mut events, mut work, mut pending, wall_before, mut frame_s) =
-        match resume {
-            Some(r) => {
-                let pending = r.mark.pending_from..r.events.len();
-                (
-                    r.mark.cs + 1,
-                    r.rows,
-                    r.events,
-                    r.mark.work,
-                    pending,
-                    r.mark.wall_seconds,
-                    r.mark.frame_seconds,
-                )
-            }
-            // Grown as the run goes: a long run must not reserve its whole history up front.
-            None => (
-                1,
-                Vec::with_capacity(total.min(1 << 16) as usize),
-                Vec::new(),
-                0.0,
-                0..0,
-                0.0,
-                0.0,
-            ),
-        };
+        starting_point(resume, total);
     let mut stopped = None;
     let mut interrupted = false;
     engine.set_horizon(
@@ -239,32 +216,19 @@ pub fn drive(
             hooks.on_frame(&row, &engine.state_f64())?;
             frame_s += t.elapsed().as_secs_f64();
         }
-        let due = match plan.checkpoint_every {
-            CheckpointEvery::Never => false,
-            CheckpointEvery::Steps(n) => stop_here || cs - last_checkpoint.0 >= n.max(1),
-            CheckpointEvery::Seconds(s) => {
-                stop_here || last_checkpoint.1.elapsed().as_secs_f64() >= s
-            }
-        };
+        let due = checkpoint_due(plan.checkpoint_every, stop_here, cs, last_checkpoint);
         if due && !last {
-            if let Some(saved) = engine.saved_state() {
-                let (state, time_steps) = saved?;
-                let mark = Mark {
-                    total,
-                    cs,
-                    time_steps,
-                    pending_from: pending.start,
-                    frames_every: plan.frame_every,
-                    work,
-                    wall_seconds: wall_before + start.elapsed().as_secs_f64(),
-                    frame_seconds: frame_s,
-                };
-                hooks.on_checkpoint(Checkpointed {
-                    mark: &mark,
-                    state: &state,
-                    rows: &rows,
-                    events: &events,
-                })?;
+            let mark = |time_steps| Mark {
+                total,
+                cs,
+                time_steps,
+                pending_from: pending.start,
+                frames_every: plan.frame_every,
+                work,
+                wall_seconds: wall_before + start.elapsed().as_secs_f64(),
+                frame_seconds: frame_s,
+            };
+            if save(engine, hooks, mark, &rows, &events)? {
                 last_checkpoint = (cs, Instant::now());
             }
         }
@@ -314,4 +278,76 @@ fn record_settled_fn(engine: &mut dyn Engine, new: &mut [Event]) {
     {
         e.settled_fn = fns.next().unwrap_or(f64::NAN);
     }
+}
+
+/// Where a run starts: its first compressive step, rows, events, guard work, events whose
+/// settled forces are still to come, and the wall and frame seconds spent before.
+type Start = (
+    u64,
+    Vec<Row>,
+    Vec<Event>,
+    f64,
+    std::ops::Range<usize>,
+    f64,
+    f64,
+);
+
+/// A fresh run's start, or a resumed one's from its checkpoint.
+fn starting_point(resume: Option<Resume>, total: u64) -> Start {
+    match resume {
+        Some(r) => {
+            let pending = r.mark.pending_from..r.events.len();
+            (
+                r.mark.cs + 1,
+                r.rows,
+                r.events,
+                r.mark.work,
+                pending,
+                r.mark.wall_seconds,
+                r.mark.frame_seconds,
+            )
+        }
+        // Grown as the run goes: a long run must not reserve its whole history up front.
+        None => (
+            1,
+            Vec::with_capacity(total.min(1 << 16) as usize),
+            Vec::new(),
+            0.0,
+            0..0,
+            0.0,
+            0.0,
+        ),
+    }
+}
+
+/// Whether compressive step `cs` checkpoints: the run stops here resumable, or the interval
+/// since the last checkpoint (`last`: its step and time) has passed.
+fn checkpoint_due(every: CheckpointEvery, stop_here: bool, cs: u64, last: (u64, Instant)) -> bool {
+    match every {
+        CheckpointEvery::Never => false,
+        CheckpointEvery::Steps(n) => stop_here || cs - last.0 >= n.max(1),
+        CheckpointEvery::Seconds(s) => stop_here || last.1.elapsed().as_secs_f64() >= s,
+    }
+}
+
+/// Hands the engine's state to the checkpoint hook where the engine can save it now (`mark`
+/// made with its time steps); whether it did.
+fn save(
+    engine: &mut dyn Engine,
+    hooks: &mut dyn Hooks,
+    mark: impl FnOnce(u64) -> Mark,
+    rows: &[Row],
+    events: &[Event],
+) -> Result<bool> {
+    let Some(saved) = engine.saved_state() else {
+        return Ok(false);
+    };
+    let (state, time_steps) = saved?;
+    hooks.on_checkpoint(Checkpointed {
+        mark: &mark(time_steps),
+        state: &state,
+        rows,
+        events,
+    })?;
+    Ok(true)
 }
