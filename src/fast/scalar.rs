@@ -24,11 +24,18 @@ pub fn yield_and_shrink<T: Real>(
     e: &mut ElemsMut<'_, T>,
 ) -> bool {
     let compacts = yield_check(i, k, m, sw, ctx, b, e);
+    shrink(k, m, e);
+    compacts
+}
+
+/// The twin's `shrink` for index `k` of `e`: one compaction more where this step has an
+/// event, its radius loss kept with it.
+#[inline(always)]
+pub fn shrink<T: Real>(k: usize, m: &FastModel<T>, e: &mut ElemsMut<'_, T>) {
     if e.event[k] != 0 {
         e.compactions[k] += 1;
         e.dr[k] = radius_loss(e.compactions[k], m.params().shrink);
     }
-    compacts
 }
 
 fn adj<T>(m: &FastModel<T>, i: usize) -> &[u32] {

@@ -32,6 +32,22 @@ pub struct Share {
     pub elem_runs: Vec<ElemRun>,
 }
 
+impl Share {
+    /// Thread `k`'s share of `m` in a team of `threads`.
+    fn of<T: Real>(m: &FastModel<T>, threads: usize, k: usize) -> Share {
+        let (b0, bn) = share(m.bonds(), threads, k);
+        let (e0, en) = share(m.elements(), threads, k);
+        Share {
+            b0,
+            bn,
+            e0,
+            en,
+            bond_runs: m.layout.bond_runs_in(b0, bn),
+            elem_runs: m.layout.elem_runs_in(e0, en),
+        }
+    }
+}
+
 /// The thread team and the shares of one model.
 pub struct FastTeam {
     pool: Option<rayon::ThreadPool>,
@@ -61,20 +77,7 @@ impl FastTeam {
     /// `threads` = 0 means one per core.
     pub fn new<T: Real>(m: &FastModel<T>, threads: usize) -> FastTeam {
         let (threads, pool) = team_pool(threads);
-        let shares = (0..threads)
-            .map(|k| {
-                let (b0, bn) = share(m.bonds(), threads, k);
-                let (e0, en) = share(m.elements(), threads, k);
-                Share {
-                    b0,
-                    bn,
-                    e0,
-                    en,
-                    bond_runs: m.layout.bond_runs_in(b0, bn),
-                    elem_runs: m.layout.elem_runs_in(e0, en),
-                }
-            })
-            .collect();
+        let shares = (0..threads).map(|k| Share::of(m, threads, k)).collect();
         FastTeam {
             pool,
             threads,
@@ -285,10 +288,7 @@ fn yield_check_and_shrink<T: Real>(
         e.event.fill(0);
     } else {
         for k in 0..share.en {
-            if e.event[k] != 0 {
-                e.compactions[k] += 1;
-                e.dr[k] = crate::cpu::radius_loss(e.compactions[k], m.params().shrink);
-            }
+            scalar::shrink(k, m, e);
         }
     }
     compacted
@@ -315,14 +315,7 @@ pub fn run_loop_alone<T: Real>(
         elems: &mut Elems<T>,
         bonds: &mut Bonds<T>,
     ) -> usize {
-        let share = Share {
-            b0: 0,
-            bn: m.bonds(),
-            e0: 0,
-            en: m.elements(),
-            bond_runs: m.layout.bond_runs_in(0, m.bonds()),
-            elem_runs: m.layout.elem_runs_in(0, m.elements()),
-        };
+        let share = Share::of(m, 1, 0);
         let avx2 = avx2_available();
         match first {
             Kernel::BondForces => {
