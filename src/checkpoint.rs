@@ -252,13 +252,6 @@ pub fn encode(w: impl Write, p: Parts<'_>) -> Result<()> {
     .map_err(io)
 }
 
-/// The checkpoint as bytes.
-pub fn to_bytes(p: Parts<'_>) -> Result<Vec<u8>> {
-    let mut v = Vec::new();
-    encode(&mut v, p)?;
-    Ok(v)
-}
-
 /// A reader of the bytes after the magic and the version.
 struct Dec<'a> {
     b: &'a [u8],

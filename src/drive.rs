@@ -155,8 +155,7 @@ pub fn drive(
 ) -> Result<Loaded> {
     let start = Instant::now();
     let total = plan.total;
-    let (first, mut rows, mut events, mut work, mut pending, wall_before, mut frame_s) =
-        starting_point(resume, total);
+    let (first, mut run) = Progress::starting(resume, total);
     let mut stopped = None;
     let mut interrupted = false;
     engine.set_horizon(
@@ -169,66 +168,38 @@ pub fn drive(
         if plan.sync_at == Some(cs - 1) {
             engine.set_horizon(total);
         }
-        let before = events.len();
-        engine.compressive_step(setup, cs, &mut events)?;
-        record_settled_fn(engine, &mut events[pending.clone()]);
-        let settled = pending.clone();
-        pending = before..events.len();
-        if plan.guards {
-            if let Err(e) = engine.guard(setup, cs) {
-                stopped = Some(e.to_string());
-                break;
-            }
-        }
-        let row = engine.measure(setup, cs);
-        if plan.guards {
-            work += crate::guard::wall_work(setup, &row);
-            if let Some(why) = crate::guard::energy_runaway(setup, engine, &row, work, cs) {
+        let (row, settled) = match run.step(setup, engine, plan, cs)? {
+            Ok(stepped) => stepped,
+            Err(why) => {
                 stopped = Some(why);
                 break;
             }
-        }
-        rows.push(row);
+        };
         let view = StepView {
             cs,
             row: &row,
-            events: &events,
-            new: pending.clone(),
+            events: &run.events,
+            new: run.pending.clone(),
             settled,
         };
         let flow = hooks.on_step(view, engine)?;
         let last = cs == total || flow == Flow::Stop;
         // A stop asked for during the last compressive step finds the run complete.
-        if plan.interruptible && !last && crate::interrupt::requested() {
-            interrupted = true;
-        }
+        interrupted |= plan.interruptible && !last && crate::interrupt::requested();
         // Gone on to the end after an interrupt: the run is complete.
-        if last {
-            interrupted = false;
-        }
+        interrupted &= !last;
         // A backend that works ahead in batches (the GPU) holds a step's state only at its
         // batch's end: an interrupted run that checkpoints goes on to there (at most a batch),
         // so that it stops resumable.
         let stop_here =
             interrupted && (plan.checkpoint_every == CheckpointEvery::Never || engine.can_save());
         if plan.frame_every > 0 && (cs % plan.frame_every == 0 || last || stop_here) {
-            let t = Instant::now();
-            hooks.on_frame(&row, &engine.state_f64())?;
-            frame_s += t.elapsed().as_secs_f64();
+            run.frame(hooks, &row, engine)?;
         }
         let due = checkpoint_due(plan.checkpoint_every, stop_here, cs, last_checkpoint);
         if due && !last {
-            let mark = |time_steps| Mark {
-                total,
-                cs,
-                time_steps,
-                pending_from: pending.start,
-                frames_every: plan.frame_every,
-                work,
-                wall_seconds: wall_before + start.elapsed().as_secs_f64(),
-                frame_seconds: frame_s,
-            };
-            if save(engine, hooks, mark, &rows, &events)? {
+            let mark = |time_steps| run.mark(plan, cs, time_steps, start);
+            if save(engine, hooks, mark, &run.rows, &run.events)? {
                 last_checkpoint = (cs, Instant::now());
             }
         }
@@ -239,21 +210,116 @@ pub fn drive(
     // No more steps: an ensemble member stops holding the others up while its run is written.
     engine.finish();
     if plan.frame_every > 0 && stopped.is_some() {
-        if let Some(row) = rows.last() {
-            let t = Instant::now();
-            hooks.on_frame(row, &engine.state_f64())?;
-            frame_s += t.elapsed().as_secs_f64();
+        if let Some(row) = run.rows.last().copied() {
+            run.frame(hooks, &row, engine)?;
         }
     }
     Ok(Loaded {
-        rows,
-        events,
+        wall_s: run.wall_before + start.elapsed().as_secs_f64(),
+        frame_s: run.frame_s,
+        rows: run.rows,
+        events: run.events,
         stopped,
         interrupted,
-        wall_s: wall_before + start.elapsed().as_secs_f64(),
-        frame_s,
         backend: engine.describe(),
     })
+}
+
+/// The run so far: what [`drive`] keeps from step to step, and what a checkpoint saves of it.
+struct Progress {
+    rows: Vec<Row>,
+    events: Vec<Event>,
+    /// Work done on the walls, for the energy guard.
+    work: f64,
+    /// The last step's events, whose settled forces come at the end of the next.
+    pending: Range<usize>,
+    /// Wall and frame seconds a resumed run spent before its checkpoint (the frame seconds
+    /// grow as the run goes).
+    wall_before: f64,
+    frame_s: f64,
+}
+
+impl Progress {
+    /// A fresh run's start at step 1, or a resumed one's from its checkpoint: the first step
+    /// to run, and the run so far.
+    fn starting(resume: Option<Resume>, total: u64) -> (u64, Progress) {
+        match resume {
+            Some(r) => (
+                r.mark.cs + 1,
+                Progress {
+                    pending: r.mark.pending_from..r.events.len(),
+                    rows: r.rows,
+                    events: r.events,
+                    work: r.mark.work,
+                    wall_before: r.mark.wall_seconds,
+                    frame_s: r.mark.frame_seconds,
+                },
+            ),
+            None => (
+                1,
+                Progress {
+                    // Grown as the run goes: a long run must not reserve its whole history up front.
+                    rows: Vec::with_capacity(total.min(1 << 16) as usize),
+                    events: Vec::new(),
+                    work: 0.0,
+                    pending: 0..0,
+                    wall_before: 0.0,
+                    frame_s: 0.0,
+                },
+            ),
+        }
+    }
+
+    /// Compressive step `cs`: its row (kept) and the range of events whose settled forces it
+    /// recorded, or why a guard stopped the run before its row was kept.
+    fn step(
+        &mut self,
+        setup: &Setup,
+        engine: &mut dyn Engine,
+        plan: &Plan,
+        cs: u64,
+    ) -> Result<std::result::Result<(Row, Range<usize>), String>> {
+        let before = self.events.len();
+        engine.compressive_step(setup, cs, &mut self.events)?;
+        record_settled_fn(engine, &mut self.events[self.pending.clone()]);
+        let settled = std::mem::replace(&mut self.pending, before..self.events.len());
+        if plan.guards {
+            if let Err(e) = engine.guard(setup, cs) {
+                return Ok(Err(e.to_string()));
+            }
+        }
+        let row = engine.measure(setup, cs);
+        if plan.guards {
+            self.work += crate::guard::wall_work(setup, &row);
+            if let Some(why) = crate::guard::energy_runaway(setup, engine, &row, self.work, cs) {
+                return Ok(Err(why));
+            }
+        }
+        self.rows.push(row);
+        Ok(Ok((row, settled)))
+    }
+
+    /// One frame, its time counted apart from the simulation's.
+    fn frame(&mut self, hooks: &mut dyn Hooks, row: &Row, engine: &mut dyn Engine) -> Result<()> {
+        let t = Instant::now();
+        hooks.on_frame(row, &engine.state_f64())?;
+        self.frame_s += t.elapsed().as_secs_f64();
+        Ok(())
+    }
+
+    /// The checkpoint mark after step `cs`, at the engine's `time_steps`.
+    fn mark(&self, plan: &Plan, cs: u64, time_steps: u64, start: Instant) -> Mark {
+        Mark {
+            total: plan.total,
+            cs,
+            time_steps,
+            pending_from: self.pending.start,
+            frames_every: plan.frame_every,
+            work: self.work,
+            wall_seconds: self.wall_before + start.elapsed().as_secs_f64(),
+            frame_seconds: self.frame_s,
+        }
+    }
 }
 
 /// The tip record's "Fn of the trigger bond once the compaction has settled": read at the end
@@ -277,46 +343,6 @@ fn record_settled_fn(engine: &mut dyn Engine, new: &mut [Event]) {
         .filter(|e| e.kind == EventKind::Compaction && Event::bond_of(e.trigger).is_some())
     {
         e.settled_fn = fns.next().unwrap_or(f64::NAN);
-    }
-}
-
-/// Where a run starts: its first compressive step, rows, events, guard work, events whose
-/// settled forces are still to come, and the wall and frame seconds spent before.
-type Start = (
-    u64,
-    Vec<Row>,
-    Vec<Event>,
-    f64,
-    std::ops::Range<usize>,
-    f64,
-    f64,
-);
-
-/// A fresh run's start, or a resumed one's from its checkpoint.
-fn starting_point(resume: Option<Resume>, total: u64) -> Start {
-    match resume {
-        Some(r) => {
-            let pending = r.mark.pending_from..r.events.len();
-            (
-                r.mark.cs + 1,
-                r.rows,
-                r.events,
-                r.mark.work,
-                pending,
-                r.mark.wall_seconds,
-                r.mark.frame_seconds,
-            )
-        }
-        // Grown as the run goes: a long run must not reserve its whole history up front.
-        None => (
-            1,
-            Vec::with_capacity(total.min(1 << 16) as usize),
-            Vec::new(),
-            0.0,
-            0..0,
-            0.0,
-            0.0,
-        ),
     }
 }
 

@@ -346,7 +346,7 @@ fn run_keeping(
         fn on_checkpoint(&mut self, c: Checkpointed<'_>) -> cbdem::Result<()> {
             if self.kept.is_none() && (self.keep)(&c) {
                 self.kept = Some(
-                    checkpoint::to_bytes(Parts {
+                    to_bytes(Parts {
                         scene: &self.scene,
                         backend: &self.backend,
                         history: std::slice::from_ref(&self.backend),
@@ -490,7 +490,7 @@ fn a_damaged_or_mismatched_checkpoint_is_refused() -> Outcome {
         wall_seconds: 2.0,
         frame_seconds: 0.0,
     };
-    let bytes = checkpoint::to_bytes(Parts {
+    let bytes = to_bytes(Parts {
         scene: "s",
         backend: "cpu f64",
         history: &["gpu f32".to_string(), "cpu f64".to_string()],
@@ -634,4 +634,11 @@ fn an_f32_checkpoint_resumes_on_either_f32_backend() -> Outcome {
         .to_string();
     assert!(e.contains("f64"), "{e}");
     Ok(())
+}
+
+/// The checkpoint as bytes, as [`checkpoint::encode`] writes it to a file.
+fn to_bytes(p: Parts<'_>) -> cbdem::Result<Vec<u8>> {
+    let mut v = Vec::new();
+    checkpoint::encode(&mut v, p)?;
+    Ok(v)
 }

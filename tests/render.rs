@@ -205,7 +205,7 @@ fn frames_on_the_gpu_engine_s_device_are_the_frames_of_their_own() -> Outcome {
     let shared_dir =
         std::env::temp_dir().join(format!("cbdem-render-shared-{}", std::process::id()));
     let own = frames(&own_dir, snap.extent_mm, style)?;
-    let on_engine = Frames::sharing(Some(shared), &shared_dir, snap.extent_mm, style, false)
+    let on_engine = Frames::on(shared, &shared_dir, snap.extent_mm, style, false)
         .expect("frames on the engine's device");
     assert!(own.image(&snap).unwrap() == on_engine.image(&snap).unwrap());
     for d in [own_dir, shared_dir] {

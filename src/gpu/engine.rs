@@ -105,7 +105,7 @@ impl GpuEngine {
         let q = &self.gpu.queue;
         q.write_buffer(&self.buffers.step_ctx, 0, &contexts);
         q.write_buffer(
-            &self.buffers.event_meta,
+            &self.buffers.arrays.event_meta,
             0,
             bytemuck::cast_slice(&[0u32; 3]),
         );
@@ -128,7 +128,8 @@ impl GpuEngine {
                 first + count - 1
             )));
         }
-        let measures = readback::read_vec(&self.gpu, &self.buffers.measures, count as usize)?;
+        let measures =
+            readback::read_vec(&self.gpu, &self.buffers.arrays.measures, count as usize)?;
         let results = readback::decode_batch(
             setup,
             first,
@@ -160,7 +161,7 @@ impl GpuEngine {
 
     /// Reads the whole state back.
     pub fn state_f32(&self) -> Result<State<f32>> {
-        readback::read_state(&self.gpu, &self.buffers)
+        self.buffers.read_state(&self.gpu)
     }
 }
 

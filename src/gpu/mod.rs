@@ -5,6 +5,7 @@
 //! steps, [`readback`] decodes what comes back, and [`engine`] runs them as an [`crate::engine::Engine`];
 //! [`ensemble`] runs many scenes packed into one set of buffers, one workgroup each.
 
+pub mod arrays;
 pub mod batched;
 pub mod engine;
 pub mod ensemble;

@@ -7,8 +7,8 @@ use std::sync::Arc;
 
 use super::kernels::{compute_pipeline, Kernels, STATE_GROUP, STEP_CTX_GROUP};
 use super::layout::GpuStepCtx;
+use super::shaders;
 use super::state::GpuState;
-use super::{readback, shaders};
 use crate::cpu::step::{Kernel, BOND_PASSES, ELEMENT_PASSES};
 use crate::device::GpuContext;
 use crate::error::Result;
@@ -99,6 +99,6 @@ impl Probe {
             }
         }
         q.submit([enc.finish()]);
-        readback::read_state(&self.gpu, &buffers)
+        buffers.read_state(&self.gpu)
     }
 }

@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use crate::records::Row;
 use crate::records::{Event, EventKind};
 use crate::setup::Setup;
-use crate::state::{status, BondForce, ElemFlags, Kin, State, StepContacts, WALL_EVENT};
+use crate::state::{status, State, WALL_EVENT};
 
 /// Copies the first `bytes` bytes of `src` to the host (waits for the queue).
 pub fn read_bytes(gpu: &GpuContext, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
@@ -69,19 +69,6 @@ pub fn read_range<P: bytemuck::Pod>(
     Ok(bytemuck::pod_collect_to_vec(&bytes[..count * size]))
 }
 
-/// The whole state.
-pub fn read_state(gpu: &GpuContext, buffers: &GpuState) -> Result<State<f32>> {
-    let n = buffers.n_elements as usize;
-    let nb = buffers.n_bonds as usize;
-    Ok(State {
-        kin: read_vec::<Kin<f32>>(gpu, &buffers.kin, n)?,
-        contacts: read_vec::<StepContacts<f32>>(gpu, &buffers.contacts, n)?,
-        flags: read_vec::<ElemFlags>(gpu, &buffers.flags, n)?,
-        bond: read_vec::<BondForce<f32>>(gpu, &buffers.bond, nb)?,
-        bond_status: read_vec::<u32>(gpu, &buffers.bond_status, nb)?,
-    })
-}
-
 /// The events a batch appended, in the CPU's order, and the compressive steps the fused path
 /// completed (0 on the dispatch path); an overflowed buffer is an error.
 pub fn read_events(
@@ -90,7 +77,7 @@ pub fn read_events(
     first: u64,
     count: u64,
 ) -> Result<(Vec<GpuEvent>, u32)> {
-    let meta: Vec<u32> = read_vec(gpu, &buffers.event_meta, 3)?;
+    let meta: Vec<u32> = read_vec(gpu, &buffers.arrays.event_meta, 3)?;
     if meta[1] != 0 {
         return Err(Error::Gpu(format!(
             "the event buffer overflowed: {} events in compressive steps {first}..{}, capacity {}",
@@ -99,7 +86,7 @@ pub fn read_events(
             buffers.event_capacity
         )));
     }
-    let mut raw: Vec<GpuEvent> = read_vec(gpu, &buffers.events, meta[0] as usize)?;
+    let mut raw: Vec<GpuEvent> = read_vec(gpu, &buffers.arrays.events, meta[0] as usize)?;
     sort_events(&mut raw);
     Ok((raw, meta[2]))
 }

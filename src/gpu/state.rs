@@ -3,31 +3,19 @@
 
 use wgpu::util::DeviceExt;
 
+use super::arrays::{self, check_sizes, event_capacity, Arrays, Contents};
 use super::kernels::{bind_group, Kernels, BINDINGS, STATE_GROUP};
-use super::layout::{BondStatic, ElemStatic, GpuEvent, GpuParams, GpuStepCtx, Measure, CTX_STRIDE};
+use super::layout::{BondStatic, ElemStatic, GpuParams, GpuStepCtx, CTX_STRIDE};
 use super::shaders;
 use crate::device::GpuContext;
 use crate::error::{Error, Result};
-use crate::state::{BondForce, Kin, Model, State};
+use crate::state::{Model, State};
 
 /// The buffers of one run and the bind groups over them.
 pub struct GpuState {
     pub params: wgpu::Buffer,
-    pub kin: wgpu::Buffer,
-    pub contacts: wgpu::Buffer,
-    pub flags: wgpu::Buffer,
-    pub bond: wgpu::Buffer,
-    pub bond_status: wgpu::Buffer,
-    pub bond_static: wgpu::Buffer,
-    pub elem_static: wgpu::Buffer,
-    /// The bond lists of the elements ([`Model::adj`]).
-    pub adj: wgpu::Buffer,
-    /// The event append buffer (`event_capacity` [`GpuEvent`]s).
-    pub events: wgpu::Buffer,
-    /// Event count and overflow flag.
-    pub event_meta: wgpu::Buffer,
-    /// One [`Measure`] row per compressive step of a batch.
-    pub measures: wgpu::Buffer,
+    /// The buffers a pack has too, under the same names.
+    pub arrays: Arrays,
     /// One [`GpuStepCtx`] per time step of a batch, [`CTX_STRIDE`] apart: the dynamic uniform
     /// `ctx` and the storage array `step_slots` both view it.
     pub step_ctx: wgpu::Buffer,
@@ -129,51 +117,18 @@ impl GpuParams {
     }
 }
 
-/// Events one batch may append: more raise the overflow flag, which is an error, never a silent loss.
-fn event_capacity(gpu: &GpuContext, n_elements: u32, n_bonds: u32) -> u32 {
-    let event_bytes = std::mem::size_of::<GpuEvent>() as u64;
-    ((n_elements + n_bonds) as u64)
-        .max(65536)
-        .min(gpu.limits.max_storage_buffer_binding_size / event_bytes) as u32
-}
-
 /// Refuses a scene, with the numbers, if a buffer or a dispatch exceeds the adapter's limits.
 fn check_fits(gpu: &GpuContext, n_elements: u32, n_bonds: u32, step_slots: u64) -> Result<()> {
-    let event_capacity = event_capacity(gpu, n_elements, n_bonds);
-    let sizes = [
-        (
-            "bond forces",
-            n_bonds as u64 * std::mem::size_of::<BondForce<f32>>() as u64,
-        ),
-        (
-            "element kinematics",
-            n_elements as u64 * std::mem::size_of::<Kin<f32>>() as u64,
-        ),
-        (
-            "element statics",
-            n_elements as u64 * std::mem::size_of::<ElemStatic>() as u64,
-        ),
-        (
-            "events",
-            event_capacity as u64 * std::mem::size_of::<GpuEvent>() as u64,
-        ),
-        ("step contexts", step_slots * CTX_STRIDE),
-    ];
-    for (what, bytes) in sizes {
-        let limit = gpu
-            .limits
-            .max_storage_buffer_binding_size
-            .min(gpu.limits.max_buffer_size);
-        if bytes > limit {
-            return Err(Error::Gpu(format!(
-                "scene too large for {}: the {what} buffer needs {bytes} bytes, the adapter allows {limit} \
-                 ({} elements, {} bonds)",
-                gpu.describe(),
-                n_elements,
-                n_bonds
-            )));
-        }
-    }
+    let capacity = event_capacity(gpu, (n_elements + n_bonds) as u64);
+    let mut sizes = arrays::sizes(n_elements as u64, n_bonds as u64, capacity).to_vec();
+    sizes.push(("step contexts", step_slots * CTX_STRIDE));
+    check_sizes(gpu, &sizes, |what, bytes, limit| {
+        format!(
+            "scene too large for {}: the {what} buffer needs {bytes} bytes, the adapter allows {limit} \
+             ({n_elements} elements, {n_bonds} bonds)",
+            gpu.describe(),
+        )
+    })?;
     let groups = (n_bonds.max(n_elements)).div_ceil(shaders::WORKGROUP);
     if groups > gpu.limits.max_compute_workgroups_per_dimension {
         return Err(Error::Gpu(format!(
@@ -210,58 +165,37 @@ impl GpuState {
         let n_elements = model.elements() as u32;
         let n_bonds = model.bonds() as u32;
         check_fits(gpu, n_elements, n_bonds, step_slots)?;
-        let event_capacity = event_capacity(gpu, n_elements, n_bonds);
+        let event_capacity = event_capacity(gpu, (n_elements + n_bonds) as u64);
         let device = &gpu.device;
-        let init =
-            |label: &str, contents: &[u8], usage| buffer_with(device, label, contents, usage);
-        let rw = STATE_USAGE;
-        let empty = |label: &str, size: u64, usage| buffer_of(device, label, size, usage);
-        let statics =
-            |label: &str, contents: &[u8]| init(label, contents, wgpu::BufferUsages::STORAGE);
         let (bonds, elems) = pack_statics(model);
-        let params = init(
+        let contents = Contents {
+            state,
+            bonds: &bonds,
+            elems: &elems,
+            adj: &model.adj,
+        };
+        let arrays = Arrays::create(device, "scene", &contents, event_capacity, rows);
+        let params = buffer_with(
+            device,
             "params",
             bytemuck::bytes_of(&GpuParams::of(model, event_capacity)),
             wgpu::BufferUsages::UNIFORM,
         );
-        let kin = init("kin", bytemuck::cast_slice(&state.kin), rw);
-        let contacts = init("contacts", bytemuck::cast_slice(&state.contacts), rw);
-        let flags = init("flags", bytemuck::cast_slice(&state.flags), rw);
-        let bond = init("bond", bytemuck::cast_slice(&state.bond), rw);
-        let bond_status = init("status", bytemuck::cast_slice(&state.bond_status), rw);
-        let events = empty(
-            "events",
-            event_capacity as u64 * std::mem::size_of::<GpuEvent>() as u64,
-            rw,
-        );
-        let event_meta = empty("event meta", 12, rw);
-        let measures = empty("measures", rows * std::mem::size_of::<Measure>() as u64, rw);
-        let step_ctx = empty(
+        let step_ctx = buffer_of(
+            device,
             "step ctx",
             step_slots * CTX_STRIDE,
             wgpu::BufferUsages::UNIFORM
                 | wgpu::BufferUsages::STORAGE
                 | wgpu::BufferUsages::COPY_DST,
         );
-        let bond_static = statics("bond statics", bytemuck::cast_slice(&bonds));
-        let elem_static = statics("element statics", bytemuck::cast_slice(&elems));
-        let adj = statics("bond lists", bytemuck::cast_slice(&model.adj));
         let buffer = |name: &str| -> &wgpu::Buffer {
             match name {
                 "params" => &params,
-                "kin" => &kin,
-                "contacts" => &contacts,
-                "flags" => &flags,
-                "bond" => &bond,
-                "bond_status" => &bond_status,
-                "bond_static" => &bond_static,
-                "elem_static" => &elem_static,
-                "adj" => &adj,
-                "events" => &events,
-                "event_meta" => &event_meta,
-                "measures" => &measures,
                 "step_slots" => &step_ctx,
-                _ => panic!("binding {name} has no buffer"),
+                _ => arrays
+                    .named(name)
+                    .unwrap_or_else(|| panic!("binding {name} has no buffer")),
             }
         };
         let state_group = bind_group(
@@ -287,17 +221,7 @@ impl GpuState {
         });
         Ok(GpuState {
             params,
-            kin,
-            contacts,
-            flags,
-            bond,
-            bond_status,
-            bond_static,
-            elem_static,
-            adj,
-            events,
-            event_meta,
-            measures,
+            arrays,
             step_ctx,
             state_group,
             step_ctx_group,
@@ -309,15 +233,12 @@ impl GpuState {
 
     /// Writes `state` into the state buffers (the lengths must be the scene's).
     pub fn write_state(&self, queue: &wgpu::Queue, state: &State<f32>) {
-        let write = |buf: &wgpu::Buffer, bytes: &[u8]| {
-            if !bytes.is_empty() {
-                queue.write_buffer(buf, 0, bytes);
-            }
-        };
-        write(&self.kin, bytemuck::cast_slice(&state.kin));
-        write(&self.contacts, bytemuck::cast_slice(&state.contacts));
-        write(&self.flags, bytemuck::cast_slice(&state.flags));
-        write(&self.bond, bytemuck::cast_slice(&state.bond));
-        write(&self.bond_status, bytemuck::cast_slice(&state.bond_status));
+        self.arrays.write_state(queue, 0, 0, state);
+    }
+
+    /// The whole state.
+    pub fn read_state(&self, gpu: &GpuContext) -> Result<State<f32>> {
+        let (n, nb) = (self.n_elements as usize, self.n_bonds as usize);
+        self.arrays.read_state(gpu, (0, n), (0, nb))
     }
 }

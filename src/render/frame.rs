@@ -162,21 +162,6 @@ impl Frames {
         })
     }
 
-    /// [`Frames::on`] where `gpu` is given (the engine's, [`crate::engine::Engine::gpu_context`]),
-    /// else [`Frames::new`].
-    pub fn sharing(
-        gpu: Option<Arc<GpuContext>>,
-        dir: &Path,
-        extent_mm: [f64; 2],
-        style: FrameStyle,
-        movie: bool,
-    ) -> Result<Frames> {
-        match gpu {
-            Some(gpu) => Self::on(gpu, dir, extent_mm, style, movie),
-            None => Self::new(dir, extent_mm, style, movie),
-        }
-    }
-
     fn build(
         dir: &Path,
         extent_mm: [f64; 2],

@@ -12,6 +12,7 @@
 
 use crate::device::GpuContext;
 use crate::error::{Error, Result};
+use crate::gpu::arrays::{self, check_sizes, Arrays, Contents};
 use crate::gpu::kernels::{
     bind_group, EnsembleKernels, ENSEMBLE_BINDINGS, STATE_GROUP, STEP_CTX_GROUP,
 };
@@ -19,11 +20,11 @@ use crate::gpu::layout::{
     BondStatic, ElemStatic, GpuEvent, GpuMember, GpuParams, GpuStepCtx, Measure, CTX_STRIDE,
     EVENT_COMPACTION,
 };
-use crate::gpu::readback::{self, read_range, read_vec};
+use crate::gpu::readback::{self, read_vec};
 use crate::gpu::record::step_contexts_at;
 use crate::gpu::state::{buffer_of, buffer_with, pack_statics, STATE_USAGE};
 use crate::setup::Setup;
-use crate::state::{BondForce, ElemFlags, Kin, State, StepContacts, WALL_EVENT};
+use crate::state::{ElemFlags, State, WALL_EVENT};
 
 /// Where one member sits in the packed buffers.
 #[derive(Debug, Clone, Copy)]
@@ -54,17 +55,7 @@ pub struct Want {
 pub struct Pack {
     kernels: EnsembleKernels,
     pub places: Vec<Place>,
-    members: wgpu::Buffer,
-    kin: wgpu::Buffer,
-    contacts: wgpu::Buffer,
-    flags: wgpu::Buffer,
-    bond: wgpu::Buffer,
-    bond_status: wgpu::Buffer,
-    events: wgpu::Buffer,
-    event_meta: wgpu::Buffer,
-    measures: wgpu::Buffer,
-    member_steps: wgpu::Buffer,
-    progress: wgpu::Buffer,
+    buffers: Buffers,
     group: wgpu::BindGroup,
     /// Binds one batch row (at a dynamic offset).
     row_group: wgpu::BindGroup,
@@ -165,10 +156,7 @@ impl Gathered {
     /// The event buffer's capacity, also written into every member's parameters.
     fn set_event_capacity(&mut self, gpu: &GpuContext) -> u32 {
         // As for one scene: room for every element and bond to have an event in one batch.
-        let event_capacity = self
-            .want_events
-            .max(65_536)
-            .min(buffer_limit(gpu) / EVENT_BYTES) as u32;
+        let event_capacity = arrays::event_capacity(gpu, self.want_events);
         for p in &mut self.places {
             p.params.event_capacity = event_capacity;
         }
@@ -176,37 +164,22 @@ impl Gathered {
     }
 
     /// Refuses, with the numbers, a pack whose buffers or dispatch exceed the adapter's limits.
-    fn check_fits(&self, gpu: &GpuContext, rows: u64) -> Result<()> {
-        let limit = buffer_limit(gpu);
+    fn check_fits(&self, gpu: &GpuContext, rows: u64, event_capacity: u32) -> Result<()> {
         let n = self.places.len() as u64;
-        let sizes = [
-            (
-                "bond forces",
-                self.bonds.len() as u64 * std::mem::size_of::<BondForce<f32>>() as u64,
-            ),
-            (
-                "element kinematics",
-                self.elems.len() as u64 * std::mem::size_of::<Kin<f32>>() as u64,
-            ),
-            (
-                "element statics",
-                self.elems.len() as u64 * std::mem::size_of::<ElemStatic>() as u64,
-            ),
-            (
-                "step contexts",
-                self.slots * std::mem::size_of::<GpuStepCtx>() as u64,
-            ),
-            ("measures", n * rows * std::mem::size_of::<Measure>() as u64),
-        ];
-        for (what, bytes) in sizes {
-            if bytes > limit {
-                return Err(Error::Gpu(format!(
-                    "ensemble of {n} scenes too large for {}: the {what} buffer needs {bytes} bytes, \
-                     the adapter allows {limit} (run fewer scenes at a time)",
-                    gpu.describe()
-                )));
-            }
-        }
+        let (elems, bonds) = (self.elems.len() as u64, self.bonds.len() as u64);
+        let mut sizes = arrays::sizes(elems, bonds, event_capacity).to_vec();
+        sizes.push((
+            "step contexts",
+            self.slots * std::mem::size_of::<GpuStepCtx>() as u64,
+        ));
+        sizes.push(("measures", n * rows * std::mem::size_of::<Measure>() as u64));
+        check_sizes(gpu, &sizes, |what, bytes, limit| {
+            format!(
+                "ensemble of {n} scenes too large for {}: the {what} buffer needs {bytes} bytes, \
+                 the adapter allows {limit} (run fewer scenes at a time)",
+                gpu.describe()
+            )
+        })?;
         if n > gpu.limits.max_compute_workgroups_per_dimension as u64 {
             return Err(Error::Gpu(format!(
                 "ensemble of {n} scenes: one workgroup each, the adapter allows {} per dispatch",
@@ -217,29 +190,10 @@ impl Gathered {
     }
 }
 
-const EVENT_BYTES: u64 = std::mem::size_of::<GpuEvent>() as u64;
-
-/// The largest buffer the adapter lets a kernel bind.
-fn buffer_limit(gpu: &GpuContext) -> u64 {
-    gpu.limits
-        .max_storage_buffer_binding_size
-        .min(gpu.limits.max_buffer_size)
-}
-
-/// Every buffer of a pack, those only the bind groups hold included.
+/// Every buffer of a pack: the arrays a scene has too, and the pack's own.
 struct Buffers {
+    arrays: Arrays,
     members: wgpu::Buffer,
-    kin: wgpu::Buffer,
-    contacts: wgpu::Buffer,
-    flags: wgpu::Buffer,
-    bond: wgpu::Buffer,
-    bond_status: wgpu::Buffer,
-    bond_static: wgpu::Buffer,
-    elem_static: wgpu::Buffer,
-    adj: wgpu::Buffer,
-    events: wgpu::Buffer,
-    event_meta: wgpu::Buffer,
-    measures: wgpu::Buffer,
     member_steps: wgpu::Buffer,
     progress: wgpu::Buffer,
     batch_rows: wgpu::Buffer,
@@ -248,60 +202,30 @@ struct Buffers {
 impl Buffers {
     fn create(device: &wgpu::Device, g: &Gathered, event_capacity: u32, rows: u64) -> Buffers {
         let n = g.places.len() as u64;
-        let rw = STATE_USAGE;
-        let init =
-            |label: &str, contents: &[u8], usage| buffer_with(device, label, contents, usage);
-        let empty = |label: &str, size: u64, usage| buffer_of(device, label, size, usage);
         let read_only = wgpu::BufferUsages::STORAGE;
-        let state = &g.state;
+        let contents = Contents {
+            state: &g.state,
+            bonds: &g.bonds,
+            elems: &g.elems,
+            adj: &g.adj,
+        };
         Buffers {
-            members: empty(
-                "members",
+            arrays: Arrays::create(device, "ensemble", &contents, event_capacity, n * rows),
+            members: buffer_of(
+                device,
+                "ensemble members",
                 n * std::mem::size_of::<GpuMember>() as u64,
                 read_only | wgpu::BufferUsages::COPY_DST,
             ),
-            kin: init("ensemble kin", bytemuck::cast_slice(&state.kin), rw),
-            contacts: init(
-                "ensemble contacts",
-                bytemuck::cast_slice(&state.contacts),
-                rw,
-            ),
-            flags: init("ensemble flags", bytemuck::cast_slice(&state.flags), rw),
-            bond: init("ensemble bond", bytemuck::cast_slice(&state.bond), rw),
-            bond_status: init(
-                "ensemble status",
-                bytemuck::cast_slice(&state.bond_status),
-                rw,
-            ),
-            bond_static: init(
-                "ensemble bond statics",
-                bytemuck::cast_slice(&g.bonds),
-                read_only,
-            ),
-            elem_static: init(
-                "ensemble element statics",
-                bytemuck::cast_slice(&g.elems),
-                read_only,
-            ),
-            adj: init(
-                "ensemble bond lists",
-                bytemuck::cast_slice(&g.adj),
-                read_only,
-            ),
-            events: empty("ensemble events", event_capacity as u64 * EVENT_BYTES, rw),
-            event_meta: empty("ensemble event meta", 12, rw),
-            measures: empty(
-                "ensemble measures",
-                n * rows * std::mem::size_of::<Measure>() as u64,
-                rw,
-            ),
-            member_steps: empty(
+            member_steps: buffer_of(
+                device,
                 "ensemble step contexts",
                 g.slots * std::mem::size_of::<GpuStepCtx>() as u64,
                 read_only | wgpu::BufferUsages::COPY_DST,
             ),
-            progress: empty("ensemble progress", n * 4, rw),
-            batch_rows: init(
+            progress: buffer_of(device, "ensemble progress", n * 4, STATE_USAGE),
+            batch_rows: buffer_with(
+                device,
                 "ensemble batch rows",
                 &batch_row_bytes(rows),
                 wgpu::BufferUsages::UNIFORM,
@@ -315,19 +239,11 @@ impl Buffers {
             match name {
                 "members" => &self.members,
                 "progress" => &self.progress,
-                "kin" => &self.kin,
-                "contacts" => &self.contacts,
-                "flags" => &self.flags,
-                "bond" => &self.bond,
-                "bond_status" => &self.bond_status,
-                "bond_static" => &self.bond_static,
-                "elem_static" => &self.elem_static,
-                "adj" => &self.adj,
-                "events" => &self.events,
-                "event_meta" => &self.event_meta,
-                "measures" => &self.measures,
                 "member_steps" => &self.member_steps,
-                _ => panic!("binding {name} has no ensemble buffer"),
+                _ => self
+                    .arrays
+                    .named(name)
+                    .unwrap_or_else(|| panic!("binding {name} has no ensemble buffer")),
             }
         };
         bind_group(
@@ -376,40 +292,16 @@ impl Pack {
         debug_assert!(setups.iter().all(|s| &s.switches == switches));
         let mut gathered = Gathered::of(setups, rows);
         let event_capacity = gathered.set_event_capacity(gpu);
-        gathered.check_fits(gpu, rows)?;
+        gathered.check_fits(gpu, rows, event_capacity)?;
         let device = &gpu.device;
         let kernels = EnsembleKernels::new(device, switches);
         let buffers = Buffers::create(device, &gathered, event_capacity, rows);
         let group = buffers.state_group(device, &kernels);
         let row_group = buffers.row_group(device, &kernels);
-        let Buffers {
-            members,
-            kin,
-            contacts,
-            flags,
-            bond,
-            bond_status,
-            events,
-            event_meta,
-            measures,
-            member_steps,
-            progress,
-            ..
-        } = buffers;
         Ok(Pack {
             kernels,
             places: gathered.places,
-            members,
-            kin,
-            contacts,
-            flags,
-            bond,
-            bond_status,
-            events,
-            event_meta,
-            measures,
-            member_steps,
-            progress,
+            buffers,
             group,
             row_group,
             event_capacity,
@@ -434,7 +326,7 @@ impl Pack {
             debug_assert!(rows <= self.rows);
             if let Some(w) = w {
                 let ctx = step_contexts_at(setups[m], w.first, w.count, w.steps_done, stride);
-                q.write_buffer(&self.member_steps, p.slot0 as u64 * stride, &ctx);
+                q.write_buffer(&self.buffers.member_steps, p.slot0 as u64 * stride, &ctx);
             }
             table.push(GpuMember {
                 params: p.params,
@@ -448,9 +340,13 @@ impl Pack {
             });
         }
         let rows = table.iter().map(|m| m.rows).max().unwrap_or(0);
-        q.write_buffer(&self.members, 0, bytemuck::cast_slice(&table));
-        q.write_buffer(&self.event_meta, 0, bytemuck::cast_slice(&[0u32; 3]));
-        q.write_buffer(&self.progress, 0, &vec![0u8; table.len() * 4]);
+        q.write_buffer(&self.buffers.members, 0, bytemuck::cast_slice(&table));
+        q.write_buffer(
+            &self.buffers.arrays.event_meta,
+            0,
+            bytemuck::cast_slice(&[0u32; 3]),
+        );
+        q.write_buffer(&self.buffers.progress, 0, &vec![0u8; table.len() * 4]);
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some("ensemble batch"),
             timestamp_writes: None,
@@ -473,17 +369,20 @@ impl Pack {
     /// stand: their ranges of the buffers are untouched); an overflowed event buffer fails
     /// the whole pack.
     pub fn read_batch(&self, gpu: &GpuContext, wants: &[Option<Want>]) -> Result<Vec<MemberBatch>> {
-        let meta: Vec<u32> = read_vec(gpu, &self.event_meta, 2)?;
+        let meta: Vec<u32> = read_vec(gpu, &self.buffers.arrays.event_meta, 2)?;
         if meta[1] != 0 {
             return Err(Error::Gpu(format!(
                 "the ensemble's event buffer overflowed: {} events in one batch, capacity {}",
                 meta[0], self.event_capacity
             )));
         }
-        let done: Vec<u32> = read_vec(gpu, &self.progress, self.places.len())?;
-        let raw: Vec<GpuEvent> = read_vec(gpu, &self.events, meta[0] as usize)?;
-        let all_rows: Vec<Measure> =
-            read_vec(gpu, &self.measures, self.places.len() * self.rows as usize)?;
+        let done: Vec<u32> = read_vec(gpu, &self.buffers.progress, self.places.len())?;
+        let raw: Vec<GpuEvent> = read_vec(gpu, &self.buffers.arrays.events, meta[0] as usize)?;
+        let all_rows: Vec<Measure> = read_vec(
+            gpu,
+            &self.buffers.arrays.measures,
+            self.places.len() * self.rows as usize,
+        )?;
         let mut out: Vec<(Vec<GpuEvent>, Vec<Measure>)> = wants
             .iter()
             .enumerate()
@@ -535,55 +434,20 @@ impl Pack {
     /// Member `m`'s state, in its own indices.
     pub fn read_state(&self, gpu: &GpuContext, m: usize) -> Result<State<f32>> {
         let p = &self.places[m];
-        let (e0, ne) = (p.e0 as usize, p.n_elements as usize);
-        let (b0, nb) = (p.b0 as usize, p.n_bonds as usize);
-        let mut flags: Vec<ElemFlags> = read_range(gpu, &self.flags, e0, ne)?;
-        shift_flags(&mut flags, -(p.b0 as i64));
-        Ok(State {
-            kin: read_range::<Kin<f32>>(gpu, &self.kin, e0, ne)?,
-            contacts: read_range::<StepContacts<f32>>(gpu, &self.contacts, e0, ne)?,
-            flags,
-            bond: read_range::<BondForce<f32>>(gpu, &self.bond, b0, nb)?,
-            bond_status: read_range::<u32>(gpu, &self.bond_status, b0, nb)?,
-        })
+        let elements = (p.e0 as usize, p.n_elements as usize);
+        let bonds = (p.b0 as usize, p.n_bonds as usize);
+        let mut state = self.buffers.arrays.read_state(gpu, elements, bonds)?;
+        shift_flags(&mut state.flags, -(p.b0 as i64));
+        Ok(state)
     }
 
     /// Writes `state` (in member `m`'s own indices, of its sizes) into its place.
     pub fn write_state(&self, gpu: &GpuContext, m: usize, state: &State<f32>) {
         let p = &self.places[m];
-        let q = &gpu.queue;
-        let mut flags = state.flags.clone();
-        shift_flags(&mut flags, p.b0 as i64);
-        let at = |first: u32, item: usize| first as u64 * item as u64;
-        let write = |buf: &wgpu::Buffer, offset: u64, bytes: &[u8]| {
-            if !bytes.is_empty() {
-                q.write_buffer(buf, offset, bytes);
-            }
-        };
-        write(
-            &self.kin,
-            at(p.e0, std::mem::size_of::<Kin<f32>>()),
-            bytemuck::cast_slice(&state.kin),
-        );
-        write(
-            &self.contacts,
-            at(p.e0, std::mem::size_of::<StepContacts<f32>>()),
-            bytemuck::cast_slice(&state.contacts),
-        );
-        write(
-            &self.flags,
-            at(p.e0, std::mem::size_of::<ElemFlags>()),
-            bytemuck::cast_slice(&flags),
-        );
-        write(
-            &self.bond,
-            at(p.b0, std::mem::size_of::<BondForce<f32>>()),
-            bytemuck::cast_slice(&state.bond),
-        );
-        write(
-            &self.bond_status,
-            at(p.b0, 4),
-            bytemuck::cast_slice(&state.bond_status),
-        );
+        let mut packed = state.clone();
+        shift_flags(&mut packed.flags, p.b0 as i64);
+        self.buffers
+            .arrays
+            .write_state(&gpu.queue, p.e0, p.b0, &packed);
     }
 }
