@@ -364,7 +364,12 @@ fn replay<'a>(
             None => Frames::open(adapter, out_dir, extent, style, true),
         };
         match opened {
-            Ok(f) => Some(f),
+            Ok(f) => {
+                if let Some(why) = &f.fallback {
+                    observer.note(&format!("{}: {why}", setup.scene.name));
+                }
+                Some(f)
+            }
             Err(e) => {
                 observer.note(&format!("{}: frames skipped: {e}", setup.scene.name));
                 None

@@ -13,6 +13,7 @@ use crate::render::{ColorBy, FrameStyle};
 use crate::run_folder::{open_resume, run_to_folder, FrameReport, RunOptions, RunOutput};
 use crate::scene::Scene;
 use crate::setup::Setup;
+use crate::style::Renderer;
 
 /// Which kind of backend a run asks for; its precision and threads come with [`Request`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -77,6 +78,8 @@ pub struct Request {
     pub color_by: Option<ColorBy>,
     /// Leave broken bonds out of the frames.
     pub no_bonds: bool,
+    /// What draws the frames' discs (default auto; a resume's, its run's unless given).
+    pub renderer: Option<Renderer>,
     /// Compressive steps between checkpoints (default every 120 s of wall time; 0: never).
     pub checkpoint_every: Option<u64>,
     /// Write the VTK series at every frame (as the scene's `output.vtk`).
@@ -125,6 +128,7 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
             let style = FrameStyle {
                 color_by: req.color_by.unwrap_or(ColorBy::State),
                 bonds: !req.no_bonds,
+                renderer: req.renderer.unwrap_or_default(),
                 ..FrameStyle::default()
             };
             (Setup::new(scene, req.allow_unstable)?, None, style)
@@ -236,7 +240,9 @@ fn take_lock(req: &Request, scene: Option<&Scene>) -> Result<FolderLock> {
 /// A resumed run's frame style, its folder's; a flag that would change the run's outputs is
 /// refused by name (the frame cadence is refused by the command line itself).
 fn resumed_style(req: &Request, lock: &FolderLock, setup: &Setup) -> Result<FrameStyle> {
-    let style = crate::output::resolved::frame_style(lock.dir())?;
+    let mut style = crate::output::resolved::frame_style(lock.dir())?;
+    // Only what draws the discs may change: the pictures differ at most at disc edges.
+    style.renderer = req.renderer.unwrap_or(style.renderer);
     let refuse = |flag: &str, value: String, ran: String| {
         Error::Flag {
         flag: flag.into(),

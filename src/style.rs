@@ -15,6 +15,21 @@ pub enum ColorBy {
     Order,
 }
 
+/// What draws the discs of a frame (the overlays, legends and plots are drawn on the CPU
+/// always, with plotters).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum Renderer {
+    /// The GPU adapter (the engine's device, or the one asked for), else the CPU, with a note.
+    #[default]
+    Auto,
+    /// A GPU adapter; a run without one writes no pictures and says why.
+    Gpu,
+    /// The CPU (tiny-skia), with no adapter opened for pictures.
+    Cpu,
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct FrameStyle {
     /// Image width in pixels (the height follows the model's aspect).
@@ -22,6 +37,9 @@ pub struct FrameStyle {
     pub color_by: ColorBy,
     /// Draw broken bonds as short segments.
     pub bonds: bool,
+    /// What draws the discs (a folder from before this field draws them as `auto` does).
+    #[serde(default)]
+    pub renderer: Renderer,
 }
 
 impl Default for FrameStyle {
@@ -30,6 +48,7 @@ impl Default for FrameStyle {
             width: 1600,
             color_by: ColorBy::State,
             bonds: true,
+            renderer: Renderer::Auto,
         }
     }
 }

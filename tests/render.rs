@@ -63,6 +63,7 @@ fn element_centres_show_their_state_colour_and_the_png_has_the_requested_size() 
         width: 800,
         color_by: ColorBy::State,
         bonds: false,
+        ..FrameStyle::default()
     };
     let mut f = frames(&dir, snap.extent_mm, style)?;
     let layout = Layout::new(800, snap.extent_mm);
@@ -111,6 +112,7 @@ fn stress_colouring_and_bonds_render() -> Outcome {
         width: 640,
         color_by: ColorBy::Stress,
         bonds,
+        ..FrameStyle::default()
     };
     let with = frames(&dir, snap.extent_mm, style(true))?
         .image(&snap)
@@ -200,6 +202,7 @@ fn frames_on_the_gpu_engine_s_device_are_the_frames_of_their_own() -> Outcome {
         width: 400,
         color_by: ColorBy::State,
         bonds: true,
+        ..FrameStyle::default()
     };
     let own_dir = std::env::temp_dir().join(format!("cbdem-render-own-{}", std::process::id()));
     let shared_dir =

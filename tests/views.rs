@@ -194,6 +194,7 @@ fn final_order_png_colours_each_element_by_its_first_compaction() -> Outcome {
         width: 800,
         color_by: ColorBy::State,
         bonds: true,
+        ..FrameStyle::default()
     };
     let path = final_order_png(&dir, &setup, &snap, &first, style).unwrap();
     assert_eq!(path, dir.join("final_order.png"));
@@ -305,6 +306,7 @@ fn the_analysis_overlay_draws_limbs_arms_and_turns() -> Outcome {
         width: 1000,
         color_by: ColorBy::State,
         bonds: false,
+        ..FrameStyle::default()
     };
     let frames = Frames::still(snap.extent_mm, style).unwrap();
     let plain = frames.image(&snap).unwrap();

@@ -8,6 +8,7 @@ use cbdem::backend::Precision;
 use cbdem::gpu::layout::GpuPath;
 use cbdem::render::ColorBy;
 use cbdem::run_scene::BackendKind as Backend;
+use cbdem::style::Renderer;
 
 #[derive(Parser)]
 #[command(
@@ -106,6 +107,10 @@ pub struct RunArgs {
     /// Leave broken bonds out of the frames.
     #[arg(long)]
     pub no_bonds: bool,
+    /// What draws the frames' discs: the GPU adapter, else the CPU (auto), only a GPU adapter,
+    /// or the CPU (a resume may change it: the pictures differ at most at disc edges).
+    #[arg(long, value_enum)]
+    pub renderer: Option<Renderer>,
     /// Write OUT/checkpoint.bin every N compressive steps (default: about every 2 minutes
     /// of wall time; 0: never); a run that completes removes it.
     #[arg(long)]
@@ -152,6 +157,9 @@ pub struct RenderArgs {
     pub color_by: ColorBy,
     #[arg(long)]
     pub no_bonds: bool,
+    /// What draws the discs: the GPU adapter, else the CPU (auto), only a GPU adapter, or the CPU.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub renderer: Renderer,
     /// Frame width in pixels (200 to 8192).
     #[arg(long, default_value_t = 1600, value_parser = clap::value_parser!(u32).range(200..=8192))]
     pub width: u32,

@@ -37,6 +37,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         frames_every,
         color_by,
         no_bonds,
+        renderer,
         checkpoint_every,
         vtk,
         resume,
@@ -58,6 +59,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         frames_every,
         color_by,
         no_bonds,
+        renderer,
         checkpoint_every,
         vtk,
         resume_any_version,
@@ -148,6 +150,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
         step,
         color_by,
         no_bonds,
+        renderer,
         width,
         vtk,
         no_compress,
@@ -163,6 +166,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
         width,
         color_by,
         bonds: !no_bonds,
+        renderer,
     };
     if finals {
         cbdem::render::final_pictures::write_for_folder(&dir, style)?;

@@ -1,4 +1,5 @@
-//! Headless wgpu render pass: instanced discs into an offscreen RGBA texture, read back without row padding.
+//! Headless wgpu render pass: instanced discs into an offscreen RGBA texture, read back without
+//! row padding (the CPU draws the same discs where no adapter opens: [`super::cpu_discs`]).
 
 use std::sync::Arc;
 
@@ -40,10 +41,11 @@ impl DiscRenderer {
 
     /// Opens the adapter `adapter` names ([`GpuContext::new`]), for runs without a GPU engine.
     pub fn open(adapter: Option<&str>, width: u32, height: u32) -> Result<DiscRenderer> {
-        let gpu = GpuContext::new(adapter).map_err(|e| {
-            Error::Gpu(format!(
-                "frames are rendered with wgpu and need an adapter (lavapipe will do): {e}"
-            ))
+        let gpu = GpuContext::new(adapter).map_err(|e| match e {
+            Error::Gpu(why) => Error::Gpu(format!(
+                "frames drawn with wgpu need an adapter (lavapipe will do; --renderer cpu needs none): {why}"
+            )),
+            other => other,
         })?;
         Self::on(Arc::new(gpu), width, height)
     }

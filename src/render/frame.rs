@@ -10,6 +10,7 @@ use plotters::prelude::*;
 use super::discs::{Disc, DiscRenderer};
 use super::movie::Movie;
 use super::order::{OrderColors, ORDER_INTACT};
+use super::rasteriser::Rasteriser;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 use crate::snapshot::Snapshot;
@@ -114,7 +115,10 @@ fn stress_range(s: &Snapshot) -> (f32, f32) {
 
 /// Renders frames of one run; keeps the time spent so the run can report it.
 pub struct Frames {
-    renderer: DiscRenderer,
+    renderer: Rasteriser,
+    /// Why the discs are drawn on the CPU though the style let the GPU draw them (no adapter
+    /// opened), for the run to report once.
+    pub fallback: Option<String>,
     layout: Layout,
     style: FrameStyle,
     /// Where `frame` writes; `None` for a still renderer ([`Frames::still`]).
@@ -171,6 +175,8 @@ impl Frames {
     ) -> Result<Frames> {
         super::fonts();
         let layout = Layout::new(style.width, extent_mm);
+        let (renderer, fallback) =
+            Rasteriser::choose(style.renderer, layout.width, layout.height, renderer)?;
         let (folder, gif) = Self::names(style.color_by);
         let frames = dir.join(folder);
         std::fs::create_dir_all(&frames).map_err(|source| Error::Output {
@@ -183,7 +189,8 @@ impl Frames {
             None
         };
         Ok(Frames {
-            renderer: renderer(layout.width, layout.height)?,
+            renderer,
+            fallback,
             layout,
             style,
             dir: Some(dir.to_path_buf()),
@@ -199,8 +206,15 @@ impl Frames {
     pub fn still(extent_mm: [f64; 2], style: FrameStyle) -> Result<Frames> {
         super::fonts();
         let layout = Layout::new(style.width, extent_mm);
+        let (renderer, fallback) = Rasteriser::choose(
+            style.renderer,
+            layout.width,
+            layout.height,
+            DiscRenderer::new,
+        )?;
         Ok(Frames {
-            renderer: DiscRenderer::new(layout.width, layout.height)?,
+            renderer,
+            fallback,
             layout,
             style,
             dir: None,
@@ -232,6 +246,11 @@ impl Frames {
 
     pub fn style(&self) -> FrameStyle {
         self.style
+    }
+
+    /// What draws the discs: "gpu" or "cpu".
+    pub fn renderer(&self) -> &'static str {
+        self.renderer.kind()
     }
 
     /// Renders, writes `frames/NNNNNN.png` (NNNNNN = compressive step) and adds it to the movie.

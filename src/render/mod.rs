@@ -1,6 +1,7 @@
-//! Pictures of a run: GPU-rendered frames with overlays, the GIF movie, the stress–strain plot,
+//! Pictures of a run: frames (discs drawn on the GPU, or on the CPU where no adapter opens) with overlays, the GIF movie, the stress–strain plot,
 //! the compaction-order view ([`order`]) and the band analysis drawn over the final frame ([`overlay`]).
 
+pub mod cpu_discs;
 pub mod discs;
 pub mod final_pictures;
 pub mod frame;
@@ -8,6 +9,7 @@ pub mod movie;
 pub mod order;
 pub mod overlay;
 pub mod plot;
+pub mod rasteriser;
 pub mod replay;
 
 pub use frame::{ColorBy, FrameStyle, Frames};
