@@ -105,6 +105,13 @@ pub enum Error {
     /// A run of a study was stopped by a guard, so the study cannot use it.
     #[error("stopped: {0}")]
     Stopped(String),
+    /// A scene of a sweep is at fault: the file it comes from, and which scene of it.
+    #[error("{}: scene {scene}: {message}", file.display())]
+    SweepScene {
+        file: PathBuf,
+        scene: String,
+        message: String,
+    },
     #[error("two scenes of the sweep are named {name:?}: {first} and {second}; each needs its own `name`")]
     DuplicateName {
         name: String,

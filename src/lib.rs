@@ -42,6 +42,7 @@
 //! - [`run_scene`]: the `run` command as one call, from a scene file or a checkpoint.
 //! - [`reports`]: finished run folders compared: a sweep's report, the readings ranking, γ(k).
 //! - [`sweep`]: many scenes, one per core (or GPU ensembles), into one folder with a report.
+//! - [`sweep_file`]: a sweep as a table: a base scene and axes, expanded to named scenes.
 //! - [`sweep_bench`]: one sweep timed four ways in one run (CPU f64/f32, GPU engines, GPU ensembles).
 //! - [`slurm`]: a sweep as a Slurm job array, one scene per task.
 //! - [`bench`]: element-steps per second of the backends.
@@ -88,6 +89,7 @@ pub mod style;
 
 pub mod sweep;
 pub mod sweep_bench;
+pub mod sweep_file;
 pub mod switches;
 pub mod team;
 pub mod vtk;

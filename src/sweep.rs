@@ -376,7 +376,7 @@ pub fn task_scenes(files: &[PathBuf], replicas: u32) -> Result<Vec<Scene>> {
         });
     }
     for f in files {
-        for scene in replicate(Scene::load(f)?, replicas)? {
+        for scene in file_scenes(f, replicas)? {
             if let Some(other) = names.insert(scene.name.clone(), f.clone()) {
                 return Err(Error::DuplicateName {
                     name: scene.name,
@@ -386,6 +386,47 @@ pub fn task_scenes(files: &[PathBuf], replicas: u32) -> Result<Vec<Scene>> {
             }
             out.push(scene);
         }
+    }
+    if out.len() > MAX_SCENES {
+        return Err(Error::TooLarge {
+            what: "the sweep's scenes".into(),
+            value: out.len().to_string(),
+            allowed: format!("at most {MAX_SCENES} scenes in one sweep: split it into several"),
+        });
+    }
+    Ok(out)
+}
+
+/// The scenes of one file of a sweep: a scene file's scene, or a sweep file's
+/// ([`crate::sweep_file`]), each as `replicas` perturbed copies when > 0 (a sweep file's own
+/// `replicas` where `replicas` is 0). An error names the file.
+fn file_scenes(f: &std::path::Path, replicas: u32) -> Result<Vec<Scene>> {
+    let in_file = |e: Error| match e {
+        e @ (Error::SweepScene { .. }
+        | Error::Toml { .. }
+        | Error::Io { .. }
+        | Error::Read { .. }) => e,
+        e => Error::SweepScene {
+            file: f.to_path_buf(),
+            scene: f
+                .file_stem()
+                .map_or_else(String::new, |s| s.to_string_lossy().into_owned()),
+            message: e.to_string(),
+        },
+    };
+    let text = std::fs::read_to_string(f).ok();
+    let Some(text) = text.filter(|t| crate::sweep_file::is_sweep(t)) else {
+        return replicate(Scene::load(f).map_err(in_file)?, replicas);
+    };
+    let expanded = crate::sweep_file::expand(f, &text)?;
+    let replicas = if replicas > 0 {
+        replicas
+    } else {
+        expanded.replicas
+    };
+    let mut out = Vec::new();
+    for scene in expanded.scenes {
+        out.extend(replicate(scene, replicas)?);
     }
     Ok(out)
 }

@@ -99,6 +99,23 @@ pub fn run(a: RunArgs) -> Result<()> {
 
 /// `cbdem check`.
 pub fn check(scene: &Path) -> Result<()> {
+    let text = std::fs::read_to_string(scene).unwrap_or_default();
+    if cbdem::sweep_file::is_sweep(&text) {
+        // A sweep file: each of its scenes checked, and named with the folder it runs into.
+        let scenes = sweep::task_scenes(&[scene.to_path_buf()], 0)?;
+        println!("{}: a sweep of {} scenes", scene.display(), scenes.len());
+        for s in scenes {
+            let name = s.name.clone();
+            let setup = Setup::new(s, false)?;
+            println!(
+                "  {name}: {} elements, {} compressive steps, k = {}",
+                setup.lattice.len(),
+                setup.scene.loading.compressive_steps,
+                setup.scene.cap.k
+            );
+        }
+        return Ok(());
+    }
     super::print::check(&Setup::new(Scene::load(scene)?, false)?);
     Ok(())
 }
