@@ -268,13 +268,14 @@ fn run_inner(
 }
 
 /// What the run's start decided: the scene as the folder records it, the backends in turn,
-/// where it starts, whether it writes VTK.
+/// where it starts, whether it writes VTK, when it started.
 struct Opened {
     recorded: crate::scene::Scene,
     history: Vec<String>,
     backend: String,
     from: u64,
     vtk: bool,
+    date: String,
 }
 
 /// The run's start in its folder: the checkpoint resumed, the disk checked, resolved.toml and
@@ -301,10 +302,14 @@ fn open(
         engine.restore(setup, c.mark.cs, c.mark.time_steps, &c.state)?;
     }
     let vtk = frames_every > 0 && (vtk || setup.scene.output.vtk);
-    // What the run does is what its folder records: a resume reads its output options back.
+    // What the run does is what its folder records, so that the recorded scene runs it again:
+    // a resume reads its output options back.
     let mut recorded = setup.scene.clone();
+    recorded.loading.compressive_steps = compressive_steps;
     recorded.output.frames_every = frames_every;
     recorded.output.vtk = vtk;
+    recorded.output.color_by = style.color_by;
+    recorded.output.broken_bonds = style.bonds;
     let from = resume.map_or(0, |c| c.mark.cs);
     output::disk::DiskEstimate::of(
         setup,
@@ -322,14 +327,14 @@ fn open(
     );
     let backend = crate::provenance::label(&history);
     output::create_dir(out_dir)?;
-    resolved::write(
-        out_dir,
-        setup,
-        &recorded,
-        &backend,
+    let date = crate::provenance::now_utc();
+    let ran = resolved::Ran {
+        backend: &backend,
         compressive_steps,
         style,
-    )?;
+        date: &date,
+    };
+    resolved::write(out_dir, setup, &recorded, ran)?;
     output::summary::write_running(out_dir, &setup.scene.name, &backend)?;
     Ok(Opened {
         recorded,
@@ -337,6 +342,7 @@ fn open(
         backend,
         from,
         vtk,
+        date,
     })
 }
 
@@ -478,6 +484,7 @@ fn drive_folder(
     vtk?;
     let mut output = RunOutput::of(setup, run);
     output.summary.backend = opened.backend.clone();
+    output.summary.date = opened.date.clone();
     Ok((output, frames))
 }
 
@@ -527,7 +534,7 @@ fn finish(
         f.finish()?;
     }
     rep.gif_seconds = gif_start.elapsed().as_secs_f64();
-    write_outputs(out_dir, setup, &opened.recorded, style, &output)?;
+    write_outputs(out_dir, setup, opened, style, &output)?;
     if matches!(output.summary.status.as_str(), "complete" | "unstable") {
         let path = checkpoint::path(out_dir);
         match std::fs::remove_file(&path) {
@@ -545,13 +552,21 @@ fn finish(
 fn write_outputs(
     dir: &Path,
     setup: &Setup,
-    recorded: &crate::scene::Scene,
+    opened: &Opened,
     style: FrameStyle,
     out: &RunOutput,
 ) -> Result<()> {
     output::create_dir(dir)?;
     let s = &out.summary;
-    resolved::write(dir, setup, recorded, &s.backend, s.compressive_steps, style)?;
+    let ran = resolved::Ran {
+        backend: &s.backend,
+        // The run's length, not the steps done: the recorded scene reruns the run, and a
+        // stopped run's summary says where it stopped.
+        compressive_steps: opened.recorded.loading.compressive_steps,
+        style,
+        date: &opened.date,
+    };
+    resolved::write(dir, setup, &opened.recorded, ran)?;
     output::write(
         &dir.join(stress_strain::FILE),
         &stress_strain::csv(&out.rows, setup.scene.output.every),

@@ -73,9 +73,10 @@ pub struct Request {
     pub force: bool,
     /// Compressive steps between frames (default the scene's `output.frames_every`).
     pub frames_every: Option<u64>,
-    /// What the frames' colours show (default state; a resume's, its run's).
+    /// What the frames' colours show (default the scene's `output.color_by`; a resume's, its
+    /// run's).
     pub color_by: Option<ColorBy>,
-    /// Leave broken bonds out of the frames.
+    /// Leave broken bonds out of the frames (as the scene's `output.broken_bonds = false`).
     pub no_bonds: bool,
     /// Compressive steps between checkpoints (default every 120 s of wall time; 0: never).
     pub checkpoint_every: Option<u64>,
@@ -123,8 +124,8 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
             }
             scene.output.vtk |= req.vtk;
             let style = FrameStyle {
-                color_by: req.color_by.unwrap_or(ColorBy::State),
-                bonds: !req.no_bonds,
+                color_by: req.color_by.unwrap_or(scene.output.color_by),
+                bonds: !req.no_bonds && scene.output.broken_bonds,
                 ..FrameStyle::default()
             };
             (Setup::new(scene, req.allow_unstable)?, None, style)

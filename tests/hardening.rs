@@ -511,7 +511,11 @@ fn run_folder_errors_name_a_run_folder_file() {
         .err()
         .unwrap()
         .to_string();
-    assert!(msg.contains("no [scene] table"), "{msg}");
+    // A table no scene has: the file is read as a scene of the current layout, and refused.
+    assert!(
+        msg.starts_with("run folder file ") && msg.contains("unknown field `other`"),
+        "{msg}"
+    );
     std::fs::remove_dir_all(&empty).ok();
 
     let dir = run_folder("run-json", &scene(5, 6, 2));

@@ -263,15 +263,13 @@ fn a_live_series_reads_back_with_every_field_raw_and_zlib() {
 fn folder(name: &str, legacy: bool) -> PathBuf {
     let r = run();
     let dir = temp(name);
-    cbdem::output::resolved::write(
-        &dir,
-        &r.setup,
-        &r.setup.scene,
-        "cpu",
-        STEPS,
-        Default::default(),
-    )
-    .unwrap();
+    let ran = cbdem::output::resolved::Ran {
+        backend: "cpu",
+        compressive_steps: STEPS,
+        style: Default::default(),
+        date: "2026-01-01T00:00:00Z",
+    };
+    cbdem::output::resolved::write(&dir, &r.setup, &r.setup.scene, ran).unwrap();
     cbdem::output::summary::write_running(&dir, &r.setup.scene.name, "cpu").unwrap();
     std::fs::write(
         dir.join("events.csv"),

@@ -1,5 +1,17 @@
-//! resolved.toml: the whole parameter set in force (scene, derived values, kernel switches)
-//! and what ran it. Its `[scene]` table reads back as the scene itself.
+//! resolved.toml: the scene as it ran, itself a scene (`cbdem run DIR/resolved.toml` runs it
+//! again, `cbdem check` checks it), followed by what ran it in `[provenance]`, a table the
+//! scene loader accepts and ignores ([`crate::scene::SceneFile::provenance`]).
+//!
+//! The scene is the run's, every default filled in, with the options of the command line
+//! folded into it: `--steps` as `loading.compressive_steps`, `--frames-every`, `--vtk`,
+//! `--color-by` and `--no-bonds` as `[output]`'s `frames_every`, `vtk`, `color_by` and
+//! `broken_bonds`. `[provenance]` holds the build (version and git commit), the command line,
+//! the date the run started (UTC), the backend, the run's length, `[provenance.frames]` (the
+//! frame style, which a resume draws its frames in), and the derived values and kernel
+//! switches in force (`[provenance.derived]`, `[provenance.switches]`).
+//!
+//! A folder of a build before this layout holds the scene under `[scene]` and the rest
+//! under `[derived]`, `[switches]` and `[run]`; [`parse`] and [`frame_style`] read both.
 
 use std::path::Path;
 
@@ -14,82 +26,96 @@ use crate::switches::Switches;
 
 pub const FILE: &str = "resolved.toml";
 
-#[derive(Serialize)]
-struct Resolved<'a> {
-    scene: &'a Scene,
-    derived: &'a Derived,
-    switches: &'a Switches,
-    run: RunInfo<'a>,
+/// What ran the run, besides the build: as the folder's run recorded it.
+#[derive(Debug, Clone, Copy)]
+pub struct Ran<'a> {
+    /// The backend, or the backends a resumed run went through.
+    pub backend: &'a str,
+    pub compressive_steps: u64,
+    /// How the frames are drawn: what a resumed run draws its frames in.
+    pub style: FrameStyle,
+    /// When the run started ([`crate::provenance::now_utc`]).
+    pub date: &'a str,
 }
 
 #[derive(Serialize)]
-struct RunInfo<'a> {
-    backend: &'a str,
+struct Wrapped<'a> {
+    provenance: Provenance<'a>,
+}
+
+#[derive(Serialize)]
+struct Provenance<'a> {
     build: String,
+    version: &'a str,
+    commit: &'a str,
+    command: String,
+    date: &'a str,
+    backend: &'a str,
     compressive_steps: u64,
     time_steps: u64,
-    /// How the frames are drawn (their cadence and the VTK series are the scene's
-    /// `[output]`): what a resumed run draws its frames in.
     frames: FrameStyle,
+    derived: &'a Derived,
+    switches: &'a Switches,
 }
 
-/// The file's text: `scene` is `setup`'s with the run's output options in its `[output]`
-/// (frames and VTK asked for on the command line), so the folder records what the run did.
-pub fn toml(
-    setup: &Setup,
-    scene: &Scene,
-    backend: &str,
-    compressive_steps: u64,
-    style: FrameStyle,
-) -> String {
-    let r = Resolved {
-        scene,
-        derived: &setup.derived,
-        switches: &setup.switches,
-        run: RunInfo {
-            backend,
+/// The file's text: `scene` as the run recorded it (the caller folds the command line's
+/// options into it), then `[provenance]`.
+pub fn toml(setup: &Setup, scene: &Scene, ran: Ran<'_>) -> String {
+    let provenance = Wrapped {
+        provenance: Provenance {
             build: crate::provenance::build(),
-            compressive_steps,
-            time_steps: setup.time_steps(compressive_steps),
-            frames: style,
+            version: crate::provenance::VERSION,
+            commit: crate::provenance::COMMIT,
+            command: crate::provenance::command(),
+            date: ran.date,
+            backend: ran.backend,
+            compressive_steps: ran.compressive_steps,
+            time_steps: setup.time_steps(ran.compressive_steps),
+            frames: ran.style,
+            derived: &setup.derived,
+            switches: &setup.switches,
         },
     };
-    toml::to_string(&r).expect("the resolved scene is plain data")
-}
-
-/// Writes the file into `dir`.
-pub fn write(
-    dir: &Path,
-    setup: &Setup,
-    scene: &Scene,
-    backend: &str,
-    compressive_steps: u64,
-    style: FrameStyle,
-) -> Result<()> {
-    super::write(
-        &dir.join(FILE),
-        &toml(setup, scene, backend, compressive_steps, style),
+    format!(
+        "# The scene of a cbdem run as it ran, defaults and command-line options folded in:\n\
+         # `cbdem run` of this file runs it again. [provenance] says what ran it; a scene\n\
+         # loader ignores it.\n\n{}\n{}",
+        toml::to_string(scene).expect("the scene is plain data"),
+        toml::to_string(&provenance).expect("the provenance is plain data")
     )
 }
 
-/// The frame style a run folder's frames were drawn in (`[run.frames]`; the default for a
-/// folder from before it was recorded).
+/// Writes the file into `dir`.
+pub fn write(dir: &Path, setup: &Setup, scene: &Scene, ran: Ran<'_>) -> Result<()> {
+    super::write(&dir.join(FILE), &toml(setup, scene, ran))
+}
+
+fn table(path: &Path, text: &str) -> Result<toml::Table> {
+    text.parse().map_err(|e: toml::de::Error| Error::Malformed {
+        what: super::RUN_FILE,
+        path: path.to_path_buf(),
+        message: format!("not valid TOML: {e}"),
+    })
+}
+
+/// The frame style a run folder's frames were drawn in (`[provenance.frames]`, or an older
+/// folder's `[run.frames]`; the default for a folder from before either was recorded).
 pub fn frame_style(dir: &Path) -> Result<FrameStyle> {
     let path = dir.join(FILE);
-    let table: toml::Table =
-        super::read(&path)?
-            .parse()
-            .map_err(|e: toml::de::Error| Error::Malformed {
-                what: super::RUN_FILE,
-                path: path.clone(),
-                message: format!("not valid TOML: {e}"),
-            })?;
-    match table.get("run").and_then(|r| r.get("frames")) {
+    let table = table(&path, &super::read(&path)?)?;
+    let (name, frames) = match table.get("provenance") {
+        Some(p) => ("[provenance.frames]", p.get("frames")),
+        None => (
+            "[run.frames]",
+            table.get("run").and_then(|r| r.get("frames")),
+        ),
+    };
+    match frames {
         None => Ok(FrameStyle::default()),
         Some(v) => v.clone().try_into().map_err(|e| Error::Malformed {
             what: super::RUN_FILE,
             path,
-            message: format!("[run.frames]: {e}"),
+            message: format!("{name}: {e}"),
         }),
     }
 }
@@ -101,15 +127,17 @@ pub fn parse(text: &str, path: &Path) -> Result<Scene> {
         path: path.to_path_buf(),
         message,
     };
-    let table: toml::Table = text
-        .parse()
-        .map_err(|e: toml::de::Error| malformed(format!("not valid TOML: {e}")))?;
-    let scene = table
-        .get("scene")
-        .ok_or_else(|| malformed("no [scene] table".into()))?;
-    let scene_text = toml::to_string(scene).expect("a TOML value re-serialises");
+    let mut table = table(path, text)?;
+    // No scene has a key `scene`: where there is one, the file is of the older layout.
+    let (scene_text, within) = match table.remove("scene") {
+        Some(scene) => (
+            toml::to_string(&scene).map_err(|e| malformed(format!("[scene]: {e}")))?,
+            "[scene]: ",
+        ),
+        None => (text.to_string(), ""),
+    };
     Scene::parse(&scene_text, "scene").map_err(|e| match e {
-        Error::Toml { message, .. } => malformed(format!("[scene]: {message}")),
+        Error::Toml { message, .. } => malformed(format!("{within}{message}")),
         other => other,
     })
 }

@@ -29,6 +29,13 @@ pub struct Summary {
     pub backend: String,
     /// The build that ran it ([`crate::provenance::build`]).
     pub build: String,
+    /// cbdem's version and the git commit of the build, apart.
+    pub version: String,
+    pub commit: String,
+    /// The command line that ran it (for a resumed run, the resume's).
+    pub command: String,
+    /// When it started, UTC, ISO 8601 ("2026-12-14T09:30:05Z"; a resumed run's: the resume's).
+    pub date: String,
     pub elements: usize,
     pub bonds: usize,
     pub compressive_steps: u64,
@@ -83,6 +90,10 @@ impl Summary {
             scene: setup.scene.name.clone(),
             backend: run.backend.clone(),
             build: crate::provenance::build(),
+            version: crate::provenance::VERSION.into(),
+            commit: crate::provenance::COMMIT.into(),
+            command: crate::provenance::command(),
+            date: crate::provenance::now_utc(),
             elements: setup.lattice.len(),
             bonds: setup.lattice.bonds.len(),
             compressive_steps: done,
@@ -142,6 +153,10 @@ pub fn write_running(dir: &Path, scene: &str, backend: &str) -> Result<()> {
         "scene": scene,
         "backend": backend,
         "build": crate::provenance::build(),
+        "version": crate::provenance::VERSION,
+        "commit": crate::provenance::COMMIT,
+        "command": crate::provenance::command(),
+        "date": crate::provenance::now_utc(),
         "status": "running",
         "pid": std::process::id(),
     });
@@ -155,10 +170,20 @@ pub fn write_running(dir: &Path, scene: &str, backend: &str) -> Result<()> {
 /// where the temporary-and-rename fails (a full disk may leave room for this small file
 /// only where an old one's blocks are reused).
 pub fn write_failed(dir: &Path, scene: &str, backend: &str, error: &str) -> Result<()> {
+    // The date is the run's start, as its `running` summary says; an error before that
+    // summary was written is dated now.
+    let date = read(dir)
+        .ok()
+        .and_then(|v| v.get("date")?.as_str().map(str::to_string))
+        .unwrap_or_else(crate::provenance::now_utc);
     let failed = serde_json::json!({
         "scene": scene,
         "backend": backend,
         "build": crate::provenance::build(),
+        "version": crate::provenance::VERSION,
+        "commit": crate::provenance::COMMIT,
+        "command": crate::provenance::command(),
+        "date": date,
         "status": "failed",
         "error": error,
     });
@@ -168,8 +193,9 @@ pub fn write_failed(dir: &Path, scene: &str, backend: &str, error: &str) -> Resu
         .or_else(|_| std::fs::write(&path, &text).map_err(|source| Error::Output { path, source }))
 }
 
-/// The file of a run folder, as JSON (its fields are [`Summary`]'s; a running run's are only
-/// `scene`, `backend` and `status`).
+/// The file of a run folder, as JSON (its fields are [`Summary`]'s; a running or failed run's
+/// are only `scene`, `backend`, the provenance (`build`, `version`, `commit`, `command`,
+/// `date`) and `status`, with `pid` or `error`).
 pub fn read(dir: &Path) -> Result<serde_json::Value> {
     let path = dir.join(FILE);
     serde_json::from_str(&super::read(&path)?).map_err(|e| Error::Json {

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::material::Conversion;
 use crate::readings::Readings;
+use crate::style::ColorBy;
 
 /// The scene file as written: every value optional, unknown keys refused.
 #[derive(Debug, Default, Deserialize)]
@@ -31,6 +32,9 @@ pub struct SceneFile {
     #[serde(default)]
     pub output: OutputFile,
     pub perturbation: Option<PerturbationFile>,
+    /// What ran a run folder's resolved.toml (its build, command, date, backend, derived
+    /// values and switches): accepted and ignored, so that resolved.toml is itself a scene.
+    pub provenance: Option<toml::Table>,
 }
 
 /// A tiny reproducible jitter of the initial positions (replicas of a chaotic run).
@@ -210,4 +214,8 @@ pub struct OutputFile {
     pub vtk: Option<bool>,
     /// zlib-compress the VTK files.
     pub vtk_compress: Option<bool>,
+    /// What the frames' colours show (`cbdem run --color-by`).
+    pub color_by: Option<ColorBy>,
+    /// Draw broken bonds in the frames (`cbdem run --no-bonds` turns it off).
+    pub broken_bonds: Option<bool>,
 }

@@ -17,6 +17,7 @@ use serde::Serialize;
 use crate::error::Result;
 use crate::material::Conversion;
 use crate::readings::Readings;
+use crate::style::ColorBy;
 use validate::check;
 
 /// A validated scene: every value in force, defaults filled in.
@@ -134,6 +135,10 @@ pub struct Output {
     pub vtk: bool,
     /// zlib-compress the VTK files (default true).
     pub vtk_compress: bool,
+    /// What the frames' colours show (default state).
+    pub color_by: ColorBy,
+    /// Draw broken bonds in the frames (default true).
+    pub broken_bonds: bool,
 }
 
 /// Most time steps (compressive steps × substeps) a scene may ask for: far beyond any run of

@@ -501,6 +501,8 @@ fn resolve_output(o: &OutputFile) -> Result<Output> {
         )? as u64,
         vtk: o.vtk.unwrap_or(false),
         vtk_compress: o.vtk_compress.unwrap_or(true),
+        color_by: o.color_by.unwrap_or(ColorBy::State),
+        broken_bonds: o.broken_bonds.unwrap_or(true),
     })
 }
 
