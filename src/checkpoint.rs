@@ -1,4 +1,6 @@
-//! Checkpoint and restart: `cbdem run --checkpoint-every N` and `cbdem run --resume DIR`.
+//! Checkpoint and restart: every `cbdem run` writes checkpoints (about every 2 minutes, or
+//! every N compressive steps with `--checkpoint-every N`; 0: none), and `cbdem run --resume
+//! DIR` continues from one.
 //!
 //! A checkpoint is everything the loading driver ([`crate::drive`]) keeps at the end of a
 //! compressive step, so that a run resumed from it writes the same stress_strain.csv and

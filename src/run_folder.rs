@@ -106,7 +106,7 @@ pub fn open_resume(lock: &FolderLock, any_version: bool) -> Result<(Setup, Check
     let setup = resolved::setup_of(dir)?;
     if !checkpoint::path(dir).exists() {
         return Err(Error::Checkpoint(format!(
-            "{} holds no {} (a run writes one with --checkpoint-every, and removes it once complete)",
+            "{} holds no {} (a run writes one about every 2 minutes unless --checkpoint-every 0, and removes it once complete)",
             dir.display(),
             checkpoint::FILE
         )));

@@ -11,7 +11,8 @@ pub enum ColorBy {
     /// Element σyy (Love–Weber), MPa.
     Stress,
     /// Compressive step of each element's first compaction (viridis); intact grey, seeds
-    /// ringed. Needs the first-compaction steps: [`crate::render::frame::Frames::set_order`].
+    /// ringed.
+    // The frames need the first-compaction steps for this (`Frames::set_order`).
     Order,
 }
 

@@ -47,7 +47,10 @@ pub enum Command {
     /// Remake frames (and band.gif) from a finished run's snapshots.
     Render(RenderArgs),
     /// Validate a scene and print its derived parameters.
-    Check { scene: PathBuf },
+    Check {
+        /// The scene file (a run folder's resolved.toml is one too).
+        scene: PathBuf,
+    },
     /// Element-steps per second of the backends on the small and large lattices (and larger with --backend gpu).
     Bench(BenchArgs),
     /// List the GPU adapters with the limits that matter here.
@@ -71,6 +74,7 @@ pub struct RunArgs {
     /// Output folder (default: out/<scene name>).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Where the kernels run.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: Backend,
     /// GPU adapter whose name contains this (else WGPU_ADAPTER_NAME, else the default).
@@ -148,8 +152,10 @@ pub struct RenderArgs {
     /// Only the snapshot of this compressive step (no movie).
     #[arg(long)]
     pub step: Option<u64>,
+    /// What the frames' colours show.
     #[arg(long, value_enum, default_value = "state")]
     pub color_by: ColorBy,
+    /// Leave broken bonds out of the frames.
     #[arg(long)]
     pub no_bonds: bool,
     /// Frame width in pixels (200 to 8192).
@@ -185,8 +191,11 @@ pub struct BenchArgs {
     /// Where --sweep writes its folders.
     #[arg(long, default_value = "out")]
     pub out: PathBuf,
+    /// Which grid to time: cpu (or cpu-reference) the CPU paths on the small and large
+    /// lattices; gpu (or auto) the GPU paths against CPU f32, up to 10⁶ elements.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: Backend,
+    /// GPU adapter whose name contains this (else WGPU_ADAPTER_NAME, else the default).
     #[arg(long)]
     pub adapter: Option<String>,
 }
@@ -194,10 +203,12 @@ pub struct BenchArgs {
 /// The arguments of `cbdem convergence`.
 #[derive(clap::Args)]
 pub struct ConvergenceArgs {
+    /// The scene file whose runs are compared.
     pub scene: PathBuf,
     /// Compressive steps of each run (default: the scene's).
     #[arg(long)]
     pub steps: Option<u64>,
+    /// Output folder: convergence.csv, convergence.md, error_vs_time.png.
     #[arg(long)]
     pub out: PathBuf,
     /// Leave the GPU runs out.
@@ -229,6 +240,7 @@ pub struct ReadingsArgs {
 /// The arguments of `cbdem lab`.
 #[derive(clap::Args)]
 pub struct LabArgs {
+    /// The scene file whose lattice and material are tested.
     pub scene: PathBuf,
     /// Output folder (default: out/<scene name>_lab).
     #[arg(long)]
@@ -241,10 +253,13 @@ pub struct SweepArgs {
     /// Scene files and folders of scene files.
     #[arg(required = true)]
     pub scenes: Vec<PathBuf>,
+    /// Output folder: one folder per scene, with report.md, report.html and contact_sheet.png.
     #[arg(long)]
     pub out: PathBuf,
+    /// Where the kernels run.
     #[arg(long, value_enum, default_value = "cpu")]
     pub backend: Backend,
+    /// Precision of the CPU backend; the GPU runs f32 only.
     #[arg(long, value_enum, default_value = "f64")]
     pub precision: Precision,
     /// Scenes at a time (0: one per core).

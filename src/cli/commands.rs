@@ -69,9 +69,12 @@ pub fn run(a: RunArgs) -> Result<()> {
         super::print::summary(&done.output, dir);
         if done.frames.frames > 0 {
             println!(
-                "  {} frames (every {} compressive steps) in {:.2} s = {:.1} % of the wall time; band.gif closed in {:.2} s",
-                done.frames.frames, done.frames_every, s.frame_time_s,
-                100.0 * s.frame_time_s / s.wall_time_s, done.frames.gif_seconds
+                "  {} (every {}) in {:.2} s = {:.1} % of the wall time; band.gif closed in {:.2} s",
+                super::print::counted(done.frames.frames as u64, "frame"),
+                super::print::counted(done.frames_every, "compressive step"),
+                s.frame_time_s,
+                100.0 * s.frame_time_s / s.wall_time_s,
+                done.frames.gif_seconds
             );
         }
     }
@@ -156,7 +159,11 @@ pub fn render(a: RenderArgs) -> Result<()> {
     if vtk {
         let n = cbdem::vtk::render_folder(&dir, !no_compress)?;
         let pvd = dir.join(cbdem::vtk::PVD);
-        println!("{n} VTK frame(s); open with: paraview {}", pvd.display());
+        println!(
+            "{}; open with: paraview {}",
+            super::print::counted(n as u64, "VTK frame"),
+            pvd.display()
+        );
         return Ok(());
     }
     let style = FrameStyle {
@@ -174,8 +181,8 @@ pub fn render(a: RenderArgs) -> Result<()> {
         r.frames.iter().for_each(|f| println!("{}", f.display()));
     }
     println!(
-        "{} frame(s) in {:.2} s into {}",
-        r.frames.len(),
+        "{} in {:.2} s into {}",
+        super::print::counted(r.frames.len() as u64, "frame"),
         r.seconds,
         r.folder.display()
     );

@@ -5,15 +5,27 @@ use std::path::Path;
 use cbdem::run_folder::RunOutput;
 use cbdem::setup::Setup;
 
+/// `n` and its noun, singular for one and plural (an s added) otherwise: "1 frame",
+/// "2 frames", "0 turns".
+pub fn counted(n: u64, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
+}
+
 pub fn summary(out: &RunOutput, dir: &Path) {
     let s = &out.summary;
     println!(
-        "{} on {}: {} compressive steps, {} time steps",
-        s.scene, s.backend, s.compressive_steps, s.time_steps
+        "{} on {}: {}, {}",
+        s.scene,
+        s.backend,
+        counted(s.compressive_steps, "compressive step"),
+        counted(s.time_steps, "time step")
     );
     println!(
-        "  compactions {} ({} elements), bond breaks {} tension + {} shear",
-        s.compactions, s.compacted_elements, s.breaks_tension, s.breaks_shear
+        "  {} ({}), bond breaks {} tension + {} shear",
+        counted(s.compactions, "compaction"),
+        counted(s.compacted_elements as u64, "element"),
+        s.breaks_tension,
+        s.breaks_shear
     );
     println!(
         "  peak σyy {:.2} MPa at εyy {:.4} %",
@@ -38,38 +50,39 @@ pub fn summary(out: &RunOutput, dir: &Path) {
                 .map(|g| format!("γ {:.0}° over {:.1} mm", g.gamma_deg, g.length_mm))
                 .collect();
             println!(
-                "  band: {} elements, {} (mean thickness {:.1} elements), {} turn(s)",
-                b.band_elements,
+                "  band: {}, {} (mean thickness {:.1} elements), {}",
+                counted(b.band_elements as u64, "element"),
                 segs.join("; "),
                 b.band.mean_thickness,
-                b.band.turns.len()
+                counted(b.band.turns.len() as u64, "turn")
             );
         }
         let deg = |g: Option<f64>| g.map_or("—".to_string(), |g| format!("{g:.0}°"));
         let l = &b.limbs;
         println!(
-            "  band angle γ (90° = perpendicular to σ1): arms of the first 48 compactions {}, limbs {} ({} limbs, {} turns, {} at a wall)",
+            "  band angle γ (90° = perpendicular to σ1): arms of the first 48 compactions {}, limbs {} ({}, {}, {} at a wall)",
             deg(b.arms.first_48.arm_gamma_deg),
             deg(l.mean_gamma_deg),
-            l.limbs.len(),
-            l.turns.len(),
+            counted(l.limbs.len() as u64, "limb"),
+            counted(l.turns.len() as u64, "turn"),
             l.turns.iter().filter(|t| t.at_wall).count()
         );
         let c = &b.central_onset;
         if let Some(sig) = c.sigma_yy {
             println!(
-                "  central onset (band leaves the seeds) σyy {:.2} MPa at εyy {:.4} %; {} boundary compactions before it{}",
+                "  central onset (band leaves the seeds) σyy {:.2} MPa at εyy {:.4} %; {} before it{}",
                 sig * 1e-6,
                 c.eps_yy.unwrap_or(f64::NAN) * 100.0,
-                c.boundary_compactions,
+                counted(c.boundary_compactions as u64, "boundary compaction"),
                 if c.boundary_first { " (boundary first)" } else { "" }
             );
         }
     }
     if let Some(c) = &s.error_check {
         println!(
-            "  error check, first {} compressive steps (start-up, where dt matters most): σyy {:.1e} from CPU f64 at this dt, {:.1e} at dt/2 ({:.2} s)",
-            c.compressive_steps, c.precision_rel_l2, c.sigma_yy_rel_l2, c.seconds
+            "  error check, first {} (start-up, where dt matters most): σyy {:.1e} from CPU f64 at this dt, {:.1e} at dt/2 ({:.2} s)",
+            counted(c.compressive_steps, "compressive step"),
+            c.precision_rel_l2, c.sigma_yy_rel_l2, c.seconds
         );
     }
     println!(
@@ -83,8 +96,10 @@ pub fn summary(out: &RunOutput, dir: &Path) {
 pub fn check(setup: &Setup) {
     let d = &setup.derived;
     println!(
-        "scene {} is valid: {} elements, {} bonds",
-        setup.scene.name, d.elements, d.bonds
+        "scene {} is valid: {}, {}",
+        setup.scene.name,
+        counted(d.elements as u64, "element"),
+        counted(d.bonds as u64, "bond")
     );
     println!(
         "  Kn = {:.4e} N/m   Ks = {:.4e} N/m   Kw = {:.4e} N/m",
