@@ -447,10 +447,15 @@ fn resumes_in(backend: &Backend) -> Option<&'static str> {
 }
 
 /// What one task of a job array did.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone)]
 pub enum TaskOutcome {
-    /// The scene ran to the end (or resumed from its checkpoint and ran to the end).
-    Ran { name: String, status: String },
+    /// The scene ran (or resumed from its checkpoint and ran) to its end or its status.
+    Ran {
+        name: String,
+        status: String,
+        output: Box<crate::run_folder::RunOutput>,
+        dir: PathBuf,
+    },
     /// Its folder was already complete.
     Skipped { name: String },
 }
@@ -464,15 +469,30 @@ pub fn run_task(
     files: &[PathBuf],
     opts: &SweepOptions,
     task: usize,
+    task_map: Option<&std::path::Path>,
     observer: &dyn Observer,
 ) -> Result<TaskOutcome> {
     let scenes = task_scenes(files, opts.replicas)?;
     let n = scenes.len();
-    let scene = scenes.into_iter().nth(task).ok_or_else(|| Error::Flag {
-        flag: "--task".into(),
-        value: task.to_string(),
-        allowed: format!("a scene of the sweep: 0 to {}", n.saturating_sub(1)),
-    })?;
+    let scene = match task_map {
+        // The map's scene: indices stay put as scenes are added (crate::slurm).
+        Some(map) => {
+            let name = crate::slurm::task_scene(map, task)?;
+            scenes.into_iter().find(|s| s.name == name).ok_or_else(|| Error::Flag {
+                flag: "--task".into(),
+                value: task.to_string(),
+                allowed: format!(
+                    "a task of a scene the sweep has: {} gives it scene {name}, which the sweep no longer has",
+                    map.display()
+                ),
+            })?
+        }
+        None => scenes.into_iter().nth(task).ok_or_else(|| Error::Flag {
+            flag: "--task".into(),
+            value: task.to_string(),
+            allowed: format!("a scene of the sweep: 0 to {}", n.saturating_sub(1)),
+        })?,
+    };
     let dir = opts.out.join(&scene.name);
     let lock = FolderLock::take(&dir)?;
     let name = scene.name.clone();
@@ -511,6 +531,8 @@ pub fn run_task(
     let (out, _) = run_to_folder(&setup, engine.as_mut(), total, &lock, opts, observer)?;
     Ok(TaskOutcome::Ran {
         name,
-        status: out.summary.status,
+        status: out.summary.status.clone(),
+        output: Box::new(out),
+        dir: dir.clone(),
     })
 }

@@ -291,6 +291,19 @@ pub struct SweepArgs {
     /// DIR/array.sbatch (one scene per task), DIR/report.sbatch and DIR/submit.sh.
     #[arg(long, num_args = 2, value_names = ["KIND", "DIR"], conflicts_with_all = ["task", "report_only"])]
     pub emit: Vec<String>,
+    /// With --emit: an sbatch option for both scripts' headers, as one word
+    /// (--sbatch-arg=--time=02:00:00, --sbatch-arg=--account=geo); repeatable. The GPU
+    /// backend's tasks ask for --gres=gpu:1 unless one of these names --gres.
+    #[arg(
+        long,
+        value_name = "OPTION",
+        allow_hyphen_values = true,
+        requires = "emit"
+    )]
+    pub sbatch_arg: Vec<String>,
+    /// With --task: the task map (tasks.tsv of an --emit folder) that names each task's scene.
+    #[arg(long, value_name = "TSV", requires = "task")]
+    pub task_map: Option<PathBuf>,
     /// With --emit: at most this many array tasks at once (Slurm's %K; 0: no limit).
     #[arg(long, default_value_t = 0, requires = "emit")]
     pub max_running: usize,

@@ -227,11 +227,21 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         max_array_size,
         resume_any_version,
         no_ensemble,
+        sbatch_arg,
+        task_map,
     } = a;
     let files = sweep::scene_files(&scenes)?;
     if let [kind, dir] = emit.as_slice() {
-        let limits = (max_running, max_array_size);
-        return emit_job(kind, Path::new(dir), &files, replicas, limits, &out);
+        let job = EmitJob {
+            files: &files,
+            replicas,
+            max_running,
+            max_array_size,
+            out: &out,
+            sbatch_args: sbatch_arg,
+            gpu: matches!(backend, BackendKind::Gpu),
+        };
+        return emit_job(kind, Path::new(dir), job);
     }
     let opts = sweep::SweepOptions {
         out,
@@ -245,14 +255,25 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         resume_any_version,
     };
     if let Some(task) = task {
-        return match sweep::run_task(&files, &opts, task, &Bar::new(false))? {
-            sweep::TaskOutcome::Ran { name, status } if status == "complete" => {
-                println!("{name}: complete");
-                Ok(())
-            }
-            // Slurm records the task as failed, and a resubmission resumes it.
-            sweep::TaskOutcome::Ran { name, status } => {
-                bail!("{name}: status \"{status}\", not complete")
+        // The task's log (Slurm's slurm-%A_%a.out): which scene, how it ended, its summary.
+        let outcome = sweep::run_task(&files, &opts, task, task_map.as_deref(), &Bar::new(false))
+            .with_context(|| format!("task {task}"))?;
+        return match outcome {
+            sweep::TaskOutcome::Ran {
+                name,
+                status,
+                output,
+                dir,
+            } => {
+                println!("task {task}: scene {name} into {}", dir.display());
+                super::print::summary(&output, &dir);
+                if status == "complete" {
+                    println!("{name}: complete");
+                    Ok(())
+                } else {
+                    // Slurm records the task as failed, and a resubmission resumes it.
+                    bail!("{name}: status \"{status}\", not complete")
+                }
             }
             sweep::TaskOutcome::Skipped { name } => {
                 println!("{name}: already complete, skipped");
@@ -371,14 +392,18 @@ pub fn bench(a: BenchArgs) -> Result<()> {
 }
 
 /// `cbdem sweep … --emit slurm DIR`: the job array of this very sweep, its arguments as given.
-fn emit_job(
-    kind: &str,
-    dir: &Path,
-    files: &[std::path::PathBuf],
+/// What `--emit` writes a job for.
+struct EmitJob<'a> {
+    files: &'a [std::path::PathBuf],
     replicas: u32,
-    (max_running, max_array_size): (usize, usize),
-    out: &Path,
-) -> Result<()> {
+    max_running: usize,
+    max_array_size: usize,
+    out: &'a Path,
+    sbatch_args: Vec<String>,
+    gpu: bool,
+}
+
+fn emit_job(kind: &str, dir: &Path, e: EmitJob<'_>) -> Result<()> {
     if kind != "slurm" {
         bail!("--emit {kind}: the one scheduler cbdem writes jobs for is slurm");
     }
@@ -388,28 +413,36 @@ fn emit_job(
     while let Some(a) = raw.next() {
         match a.as_str() {
             "--emit" => drop((raw.next(), raw.next())),
-            "--max-running" | "--max-array-size" => drop(raw.next()),
-            s if s.starts_with("--max-running=") || s.starts_with("--max-array-size=") => {}
+            "--max-running" | "--max-array-size" | "--sbatch-arg" => drop(raw.next()),
+            s if ["--max-running=", "--max-array-size=", "--sbatch-arg="]
+                .iter()
+                .any(|p| s.starts_with(p)) => {}
             _ => args.push(a),
         }
     }
     let workdir = std::env::current_dir()?;
     let job = cbdem::slurm::Job {
         binary: std::env::current_exe()?,
-        out: workdir.join(out),
+        out: workdir.join(e.out),
         workdir,
         sweep_args: args,
-        tasks: sweep::task_scenes(files, replicas)?.len(),
-        max_running,
-        max_array_size,
+        scenes: sweep::task_scenes(e.files, e.replicas)?
+            .into_iter()
+            .map(|s| s.name)
+            .collect(),
+        sbatch_args: e.sbatch_args,
+        gpu: e.gpu,
+        max_running: e.max_running,
+        max_array_size: e.max_array_size,
     };
-    let e = cbdem::slurm::emit(&job, dir)?;
+    let done = cbdem::slurm::emit(&job, dir)?;
     println!(
-        "{} tasks: submit with {} (or sbatch {} and then {})",
-        job.tasks,
-        e.submit.display(),
-        e.array.display(),
-        e.report.display()
+        "{} tasks: submit with {} (or sbatch {} and then {}); {} maps each index to its scene",
+        done.count,
+        done.submit.display(),
+        done.array.display(),
+        done.report.display(),
+        done.tasks.display()
     );
     Ok(())
 }

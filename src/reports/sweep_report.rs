@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use super::summary_csv::SceneRow;
 use crate::band::run_band::{analyze, BandReport};
 use crate::error::{Error, Result};
 use crate::output;
@@ -182,7 +183,14 @@ impl ReportRow {
     }
 }
 
-/// Writes `out/report.md`, `out/contact_sheet.png` (final frames, with the order frame beside
+/// One folder as read for the report: its facts, or the scene and summary of a folder whose
+/// facts could not be read (no snapshot, say).
+enum Read {
+    Facts(Box<RunFacts>),
+    Parts(Option<crate::scene::Scene>, Option<serde_json::Value>),
+}
+
+/// Writes `out/report.md`, `out/summary.csv` ([`super::summary_csv`]), `out/contact_sheet.png` (final frames, with the order frame beside
 /// each state frame where the run wrote final_order.png) and `out/report.html` (see
 /// [`super::report_html`]) for the runs `names` under `out`.
 pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result<PathBuf> {
@@ -196,13 +204,15 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
     let _ = writeln!(md, "|{}", "---|".repeat(COLUMNS.len()));
     let mut tiles = Vec::new();
     let mut rows = Vec::new();
+    // What summary.csv needs of each folder: its facts, or what could be read of it.
+    let mut read: Vec<Read> = Vec::new();
     for name in names {
         let dir = out.join(name);
         match facts(&dir) {
             Ok(f) => {
                 let cells = row_cells(&f);
                 let _ = writeln!(md, "| {} |", cells.join(" | "));
-                if let Some(p) = f.final_frame {
+                if let Some(p) = f.final_frame.clone() {
                     let order = dir.join(crate::render::order::FINAL_ORDER);
                     tiles.push((f.name.clone(), p, order.exists().then_some(order)));
                 }
@@ -216,6 +226,7 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                         .map(str::to_string),
                     cells: Ok(cells),
                 });
+                read.push(Read::Facts(Box::new(f)));
             }
             Err(e) => {
                 let status = output::summary::status(&dir);
@@ -238,9 +249,32 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                     "|".repeat(COLUMNS.len() - 3)
                 );
                 rows.push(row);
+                read.push(Read::Parts(
+                    output::resolved::setup_of(&dir).ok().map(|s| s.scene),
+                    output::summary::read(&dir).ok(),
+                ));
             }
         }
     }
+    let csv_rows: Vec<SceneRow<'_>> = names
+        .iter()
+        .zip(&rows)
+        .zip(&read)
+        .map(|((name, row), r)| {
+            let (scene, summary, band) = match r {
+                Read::Facts(f) => (Some(&f.setup.scene), Some(&f.summary), Some(&f.band)),
+                Read::Parts(scene, summary) => (scene.as_ref(), summary.as_ref(), None),
+            };
+            SceneRow {
+                name,
+                status: row.status.as_deref(),
+                scene,
+                summary,
+                band,
+            }
+        })
+        .collect();
+    super::summary_csv::write(out, &csv_rows)?;
     let incomplete = rows.iter().filter(|r| !r.complete()).count();
     if incomplete > 0 {
         let _ = writeln!(
