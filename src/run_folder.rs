@@ -23,7 +23,7 @@ use crate::setup::Setup;
 use crate::snapshot::{FirstCompaction, Snapshot};
 use crate::state::State;
 use crate::studies::error_check;
-use crate::vtk::VtkSeries;
+use crate::vtk::{Layout, VtkSeries};
 
 /// Everything a run produced.
 #[derive(Debug, Clone)]
@@ -162,7 +162,7 @@ impl Hooks for FolderHooks<'_> {
             f.frame(&snap)?;
         }
         if let Some(v) = self.vtk.as_mut() {
-            v.frame(&snap, &self.setup.lattice.bonds)?;
+            v.frame(&snap)?;
         }
         Ok(())
     }
@@ -386,7 +386,11 @@ fn replay<'a>(
         f.set_order(OrderColors::with_range(first.steps(), 1, compressive_steps));
     }
     let mut vtk = if opened.vtk {
-        Some(VtkSeries::new(out_dir, setup.scene.output.vtk_compress)?)
+        Some(VtkSeries::new(
+            out_dir,
+            setup.scene.output.vtk_compress,
+            Layout::of(setup),
+        )?)
     } else {
         None
     };
@@ -397,7 +401,6 @@ fn replay<'a>(
             let mut again = Redraw {
                 frames: &mut frames,
                 vtk: &mut vtk,
-                bonds: &setup.lattice.bonds,
             };
             refeed_frames(
                 out_dir,
@@ -408,6 +411,9 @@ fn replay<'a>(
                 &mut again,
             )?;
         }
+    }
+    if let Some(v) = vtk.as_mut().filter(|_| resume.is_none()) {
+        initial_frame(setup, engine, out_dir, v)?;
     }
     let mut stream = Stream::open(out_dir, setup.scene.output.every)?;
     if let Some(c) = resume {
@@ -425,6 +431,24 @@ fn replay<'a>(
         history: opened.history.clone(),
         observer,
     })
+}
+
+/// The VTK series' frame at compressive step 0, the state before the first compressive step,
+/// saved as a snapshot too so that a resume and `cbdem render --vtk` have it (the movie has
+/// no frame there).
+fn initial_frame(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    out_dir: &Path,
+    vtk: &mut VtkSeries,
+) -> Result<()> {
+    let st = engine.state_f64();
+    // Not Engine::measure: the GPU's measures a compressive step it ran, and none has run.
+    let row = crate::measure::measure(setup, &st, 0);
+    let mut snap = Snapshot::new(setup, &st, &row);
+    snap.with_first_compaction(&FirstCompaction::new(setup));
+    snap.save(&crate::output::snapshots::file(out_dir, 0))?;
+    vtk.frame(&snap)
 }
 
 /// The loading driven with the folder's hooks; the movie's trailer and the VTK series' run.pvd
@@ -572,7 +596,6 @@ fn write_outputs(
 struct Redraw<'a> {
     frames: &'a mut Option<Frames>,
     vtk: &'a mut Option<VtkSeries>,
-    bonds: &'a [[u32; 2]],
 }
 
 /// Before a resumed run's first step: drops the snapshots and frames that the run resumed
@@ -598,12 +621,17 @@ fn refeed_frames(
             let step = p
                 .file_stem()
                 .and_then(|s| s.to_str())
-                .map(|s| s.trim_end_matches("_bonds"))
+                .map(crate::vtk::frame_stem)
                 .and_then(|s| s.parse::<u64>().ok());
             if step.is_some_and(|s| s > cs || !s.is_multiple_of(frames_every)) {
                 std::fs::remove_file(&p).map_err(|source| Error::Output { path: p, source })?;
             }
         }
+    }
+    // The VTK series' step-0 frame (runs before it have none) has no movie frame.
+    let initial = snap_dir.join("000000.json");
+    if let Some(v) = again.vtk.as_mut().filter(|_| initial.exists()) {
+        v.frame(&Snapshot::load(&initial)?)?;
     }
     for step in (frames_every..=cs).step_by(frames_every as usize) {
         let p = snap_dir.join(format!("{step:06}.json"));
@@ -615,7 +643,7 @@ fn refeed_frames(
             f.frame(&snap)?;
         }
         if let Some(v) = again.vtk.as_mut() {
-            v.frame(&snap, again.bonds)?;
+            v.frame(&snap)?;
         }
     }
     Ok(())

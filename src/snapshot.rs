@@ -48,6 +48,9 @@ pub struct Snapshot {
     /// Love–Weber σxx of each element (MPa, compression positive), like `stress_yy`.
     #[serde(default)]
     pub stress_xx: Vec<f32>,
+    /// Love–Weber σxy of each element (MPa), with the sign convention of `stress_yy`.
+    #[serde(default)]
+    pub stress_xy: Vec<f32>,
     /// Compressive step of each element's first compaction, 0 for an element not compacted;
     /// empty unless set by [`Snapshot::with_first_compaction`] (the state does not hold it).
     #[serde(default)]
@@ -164,6 +167,7 @@ impl Snapshot {
             vx: st.kin.iter().map(|k| (k.v[0] * 1e3) as f32).collect(),
             vy: st.kin.iter().map(|k| (k.v[1] * 1e3) as f32).collect(),
             stress_xx: stress.iter().map(|s| (s[0] * 1e-6) as f32).collect(),
+            stress_xy: stress.iter().map(|s| (s[2] * 1e-6) as f32).collect(),
             first_compaction: Vec::new(),
             bond_status: st
                 .bond_status

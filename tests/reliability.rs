@@ -562,8 +562,13 @@ fn a_resume_continues_the_runs_outputs_and_its_vtk_series() -> Outcome {
     let mut sorted = listed.clone();
     sorted.sort();
     assert_eq!(sorted, on_disk);
-    // Frames every 20 to 120, two files each.
-    assert_eq!(listed.len(), 12, "{listed:?}");
+    // Frames at step 0 (the run's start, fed again from its snapshot on resume) and every 20
+    // to 120, three files each.
+    assert_eq!(listed.len(), 21, "{listed:?}");
+    assert!(
+        listed.contains(&"vtu/000000_walls.vtu".to_string()),
+        "{listed:?}"
+    );
     let style = cbdem::output::resolved::frame_style(&out).unwrap();
     assert_eq!(style.color_by, cbdem::render::ColorBy::Stress);
     assert!(out.join("frames_stress").join("000120.png").exists());

@@ -1,9 +1,9 @@
 //! What a run will write, estimated before it starts and checked against the free space at its
 //! output folder, so that a run that cannot fit is refused with the numbers instead of failing
 //! hours in. The per-item sizes are upper bounds measured on runs of the small model (618
-//! elements, 1733 bonds; docs/model.md §7): a snapshot 112 kB, a compressed VTK frame 35 kB,
-//! a 1600 × 531 frame 430 kB (0.51 B a pixel; 0.20 for a 9 × 12 lattice's larger discs), its
-//! GIF frame 29 kB (0.034 B a pixel of the frame).
+//! elements, 1733 bonds; docs/model.md §7): a snapshot 112 kB, a compressed VTK frame 47 kB
+//! (its three files; 136 kB raw), a 1600 × 531 frame 430 kB (0.51 B a pixel; 0.20 for a
+//! 9 × 12 lattice's larger discs), its GIF frame 29 kB (0.034 B a pixel of the frame).
 
 use std::path::Path;
 
@@ -12,7 +12,7 @@ use crate::setup::Setup;
 
 /// A snapshot's JSON per element and per bond.
 const SNAPSHOT: (u64, u64) = (130, 30);
-/// A VTK frame (both files) per element and per bond, compressed and raw.
+/// A VTK frame (its files) per element and per bond, compressed and raw.
 const VTK_COMPRESSED: (u64, u64) = (40, 16);
 const VTK_RAW: (u64, u64) = (120, 48);
 /// A frame PNG per pixel (fast compression), and its GIF frame at half size per pixel.
@@ -68,12 +68,15 @@ impl DiskEstimate {
         let state = crate::setup::MemoryEstimate::of(&setup.scene).lattice_bytes
             / crate::setup::STATE_COPIES;
         let rows = total.saturating_mul(CSV_ROW);
+        // A run with VTK from its start also saves the state before its first step (a
+        // snapshot and a VTK frame), which the movie does not show.
+        let saved = frames.saturating_add(u64::from(vtk && from == 0 && frames > 0));
         DiskEstimate {
             frames,
-            snapshots: frames.saturating_mul(per(SNAPSHOT)),
+            snapshots: saved.saturating_mul(per(SNAPSHOT)),
             // The frames, and final_order.png and final_analysis.png.
             pictures: frames.saturating_add(2).saturating_mul(picture),
-            vtk: frames.saturating_mul(vtk_frame),
+            vtk: saved.saturating_mul(vtk_frame),
             checkpoints: if checkpoints {
                 2 * state.saturating_add(rows)
             } else {

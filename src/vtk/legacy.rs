@@ -13,9 +13,9 @@ pub const BROKEN_UNKNOWN: u8 = 3;
 
 /// Fills the fields of `snap` that are empty: displacement from the positions and the
 /// lattice sites (to float32 rounding of the positions), the first compactions from
-/// `first` (else left empty: the VTK file says −1 for a compacted element), bond status
-/// from the broken pairs with the kind of each break from `events` (else
-/// [`BROKEN_UNKNOWN`]); velocity, σxx and bond forces as NaN.
+/// `first` (else left empty: the VTK file says [`super::UNKNOWN`] for a compacted element),
+/// bond status from the broken pairs with the kind of each break from `events` (else
+/// [`BROKEN_UNKNOWN`]); velocity, σxx, σxy and bond forces as NaN.
 pub fn complete(
     snap: &mut Snapshot,
     setup: &Setup,
@@ -33,7 +33,12 @@ pub fn complete(
             .map(|i| snap.y[i] - (lat.pos[i][1] * 1e3) as f32)
             .collect();
     }
-    for v in [&mut snap.vx, &mut snap.vy, &mut snap.stress_xx] {
+    for v in [
+        &mut snap.vx,
+        &mut snap.vy,
+        &mut snap.stress_xx,
+        &mut snap.stress_xy,
+    ] {
         if v.is_empty() {
             *v = vec![f32::NAN; n];
         }
