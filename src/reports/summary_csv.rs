@@ -164,8 +164,9 @@ mod tests {
 
     #[test]
     fn only_the_keys_that_differ_are_columns_and_cells_are_quoted() {
-        let a = Scene::parse("[cap]\nk = 2\n", "a").unwrap();
-        let b = Scene::parse("[cap]\nk = 0.5\n", "b").unwrap();
+        let lattice = "[lattice]\nrows = 3\ncolumns = 4\n[loading]\ncompressive_steps = 5\n";
+        let a = Scene::parse(&format!("{lattice}[cap]\nk = 2\n"), "a").unwrap();
+        let b = Scene::parse(&format!("{lattice}[cap]\nk = 0.5\n"), "b").unwrap();
         let flat = [flatten(&a), flatten(&b)];
         assert_eq!(varied(&flat), vec!["cap.k".to_string()]);
         assert_eq!(flat[1]["cap.k"], "0.5");

@@ -187,7 +187,7 @@ impl ReportRow {
 /// facts could not be read (no snapshot, say).
 enum Read {
     Facts(Box<RunFacts>),
-    Parts(Option<crate::scene::Scene>, Option<serde_json::Value>),
+    Parts(Option<Box<crate::scene::Scene>>, Option<serde_json::Value>),
 }
 
 /// Writes `out/report.md`, `out/summary.csv` ([`super::summary_csv`]), `out/contact_sheet.png` (final frames, with the order frame beside
@@ -250,7 +250,9 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                 );
                 rows.push(row);
                 read.push(Read::Parts(
-                    output::resolved::setup_of(&dir).ok().map(|s| s.scene),
+                    output::resolved::setup_of(&dir)
+                        .ok()
+                        .map(|s| Box::new(s.scene)),
                     output::summary::read(&dir).ok(),
                 ));
             }
@@ -263,7 +265,7 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
         .map(|((name, row), r)| {
             let (scene, summary, band) = match r {
                 Read::Facts(f) => (Some(&f.setup.scene), Some(&f.summary), Some(&f.band)),
-                Read::Parts(scene, summary) => (scene.as_ref(), summary.as_ref(), None),
+                Read::Parts(scene, summary) => (scene.as_deref(), summary.as_ref(), None),
             };
             SceneRow {
                 name,
