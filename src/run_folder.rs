@@ -394,7 +394,8 @@ fn replay<'a>(
         .filter(|f| f.style().color_by == ColorBy::Order)
     {
         // One colour map across the movie: from the first compressive step to the last.
-        f.set_order(OrderColors::with_range(first.steps(), 1, compressive_steps));
+        let [lo, hi] = style.order_range.unwrap_or([1, compressive_steps]);
+        f.set_order(OrderColors::with_range(first.steps(), lo, hi));
     }
     let mut vtk = if opened.vtk {
         Some(VtkSeries::new(
@@ -604,11 +605,33 @@ fn write_outputs(
     output::summary::write(dir, s)?;
     let tips = tip::records(setup, &out.events);
     output::write(&dir.join("tip.csv"), &tip::csv(&tips))?;
+    // The onset the summary leads with, the central one; the boundary's drops apart.
+    let eps_at = |cs: u64| {
+        out.rows
+            .get((cs as usize).saturating_sub(1))
+            .map_or(f64::NAN, |r| r.eps_yy)
+    };
+    let marks = match &s.band {
+        Some(b) => plot::Marks {
+            central: b.central_onset.eps_yy.zip(b.central_onset.sigma_yy),
+            first_compaction: None,
+            boundary: b
+                .central_onset
+                .boundary_drops
+                .iter()
+                .map(|d| (eps_at(d.compressive_step), d.sigma_yy_event))
+                .collect(),
+        },
+        None => plot::Marks {
+            first_compaction: s.onset_eps_yy.zip(s.onset_sigma_yy),
+            ..plot::Marks::default()
+        },
+    };
     plot::stress_strain_png(
         &dir.join("stress_strain.png"),
         &format!("{} — {}", setup.scene.name, s.backend),
         &out.rows,
-        s.onset_eps_yy.zip(s.onset_sigma_yy),
+        &marks,
     )
 }
 

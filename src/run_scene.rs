@@ -81,6 +81,8 @@ pub struct Request {
     pub no_bonds: bool,
     /// What draws the frames' discs (default auto; a resume's, its run's unless given).
     pub renderer: Option<Renderer>,
+    /// The order view's colour map (default the run's span; a resume's, its run's unless given).
+    pub order_range: Option<[u64; 2]>,
     /// Compressive steps between checkpoints (default every 120 s of wall time; 0: never).
     pub checkpoint_every: Option<u64>,
     /// Write the VTK series at every frame (as the scene's `output.vtk`).
@@ -130,6 +132,7 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
                 color_by: req.color_by.unwrap_or(scene.output.color_by),
                 bonds: !req.no_bonds && scene.output.broken_bonds,
                 renderer: req.renderer.unwrap_or_default(),
+                order_range: req.order_range,
                 ..FrameStyle::default()
             };
             (Setup::new(scene, req.allow_unstable)?, None, style)
@@ -265,6 +268,16 @@ fn resumed_style(req: &Request, lock: &FolderLock, setup: &Setup) -> Result<Fram
             "--color-by",
             format!("{c:?}").to_lowercase(),
             format!("its frames are coloured by {:?}", style.color_by).to_lowercase(),
+        ));
+    }
+    if let Some([lo, hi]) = req.order_range.filter(|&r| Some(r) != style.order_range) {
+        return Err(refuse(
+            "--order-range",
+            format!("{lo},{hi}"),
+            match style.order_range {
+                Some([a, b]) => format!("its order colours span steps {a} to {b}"),
+                None => "its order colours span the run".into(),
+            },
         ));
     }
     if req.no_bonds && style.bonds {

@@ -41,6 +41,11 @@ pub struct FrameStyle {
     /// What draws the discs (a folder from before this field draws them as `auto` does).
     #[serde(default)]
     pub renderer: Renderer,
+    /// The order view's colour map from this compressive step to that one, so that the order
+    /// pictures of several runs compare (default: a movie spans the run, final_order.png its
+    /// first and last first compaction).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub order_range: Option<[u64; 2]>,
 }
 
 impl Default for FrameStyle {
@@ -50,6 +55,7 @@ impl Default for FrameStyle {
             color_by: ColorBy::State,
             bonds: true,
             renderer: Renderer::Auto,
+            order_range: None,
         }
     }
 }

@@ -64,6 +64,7 @@ fn style(renderer: Renderer, color_by: ColorBy) -> FrameStyle {
         color_by,
         bonds: true,
         renderer,
+        order_range: None,
     }
 }
 

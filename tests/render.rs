@@ -255,8 +255,12 @@ fn the_stress_strain_plot_is_written() -> Outcome {
         })
         .collect();
     let path = std::env::temp_dir().join(format!("cbdem-plot-{}.png", std::process::id()));
-    let plot = |onset| {
-        cbdem::render::plot::stress_strain_png(&path, "test", &rows, onset).unwrap();
+    let plot = |central| {
+        let marks = cbdem::render::plot::Marks {
+            central,
+            ..Default::default()
+        };
+        cbdem::render::plot::stress_strain_png(&path, "test", &rows, &marks).unwrap();
         decode(&path)
     };
     let bare = plot(None);

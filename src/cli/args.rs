@@ -115,6 +115,10 @@ pub struct RunArgs {
     /// or the CPU (a resume may change it: the pictures differ at most at disc edges).
     #[arg(long, value_enum)]
     pub renderer: Option<Renderer>,
+    /// The order view's colour map from compressive step LO to HI (as "LO,HI"), the same for
+    /// every run given it, so that their order pictures compare.
+    #[arg(long, value_name = "LO,HI", value_parser = order_range)]
+    pub order_range: Option<[u64; 2]>,
     /// Write OUT/checkpoint.bin every N compressive steps (default: about every 2 minutes
     /// of wall time; 0: never); a run that completes removes it.
     #[arg(long)]
@@ -166,6 +170,10 @@ pub struct RenderArgs {
     /// What draws the discs: the GPU adapter, else the CPU (auto), only a GPU adapter, or the CPU.
     #[arg(long, value_enum, default_value = "auto")]
     pub renderer: Renderer,
+    /// The order view's colour map from compressive step LO to HI (as "LO,HI"; default: the
+    /// run's first to last first compaction), so that several runs' order pictures compare.
+    #[arg(long, value_name = "LO,HI", value_parser = order_range)]
+    pub order_range: Option<[u64; 2]>,
     /// Frame width in pixels (200 to 8192).
     #[arg(long, default_value_t = 1600, value_parser = clap::value_parser!(u32).range(200..=8192))]
     pub width: u32,
@@ -318,4 +326,21 @@ pub struct SweepArgs {
     /// workgroup reaches into ensembles (each batch of all of them one submission).
     #[arg(long)]
     pub no_ensemble: bool,
+}
+
+/// "LO,HI", two compressive steps with LO < HI.
+fn order_range(text: &str) -> Result<[u64; 2], String> {
+    let (lo, hi) = text
+        .split_once(',')
+        .ok_or_else(|| format!("{text:?}: give two compressive steps as LO,HI"))?;
+    let step = |s: &str| {
+        s.trim()
+            .parse::<u64>()
+            .map_err(|_| format!("{s:?} is not a compressive step"))
+    };
+    let (lo, hi) = (step(lo)?, step(hi)?);
+    if lo >= hi {
+        return Err(format!("LO ({lo}) must be below HI ({hi})"));
+    }
+    Ok([lo, hi])
 }

@@ -38,6 +38,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         color_by,
         no_bonds,
         renderer,
+        order_range,
         checkpoint_every,
         vtk,
         resume,
@@ -60,6 +61,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         color_by,
         no_bonds,
         renderer,
+        order_range,
         checkpoint_every,
         vtk,
         resume_any_version,
@@ -171,6 +173,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
         color_by,
         no_bonds,
         renderer,
+        order_range,
         width,
         vtk,
         no_compress,
@@ -191,6 +194,7 @@ pub fn render(a: RenderArgs) -> Result<()> {
         color_by,
         bonds: !no_bonds,
         renderer,
+        order_range,
     };
     if finals {
         cbdem::render::final_pictures::write_for_folder(&dir, style)?;

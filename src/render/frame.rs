@@ -380,7 +380,15 @@ impl Frames {
         let y0 = (l.height as f64 - l.bottom()) as i32 + l.size(45.0);
         match color_by {
             ColorBy::State => state_legend(&root, l, &text, y0)?,
-            ColorBy::Stress => stress_legend(&root, l, &text, y0, range)?,
+            ColorBy::Stress => {
+                let top = s
+                    .stress_yy
+                    .iter()
+                    .copied()
+                    .filter(|x| x.is_finite())
+                    .fold(f32::NEG_INFINITY, f32::max);
+                stress_legend(&root, l, &text, y0, range, top)?
+            }
             ColorBy::Order => {
                 order_legend(&root, l, &text, y0, order_range)?;
                 ring_seeds(&root, l, s)?;
@@ -467,27 +475,51 @@ fn state_legend(root: &Area, l: &Layout, text: &TextStyle, y0: i32) -> Drawn {
     Ok(())
 }
 
-fn stress_legend(root: &Area, l: &Layout, text: &TextStyle, y0: i32, range: (f32, f32)) -> Drawn {
-    let (x0, w) = (l.size(MARGIN), l.size(400.0));
+/// The stress colour bar over `range`; where the largest element σyy (`top`) lies above it
+/// (the bar ends at the 98th percentile), a triangle in the bar's top colour past its end says
+/// that those elements are clipped to it, labelled with the largest value.
+fn stress_legend(
+    root: &Area,
+    l: &Layout,
+    text: &TextStyle,
+    y0: i32,
+    range: (f32, f32),
+    top: f32,
+) -> Drawn {
+    let (x0, w, h) = (l.size(MARGIN), l.size(400.0), l.size(24.0));
     for i in 0..w {
         let v = range.0 + (range.1 - range.0) * i as f32 / w as f32;
         let c = ViridisRGB.get_color_normalized(v, range.0, range.1);
         root.draw(&Rectangle::new(
-            [(x0 + i, y0), (x0 + i + 1, y0 + l.size(24.0))],
+            [(x0 + i, y0), (x0 + i + 1, y0 + h)],
             c.filled(),
         ))?;
     }
     root.draw_text(&format!("{:.0}", range.0), text, (x0, y0 + l.size(28.0)))?;
-    root.draw_text(
-        &format!("{:.0} MPa", range.1),
-        text,
-        (x0 + w - l.size(40.0), y0 + l.size(28.0)),
-    )?;
-    root.draw_text(
-        "element σyy (Love–Weber)",
-        text,
-        (x0 + w + l.size(20.0), y0),
-    )?;
+    let clipped = top > range.1;
+    let hi_label = if clipped {
+        format!("{:.0}", range.1)
+    } else {
+        format!("{:.0} MPa", range.1)
+    };
+    let (hw, _) = root.estimate_text_size(&hi_label, text)?;
+    root.draw_text(&hi_label, text, (x0 + w - hw as i32, y0 + l.size(28.0)))?;
+    let mut label_x = x0 + w + l.size(20.0);
+    if clipped {
+        let c = ViridisRGB.get_color_normalized(range.1, range.0, range.1);
+        let tip = x0 + w + l.size(22.0);
+        root.draw(&Polygon::new(
+            vec![(x0 + w, y0), (tip, y0 + h / 2), (x0 + w, y0 + h)],
+            c.filled(),
+        ))?;
+        root.draw_text(
+            &format!("MPa; above: up to {top:.1}, clipped"),
+            text,
+            (tip + l.size(8.0), y0 + l.size(28.0)),
+        )?;
+        label_x = tip + l.size(20.0);
+    }
+    root.draw_text("element σyy (Love–Weber)", text, (label_x, y0))?;
     Ok(())
 }
 
@@ -507,6 +539,20 @@ fn order_legend(root: &Area, l: &Layout, text: &TextStyle, y0: i32, (lo, hi): (u
     let hi_label = format!("{hi}");
     let (hw, _) = root.estimate_text_size(&hi_label, text)?;
     root.draw_text(&hi_label, text, (x0 + w - hw as i32, y0 + sz(28.0)))?;
+    // Three ticks between, so that a step can be read off the bar, not only its ends.
+    if hi > lo + 3 {
+        for f in [0.25, 0.5, 0.75] {
+            let x = x0 + (w as f64 * f).round() as i32;
+            let step = lo as f64 + (hi - lo) as f64 * f;
+            root.draw(&PathElement::new(
+                vec![(x, y0 + sz(18.0)), (x, y0 + sz(24.0))],
+                BLACK.stroke_width(1),
+            ))?;
+            let label = format!("{:.0}", step);
+            let (tw, _) = root.estimate_text_size(&label, text)?;
+            root.draw_text(&label, text, (x - tw as i32 / 2, y0 + sz(28.0)))?;
+        }
+    }
     let label = "compressive step of first compaction";
     root.draw_text(label, text, (x0 + w + sz(20.0), y0))?;
     let (lw, _) = root.estimate_text_size(label, text)?;

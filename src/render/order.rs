@@ -69,6 +69,14 @@ impl OrderColors {
         OrderColors { first_cs, lo, hi }
     }
 
+    /// [`OrderColors::with_range`] over `range` where one is given, else [`OrderColors::new`].
+    pub fn in_range(first_cs: Vec<Option<u64>>, range: Option<[u64; 2]>) -> OrderColors {
+        match range {
+            Some([lo, hi]) => OrderColors::with_range(first_cs, lo, hi),
+            None => OrderColors::new(first_cs),
+        }
+    }
+
     /// Notes the first compactions among `events` (the range is left as it is).
     pub fn record(&mut self, events: &[Event], substeps: u64) {
         for e in events {
@@ -114,7 +122,7 @@ pub fn final_order_png_with(
     snap: &Snapshot,
     first_cs: &[Option<u64>],
 ) -> Result<PathBuf> {
-    let order = OrderColors::new(first_cs.to_vec());
+    let order = OrderColors::in_range(first_cs.to_vec(), frames.style().order_range);
     let rgb = frames.image_with(snap, ColorBy::Order, Some(&order), false)?;
     let (w, h) = frames.size();
     let path = out_dir.join(FINAL_ORDER);

@@ -35,17 +35,26 @@ pub fn png_plot(
     super::frame::write_png(path, w, h, &rgb, png::Compression::Best)
 }
 
-/// Draws the curve; `onset` is (εyy, σyy) of the first non-seed compaction.
-pub fn stress_strain_png(
-    path: &Path,
-    title: &str,
-    rows: &[Row],
-    onset: Option<(f64, f64)>,
-) -> Result<()> {
-    png_plot(path, (1200, 800), |root| draw(root, title, rows, onset))
+/// What the plot marks on the σyy curve, each as (εyy, σyy in Pa).
+#[derive(Debug, Clone, Default)]
+pub struct Marks {
+    /// The central onset: the band grows past the seeds (the onset the README and the
+    /// summary lead with), a dot and a line down to the axis.
+    pub central: Option<(f64, f64)>,
+    /// Where the band analysis has none: the first compaction of an element that is not a
+    /// seed, marked as such.
+    pub first_compaction: Option<(f64, f64)>,
+    /// Compactions of boundary elements before the central onset, each step's as an open
+    /// square: drops of σyy that are not the band's.
+    pub boundary: Vec<(f64, f64)>,
 }
 
-fn draw(root: &Area, title: &str, rows: &[Row], onset: Option<(f64, f64)>) -> DrawResult {
+/// Draws the curve with its `marks`.
+pub fn stress_strain_png(path: &Path, title: &str, rows: &[Row], marks: &Marks) -> Result<()> {
+    png_plot(path, (1200, 800), |root| draw(root, title, rows, marks))
+}
+
+fn draw(root: &Area, title: &str, rows: &[Row], marks: &Marks) -> DrawResult {
     let eps_max = rows.iter().map(|r| r.eps_yy * 100.0).fold(1e-9, f64::max);
     let s_max = rows
         .iter()
@@ -75,6 +84,8 @@ fn draw(root: &Area, title: &str, rows: &[Row], onset: Option<(f64, f64)>) -> Dr
     chart
         .configure_secondary_axes()
         .y_desc("compactions")
+        // A count: whole numbers, never "450.0".
+        .y_label_formatter(&|v| format!("{v:.0}"))
         .label_style(("sans-serif", 20))
         .axis_desc_style(("sans-serif", 22))
         .draw()?;
@@ -103,6 +114,30 @@ fn draw(root: &Area, title: &str, rows: &[Row], onset: Option<(f64, f64)>) -> Dr
         ))?
         .label("compactions (right axis)")
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], red.stroke_width(2)));
+    if let Some(&(e, s)) = marks.boundary.first() {
+        let grey = RGBColor(110, 110, 110);
+        let square = move |(x, y): (i32, i32)| {
+            Rectangle::new([(x - 5, y - 5), (x + 5, y + 5)], grey.stroke_width(2))
+        };
+        chart
+            .draw_series(
+                marks
+                    .boundary
+                    .iter()
+                    .map(|&(e, s)| EmptyElement::at((e * 100.0, s * 1e-6)) + square((0, 0))),
+            )?
+            .label(format!(
+                "boundary compactions before the onset (first at {:.1} MPa, εyy {:.3} %)",
+                s * 1e-6,
+                e * 100.0
+            ))
+            .legend(move |(x, y)| square((x + 12, y)));
+    }
+    let (onset, what) = match (marks.central, marks.first_compaction) {
+        (Some(c), _) => (Some(c), "central onset (the band past the seeds)"),
+        (None, Some(f)) => (Some(f), "first non-seed compaction"),
+        (None, None) => (None, ""),
+    };
     if let Some((e, s)) = onset {
         let e = e * 100.0;
         chart.draw_series(std::iter::once(PathElement::new(
@@ -115,10 +150,7 @@ fn draw(root: &Area, title: &str, rows: &[Row], onset: Option<(f64, f64)>) -> Dr
                 7,
                 BLACK.filled(),
             )))?
-            .label(format!(
-                "first non-seed compaction, σyy = {:.1} MPa",
-                s * 1e-6
-            ))
+            .label(format!("{what}, σyy = {:.1} MPa", s * 1e-6))
             .legend(|(x, y)| Circle::new((x + 12, y), 6, BLACK.filled()));
     }
     chart

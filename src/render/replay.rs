@@ -29,8 +29,9 @@ pub fn render_folder(dir: &Path, step: Option<u64>, style: FrameStyle) -> Result
     if style.color_by == super::ColorBy::Order {
         let setup = crate::output::resolved::setup_of(dir)?;
         let events = crate::output::events::read(dir)?;
-        frames.set_order(super::order::OrderColors::new(
+        frames.set_order(super::order::OrderColors::in_range(
             super::order::first_compaction_steps(&setup, &events),
+            style.order_range,
         ));
     }
     let mut written = Vec::new();

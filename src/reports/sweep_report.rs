@@ -292,10 +292,65 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
         source,
     })?;
     if !tiles.is_empty() {
+        shared_order(out, &read, &mut tiles)?;
         contact_sheet(&out.join("contact_sheet.png"), &tiles)?;
     }
     super::report_html::write(out, &rows, sweep_seconds)?;
     Ok(report)
+}
+
+/// Where the contact sheet's order views, drawn again over one colour map, go.
+pub const SHARED_ORDER: &str = "contact_sheet_order";
+
+/// Draws the order view of every tile that has one again, over one colour map for the whole
+/// sweep (its earliest to its latest first compaction) into `out/contact_sheet_order/`, and
+/// points the tiles at those: each run's own final_order.png spans its own steps, so the
+/// sheet's panels would not compare.
+fn shared_order(
+    out: &Path,
+    read: &[Read],
+    tiles: &mut [(String, PathBuf, Option<PathBuf>)],
+) -> Result<()> {
+    let facts: Vec<&RunFacts> = read
+        .iter()
+        .filter_map(|r| match r {
+            Read::Facts(f) => Some(f.as_ref()),
+            Read::Parts(..) => None,
+        })
+        .collect();
+    let steps: Vec<(&RunFacts, Vec<Option<u64>>)> = facts
+        .iter()
+        .map(|f| {
+            (
+                *f,
+                crate::render::order::first_compaction_steps(&f.setup, &f.events),
+            )
+        })
+        .collect();
+    let all = || steps.iter().flat_map(|(_, s)| s.iter().flatten().copied());
+    let (Some(lo), Some(hi)) = (all().min(), all().max()) else {
+        return Ok(());
+    };
+    let dir = out.join(SHARED_ORDER);
+    output::create_dir(&dir)?;
+    for tile in tiles.iter_mut().filter(|t| t.2.is_some()) {
+        let Some((f, first)) = steps.iter().find(|(f, _)| f.name == tile.0) else {
+            continue;
+        };
+        let run_dir = out.join(&f.name);
+        let mut style = output::resolved::frame_style(&run_dir).unwrap_or_default();
+        style.order_range = Some([lo, hi.max(lo + 1)]);
+        let (_, snap) = output::snapshots::last(&run_dir)?;
+        let frames = crate::render::Frames::still(snap.extent_mm, style)?;
+        let written = crate::render::order::final_order_png_with(&frames, &dir, &snap, first)?;
+        let path = dir.join(format!("{}.png", f.name));
+        std::fs::rename(&written, &path).map_err(|source| Error::Output {
+            path: path.clone(),
+            source,
+        })?;
+        tile.2 = Some(path);
+    }
+    Ok(())
 }
 
 fn decode(path: &Path) -> Result<(u32, u32, Vec<u8>)> {

@@ -94,13 +94,12 @@ pub fn plot(path: &Path, title: &str, runs: &[ConvRun]) -> Result<()> {
                 .map(|r| (r.wall_s, r.sigma_l2_elastic))
                 .collect();
             p.sort_by(|a, b| a.0.total_cmp(&b.0));
+            // Points, not a line: a run's wall time is noisy, and a line through them in
+            // either order draws a trend the runs do not have.
             chart
-                .draw_series(LineSeries::new(p.clone(), c.stroke_width(2)))?
+                .draw_series(p.into_iter().map(|q| Circle::new(q, 5, c.filled())))?
                 .label(*s)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 25, y)], c.stroke_width(2))
-                });
-            chart.draw_series(p.into_iter().map(|q| Circle::new(q, 5, c.filled())))?;
+                .legend(move |(x, y)| Circle::new((x + 12, y), 5, c.filled()));
         }
         chart
             .configure_series_labels()
