@@ -29,13 +29,18 @@ fn main() {
         with_no_adapter_a_run_writes_every_picture,
         a_run_s_cpu_pictures_differ_from_its_lavapipe_pictures_only_at_disc_edges,
         renderer_gpu_with_no_adapter_writes_no_pictures_and_says_why,
+        the_stress_bar_marks_elements_above_its_top,
     ]);
 }
 
 /// A 6 × 8 lattice with a seed, a few elements compacted once and twice, and a broken bond.
 fn small() -> (Setup, Snapshot) {
-    let text = "[lattice]\nrows = 6\ncolumns = 8\n[seeds]\nelements = [[2, 3]]\n[loading]\ncompressive_steps = 1\n";
-    let setup = Setup::new(Scene::parse(text, "small").unwrap(), false).unwrap();
+    lattice(6, 8)
+}
+
+fn lattice(rows: usize, columns: usize) -> (Setup, Snapshot) {
+    let text = format!("[lattice]\nrows = {rows}\ncolumns = {columns}\n[seeds]\nelements = [[2, 3]]\n[loading]\ncompressive_steps = 1\n");
+    let setup = Setup::new(Scene::parse(&text, "small").unwrap(), false).unwrap();
     let model = setup.model::<f64>();
     let mut st = State::new(&model);
     for i in [1, 9, 17] {
@@ -280,5 +285,42 @@ fn renderer_gpu_with_no_adapter_writes_no_pictures_and_says_why() -> Outcome {
     // The run itself is complete: its numbers do not need pictures.
     assert!(dir.join("stress_strain.csv").exists());
     std::fs::remove_dir_all(&dir).ok();
+    Ok(())
+}
+
+/// The stress bar ends at the 98th percentile: with one element far above it a triangle in the
+/// bar's top colour follows the bar's end; with none above, white. (120 elements: the 98th
+/// percentile of fewer than 50 is the largest.)
+fn the_stress_bar_marks_elements_above_its_top() -> Outcome {
+    let (_, mut snap) = lattice(10, 12);
+    for (i, v) in snap.stress_yy.iter_mut().enumerate() {
+        *v = 1.0 + i as f32 * 0.01;
+    }
+    // Evenly spread, the largest is at the 98th percentile: nothing to clip.
+    let n = snap.stress_yy.len();
+    snap.stress_yy[n - 1] = snap.stress_yy[n * 98 / 100];
+    snap.stress_yy[n - 2] = snap.stress_yy[n * 98 / 100];
+    let frames = Frames::still(snap.extent_mm, style(Renderer::Cpu, ColorBy::Stress)).unwrap();
+    let l = frames.layout();
+    // Just past the bar's end (margin 40 + 400 px at 1600), halfway down the bar (24 px).
+    let (x, y) = (
+        ((40.0 + 400.0 + 6.0) * l.scale) as u32,
+        (l.height as f64 - 100.0 * l.scale + (45.0 + 12.0) * l.scale) as u32,
+    );
+    let at = |rgb: &[u8]| {
+        let k = ((y * l.width + x) * 3) as usize;
+        [rgb[k], rgb[k + 1], rgb[k + 2]]
+    };
+    let even = at(&frames.image(&snap).unwrap());
+    assert_eq!(even, [255, 255, 255], "nothing clipped: no triangle");
+    let n = snap.stress_yy.len();
+    snap.stress_yy[n - 1] = 50.0;
+    snap.stress_yy[n - 2] = 40.0;
+    let clipped = at(&frames.image(&snap).unwrap());
+    // Viridis' top is yellow: red and green high, blue low.
+    assert!(
+        clipped[0] > 180 && clipped[1] > 180 && clipped[2] < 120,
+        "the triangle in the bar's top colour: {clipped:?}"
+    );
     Ok(())
 }
