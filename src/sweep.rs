@@ -51,8 +51,9 @@ pub const REPLICA_AMPLITUDE: f64 = 1e-6;
 /// Most replicas of one scene: far past any ensemble statistic the paper's runs need, and a
 /// sweep of them still fits in memory before its first step.
 pub const MAX_REPLICAS: u32 = 1000;
-/// Most scenes in one sweep, replicas included (each holds its lattice from the start).
-pub const MAX_SCENES: usize = 5000;
+/// Most scenes in one sweep, replicas included (kept with the sweep files, which expand to
+/// scenes before the sweep sees them).
+pub use crate::sweep_file::MAX_SCENES;
 /// Most scenes run at once on the CPU.
 pub const MAX_JOBS: usize = 1024;
 

@@ -27,6 +27,9 @@ use std::path::{Path, PathBuf};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 
+/// Most scenes in one sweep, replicas included (each holds its lattice from the start).
+pub const MAX_SCENES: usize = 5000;
+
 /// The `[sweep]` table.
 #[derive(Debug, Clone, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -116,7 +119,7 @@ pub fn expand(path: &Path, text: &str) -> Result<Expanded> {
     dims.push(zip_len);
     let total = dims.iter().try_fold(1usize, |n, &d| n.checked_mul(d));
     match total {
-        Some(n) if n <= crate::sweep::MAX_SCENES => {}
+        Some(n) if n <= MAX_SCENES => {}
         _ => {
             return Err(Error::TooLarge {
                 what: format!("sweep file {}", path.display()),
@@ -127,7 +130,7 @@ pub fn expand(path: &Path, text: &str) -> Result<Expanded> {
                         .collect::<Vec<_>>()
                         .join(" × ")
                 ),
-                allowed: format!("at most {} scenes in one sweep", crate::sweep::MAX_SCENES),
+                allowed: format!("at most {} scenes in one sweep", MAX_SCENES),
             })
         }
     }
