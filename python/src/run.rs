@@ -145,6 +145,7 @@ pub fn run<'py>(
         color_by: None,
         no_bonds: false,
         renderer: renderer.map(self::renderer).transpose()?,
+        order_range: None,
         checkpoint_every,
         vtk,
         resume_any_version: false,
