@@ -86,6 +86,19 @@ pub struct RunOptions {
 
 impl RunOptions {
     /// Frames every `frames_every` compressive steps in the default style; no checkpoints.
+    /// The options a scene asks for itself: its frame cadence and its frames' colouring and
+    /// bonds (`output.color_by`, `output.broken_bonds`), as a sweep runs it.
+    pub fn of_scene(scene: &crate::scene::Scene) -> RunOptions {
+        RunOptions {
+            style: FrameStyle {
+                color_by: scene.output.color_by,
+                bonds: scene.output.broken_bonds,
+                ..FrameStyle::default()
+            },
+            ..RunOptions::frames(scene.output.frames_every)
+        }
+    }
+
     pub fn frames(frames_every: u64) -> RunOptions {
         RunOptions {
             frames_every,

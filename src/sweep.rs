@@ -235,7 +235,7 @@ fn run_scene_folder(
         crate::output::folder::claim(&lock, false)?;
         let opts = RunOptions {
             checkpoint_every: crate::drive::CheckpointEvery::Seconds(120.0),
-            ..RunOptions::frames(setup.scene.output.frames_every)
+            ..RunOptions::of_scene(&setup.scene)
         };
         let (out, _) = run_to_folder(
             setup,
@@ -527,7 +527,7 @@ pub fn run_task(
     let opts = RunOptions {
         resume,
         checkpoint_every: crate::drive::CheckpointEvery::Seconds(120.0),
-        ..RunOptions::frames(setup.scene.output.frames_every)
+        ..RunOptions::of_scene(&setup.scene)
     };
     let (out, _) = run_to_folder(&setup, engine.as_mut(), total, &lock, opts, observer)?;
     Ok(TaskOutcome::Ran {

@@ -246,3 +246,51 @@ fn a_scene_at_fault_is_named_with_its_file() {
     let t = text(&cbdem(&dir, &["check", "empty.toml"]));
     assert!(t.contains("cap.k") && t.contains("no values"), "{t}");
 }
+
+#[test]
+fn a_sweep_draws_its_scenes_frames_as_they_ask_and_a_task_done_is_skipped() {
+    let dir = temp("style");
+    let base = BASE.replace(
+        "frames_every = 5\n",
+        "frames_every = 5\ncolor_by = \"stress\"\n",
+    );
+    std::fs::write(dir.join("base.toml"), base).unwrap();
+    std::fs::write(dir.join("grid.toml"), grid("0.5")).unwrap();
+    let o = cbdem(
+        &dir,
+        &[
+            "sweep",
+            "grid.toml",
+            "--out",
+            "out",
+            "--emit",
+            "slurm",
+            "jobs",
+        ],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let task = || {
+        Command::new("bash")
+            .arg(dir.join("jobs/array.sbatch"))
+            .env("SLURM_ARRAY_TASK_ID", "1")
+            .output()
+            .unwrap()
+    };
+    let first = task();
+    assert!(first.status.success(), "{}", text(&first));
+    let run = dir.join("out/tiny_k0.5_fb_factor2");
+    assert!(run.join("snapshots").is_dir());
+    assert!(
+        std::fs::read_to_string(run.join("resolved.toml"))
+            .unwrap()
+            .contains("stress"),
+        "the folder records the colouring it ran with"
+    );
+    // The folder's scene is the task's: the second time the task finds it complete.
+    let again = task();
+    assert!(
+        again.status.success() && text(&again).contains("already complete, skipped"),
+        "{}",
+        text(&again)
+    );
+}
