@@ -187,13 +187,26 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
         .backend
         .backend(precision, threads, req.adapter.clone(), req.gpu_path);
     let mut engine = backend::engine(&setup, &backend, observer)?;
-    if checkpoint.is_none() {
-        crate::output::folder::claim(&lock, req.force)?;
-    }
     let frames_every = match &checkpoint {
         Some(c) => c.mark.frames_every,
         None => setup.scene.output.frames_every,
     };
+    // Pictures asked for on a GPU adapter, and none opens: refused before the folder is
+    // touched, rather than a run without the pictures it was asked for.
+    if style.renderer == Renderer::Gpu && frames_every > 0 && engine.gpu_context().is_none() {
+        if let Err(e) = crate::device::GpuContext::new(req.adapter.as_deref()) {
+            return Err(Error::Flag {
+                flag: "--renderer".into(),
+                value: "gpu".into(),
+                allowed: format!(
+                    "a GPU adapter to draw the pictures on ({e}); --renderer auto or cpu draws them on the CPU"
+                ),
+            });
+        }
+    }
+    if checkpoint.is_none() {
+        crate::output::folder::claim(&lock, req.force)?;
+    }
     let opts = RunOptions {
         frames_every,
         style,

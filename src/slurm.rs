@@ -63,6 +63,7 @@ pub struct Emitted {
 
 /// The task map's file name in the jobs folder.
 pub const TASKS: &str = "tasks.tsv";
+const TASKS_HEADER: &str = "index\tscene";
 
 /// Array indices of `scenes`: those `earlier` gave them (a task map read back), the next free
 /// index for a scene it does not have.
@@ -87,21 +88,47 @@ pub fn read_tasks(path: &Path) -> Result<Vec<(usize, String)>> {
         path: path.to_path_buf(),
         source,
     })?;
-    let mut rows = Vec::new();
-    for (n, line) in text.lines().enumerate().skip(1) {
+    let bad = |message: String| Error::Malformed {
+        what: "task map",
+        path: path.to_path_buf(),
+        message,
+    };
+    let mut lines = text.lines();
+    if lines.next() != Some(TASKS_HEADER) {
+        return Err(bad(format!(
+            "its first line is not the header {TASKS_HEADER:?}"
+        )));
+    }
+    let mut rows: Vec<(usize, String)> = Vec::new();
+    // Its own indices are below MaxArraySize; far above any is a corrupted file.
+    const MOST: usize = 1 << 32;
+    for (n, line) in lines.enumerate() {
+        if line.trim().is_empty() {
+            continue;
+        }
         let parsed = line
             .split_once('\t')
-            .and_then(|(i, name)| Some((i.parse::<usize>().ok()?, name.to_string())));
-        match parsed {
-            Some(row) => rows.push(row),
-            None => {
-                return Err(Error::Malformed {
-                    what: "task map",
-                    path: path.to_path_buf(),
-                    message: format!("line {}: not \"index<TAB>scene\": {line:?}", n + 1),
-                })
-            }
+            .and_then(|(i, name)| Some((i.parse::<usize>().ok()?, name.to_string())))
+            .filter(|(i, name)| *i < MOST && !name.is_empty());
+        let Some((i, name)) = parsed else {
+            return Err(bad(format!(
+                "line {}: not \"index<TAB>scene\": {line:?}",
+                n + 2
+            )));
+        };
+        if let Some((_, other)) = rows.iter().find(|(j, _)| *j == i) {
+            return Err(bad(format!(
+                "line {}: index {i} is given to both {other} and {name}",
+                n + 2
+            )));
         }
+        if let Some((j, _)) = rows.iter().find(|(_, other)| *other == name) {
+            return Err(bad(format!(
+                "line {}: scene {name} has both index {j} and {i}",
+                n + 2
+            )));
+        }
+        rows.push((i, name));
     }
     Ok(rows)
 }
@@ -190,13 +217,16 @@ fn check_unedited(path: &Path) -> Result<()> {
 
 /// Refuses an `--sbatch-arg` that is not one `--option` (an `#SBATCH` line takes one).
 fn check_sbatch_arg(arg: &str) -> Result<()> {
-    if arg.starts_with('-') && !arg.contains(['\n', '\r']) {
+    // sbatch splits an #SBATCH line at white space: "--job-name=my run" would name the job
+    // "my" and pass "run" on. One option, one word.
+    let option = arg.trim_start_matches('-');
+    if arg.starts_with('-') && !option.is_empty() && !arg.contains(char::is_whitespace) {
         return Ok(());
     }
     Err(Error::Flag {
         flag: "--sbatch-arg".into(),
         value: arg.into(),
-        allowed: "one sbatch option such as --time=02:00:00 or --partition=gpu (one per flag)"
+        allowed: "one sbatch option such as --time=02:00:00 or --partition=gpu, one per flag, without white space"
             .into(),
     })
 }
@@ -272,7 +302,11 @@ pub fn emit(job: &Job, dir: &Path) -> Result<Emitted> {
     for a in &job.sbatch_args {
         writeln!(header, "#SBATCH {a}").unwrap();
     }
-    let asks_gres = job.sbatch_args.iter().any(|a| a.starts_with("--gres"));
+    // Any way of asking for GPUs replaces the default one.
+    let asks_gres = job
+        .sbatch_args
+        .iter()
+        .any(|a| ["--gres", "--gpus", "-G"].iter().any(|p| a.starts_with(p)));
     let gres = if job.gpu && !asks_gres {
         "#SBATCH --gres=gpu:1\n"
     } else {
@@ -360,7 +394,7 @@ pub fn emit(job: &Job, dir: &Path) -> Result<Emitted> {
     .unwrap();
     // The map keeps every index it ever gave, a scene gone from the sweep included, so that
     // its index is never given to another.
-    let mut map_text = String::from("index\tscene\n");
+    let mut map_text = format!("{TASKS_HEADER}\n");
     let mut rows: Vec<(usize, String)> = tasks.clone();
     rows.extend(
         earlier

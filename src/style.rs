@@ -25,7 +25,7 @@ pub enum Renderer {
     /// The GPU adapter (the engine's device, or the one asked for), else the CPU, with a note.
     #[default]
     Auto,
-    /// A GPU adapter; a run without one writes no pictures and says why.
+    /// A GPU adapter; a run with frames and without one is refused before it starts.
     Gpu,
     /// The CPU (tiny-skia), with no adapter opened for pictures.
     Cpu,

@@ -425,6 +425,22 @@ fn file_scenes(f: &std::path::Path, replicas: u32) -> Result<Vec<Scene>> {
     } else {
         expanded.replicas
     };
+    // Refused before the copies are made: a large grid of many replicas would fill memory.
+    let total = expanded
+        .scenes
+        .len()
+        .saturating_mul((replicas as usize).max(1));
+    if replicas <= MAX_REPLICAS && total > MAX_SCENES {
+        return Err(Error::TooLarge {
+            what: format!("sweep file {}", f.display()),
+            value: format!(
+                "{} scenes × {} replicas = {total} scenes",
+                expanded.scenes.len(),
+                replicas.max(1)
+            ),
+            allowed: format!("at most {MAX_SCENES} scenes in one sweep: split it into several"),
+        });
+    }
     let mut out = Vec::new();
     for scene in expanded.scenes {
         out.extend(replicate(scene, replicas)?);

@@ -75,11 +75,18 @@ pub fn expand(path: &Path, text: &str) -> Result<Expanded> {
     let file: File = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
     let t = file.sweep;
     let base_path = path.parent().unwrap_or(Path::new(".")).join(&t.base);
-    let base_text = std::fs::read_to_string(&base_path).map_err(|source| Error::Read {
-        what: "sweep base scene",
-        path: base_path.clone(),
-        source,
+    let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
+        bad(format!(
+            "its base scene {} cannot be read: {e}",
+            base_path.display()
+        ))
     })?;
+    if is_sweep(&base_text) {
+        return Err(bad(format!(
+            "its base {} is a sweep file itself: a base is a scene",
+            base_path.display()
+        )));
+    }
     let base: toml::Table = base_text
         .parse()
         .map_err(|e: toml::de::Error| Error::Toml {
@@ -106,6 +113,29 @@ pub fn expand(path: &Path, text: &str) -> Result<Expanded> {
         return Err(bad(format!(
             "\"{key}\" is both an axis and a zipped axis: name it once"
         )));
+    }
+    // Each key varied or set once, and never one inside another ("cap" and "cap.k"): the
+    // later would silently undo the earlier.
+    let keys: Vec<&String> = t
+        .axes
+        .keys()
+        .chain(t.zip.keys())
+        .chain(t.set.keys())
+        .collect();
+    for (n, a) in keys.iter().enumerate() {
+        if a.as_str() == "name" || a.split('.').next() == Some("provenance") {
+            return Err(bad(format!(
+                "\"{a}\" cannot be swept or set: the name is the sweep's, and a scene loader ignores [provenance]"
+            )));
+        }
+        for b in &keys[n + 1..] {
+            let inside = |x: &str, y: &str| y.starts_with(&format!("{x}."));
+            if a == b || inside(a, b) || inside(b, a) {
+                return Err(bad(format!(
+                    "\"{a}\" and \"{b}\" both set one value: name each key once, in one of axes, zip or set"
+                )));
+            }
+        }
     }
     let zip_len = t.zip.values().next().map_or(1, Vec::len);
     if let Some((key, v)) = t.zip.iter().find(|(_, v)| v.len() != zip_len) {
@@ -136,7 +166,7 @@ pub fn expand(path: &Path, text: &str) -> Result<Expanded> {
     }
     let varied: Vec<&String> = t.axes.keys().chain(t.zip.keys()).collect();
     let labels = labels(&varied);
-    let mut scenes = Vec::with_capacity(total.unwrap_or(0));
+    let mut scenes: Vec<Scene> = Vec::with_capacity(total.unwrap_or(0));
     for index in 0..total.unwrap_or(0) {
         // The combination `index`: the last dimension fastest.
         let mut pick = Vec::with_capacity(dims.len());
@@ -171,8 +201,18 @@ pub fn expand(path: &Path, text: &str) -> Result<Expanded> {
         let scene = Scene::parse(&text, &name).map_err(|e| Error::SweepScene {
             file: path.to_path_buf(),
             scene: name.clone(),
-            message: e.to_string(),
+            // The scene text is this file's making: its parse error alone, not "<text>".
+            message: match e {
+                Error::Toml { message, .. } => message,
+                e => e.to_string(),
+            },
         })?;
+        if let Some(other) = scenes.iter().find(|s| s.name == scene.name) {
+            return Err(bad(format!(
+                "two combinations give the scene name {}: values that read alike (1 and 1.0, \"a/b\" and \"a-b\") must differ in the name",
+                other.name
+            )));
+        }
         scenes.push(scene);
     }
     Ok(Expanded {

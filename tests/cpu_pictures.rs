@@ -28,7 +28,7 @@ fn main() {
         a_cpu_frame_differs_from_the_gpu_frame_only_at_disc_edges,
         with_no_adapter_a_run_writes_every_picture,
         a_run_s_cpu_pictures_differ_from_its_lavapipe_pictures_only_at_disc_edges,
-        renderer_gpu_with_no_adapter_writes_no_pictures_and_says_why,
+        renderer_gpu_with_no_adapter_is_refused_before_the_run,
         the_stress_bar_marks_elements_above_its_top,
     ]);
 }
@@ -273,17 +273,35 @@ fn a_run_s_cpu_pictures_differ_from_its_lavapipe_pictures_only_at_disc_edges() -
     Ok(())
 }
 
-fn renderer_gpu_with_no_adapter_writes_no_pictures_and_says_why() -> Outcome {
+fn renderer_gpu_with_no_adapter_is_refused_before_the_run() -> Outcome {
     let dir = std::env::temp_dir().join(format!("cbdem-gpu-only-{}", std::process::id()));
-    let stderr = run_steps(&dir, true, "gpu", 20);
+    std::fs::remove_dir_all(&dir).ok();
+    let out = Command::new(bin())
+        .arg("run")
+        .arg(scene())
+        .args([
+            "--steps",
+            "20",
+            "--frames-every",
+            "10",
+            "--quiet",
+            "--renderer",
+            "gpu",
+            "--out",
+        ])
+        .arg(&dir)
+        .env("WGPU_BACKEND", "metal")
+        .env_remove("WGPU_ADAPTER_NAME")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "refused: {stderr}");
     assert!(
-        stderr.contains("frames skipped") && stderr.contains("--renderer cpu"),
+        stderr.contains("--renderer") && stderr.contains("auto or cpu"),
         "the missing adapter is reported with the way out: {stderr}"
     );
-    assert!(!dir.join("frames/000020.png").exists());
-    assert!(!dir.join("final_order.png").exists());
-    // The run itself is complete: its numbers do not need pictures.
-    assert!(dir.join("stress_strain.csv").exists());
+    // Refused before the folder is touched.
+    assert!(!dir.join("stress_strain.csv").exists() && !dir.join("summary.json").exists());
     std::fs::remove_dir_all(&dir).ok();
     Ok(())
 }

@@ -294,3 +294,146 @@ fn a_sweep_draws_its_scenes_frames_as_they_ask_and_a_task_done_is_skipped() {
         text(&again)
     );
 }
+
+/// What a hostile review found, each refused by name (or, for summary.csv, kept right).
+#[test]
+fn malformed_sweeps_maps_and_options_are_refused_by_name() {
+    let dir = temp("hostile");
+    std::fs::write(dir.join("base.toml"), BASE).unwrap();
+    let refused = |file: &str, text: &str, args: &[&str], want: &[&str]| {
+        std::fs::write(dir.join(file), text).unwrap();
+        let o = cbdem(&dir, args);
+        let t = text_of(&o);
+        assert!(!o.status.success(), "{file}: accepted: {t}");
+        for w in want {
+            assert!(t.contains(w), "{file}: no {w:?} in: {t}");
+        }
+    };
+    let axes = "[sweep]\nbase = \"base.toml\"\n[sweep.axes]\n";
+    refused(
+        "n.toml",
+        &format!("{axes}\"name\" = [\"a\", \"b\"]\n"),
+        &["check", "n.toml"],
+        &["n.toml", "\"name\""],
+    );
+    refused(
+        "o.toml",
+        &format!("{axes}\"cap.k\" = [1, 2]\n[sweep.set]\n\"cap.k\" = 3\n"),
+        &["check", "o.toml"],
+        &["o.toml", "cap.k"],
+    );
+    refused(
+        "p.toml",
+        &format!("{axes}\"cap\" = [{{k = 1}}]\n[sweep.set]\n\"cap.k\" = 3\n"),
+        &["check", "p.toml"],
+        &["p.toml", "\"cap\" and \"cap.k\""],
+    );
+    refused(
+        "c.toml",
+        &format!("{axes}\"cap.k\" = [1, 1.0]\n"),
+        &["check", "c.toml"],
+        &["c.toml", "tiny_k1"],
+    );
+    refused(
+        "s.toml",
+        "[sweep]\nbase = \"c.toml\"\n",
+        &["check", "s.toml"],
+        &["s.toml", "sweep file itself"],
+    );
+    refused(
+        "m.toml",
+        "[sweep]\nbase = \"nope.toml\"\n",
+        &["check", "m.toml"],
+        &["m.toml", "nope.toml"],
+    );
+    refused(
+        "g.toml",
+        &grid("1, 2"),
+        &["run", "g.toml"],
+        &["sweep file", "cbdem sweep"],
+    );
+    // 5001 scenes once the file's replicas are counted, refused before they are made.
+    let many: Vec<String> = (1..=2501).map(|k| k.to_string()).collect();
+    let big = format!(
+        "[sweep]\nbase = \"base.toml\"\nreplicas = 2\n[sweep.axes]\n\"loading.substeps\" = [{}]\n",
+        many.join(", ")
+    );
+    refused("r.toml", &big, &["check", "r.toml"], &["r.toml", "5002"]);
+    refused(
+        "nl.toml",
+        &BASE.replace("name = \"tiny\"", "name = \"a\\nb\""),
+        &["check", "nl.toml"],
+        &["name"],
+    );
+    // The jobs: --task-map belongs to a task, not an emit; sbatch options are one word.
+    std::fs::write(dir.join("g.toml"), grid("1, 2")).unwrap();
+    let emit = ["sweep", "g.toml", "--out", "out", "--emit", "slurm", "jobs"];
+    let o = cbdem(
+        &dir,
+        &[&emit[..], &["--task-map", "jobs/tasks.tsv"]].concat(),
+    );
+    assert!(
+        !o.status.success() && text_of(&o).contains("--task-map"),
+        "{}",
+        text_of(&o)
+    );
+    let o = cbdem(
+        &dir,
+        &[&emit[..], &["--sbatch-arg=--job-name=my run"]].concat(),
+    );
+    assert!(
+        !o.status.success() && text_of(&o).contains("white space"),
+        "{}",
+        text_of(&o)
+    );
+    let o = cbdem(
+        &dir,
+        &[&emit[..], &["--backend", "gpu", "--sbatch-arg=--gpus=2"]].concat(),
+    );
+    assert!(o.status.success(), "{}", text_of(&o));
+    let array = std::fs::read_to_string(dir.join("jobs/array.sbatch")).unwrap();
+    assert!(
+        array.contains("#SBATCH --gpus=2\n") && !array.contains("--gres"),
+        "{array}"
+    );
+    let submit = std::fs::read_to_string(dir.join("jobs/submit.sh")).unwrap();
+    assert!(
+        submit.contains(&format!("{}/jobs/array.sbatch", dir.display())),
+        "absolute: {submit}"
+    );
+    // A task map with one index given twice is refused, not half run.
+    let map = std::fs::read_to_string(dir.join("jobs/tasks.tsv")).unwrap();
+    std::fs::write(dir.join("jobs/tasks.tsv"), map.replace("1\t", "0\t")).unwrap();
+    let o = cbdem(&dir, &emit);
+    assert!(
+        !o.status.success() && text_of(&o).contains("index 0 is given to both"),
+        "{}",
+        text_of(&o)
+    );
+}
+
+#[test]
+fn summary_csv_keeps_its_columns_when_a_folder_is_missing() {
+    let dir = temp("missing");
+    std::fs::write(dir.join("base.toml"), BASE).unwrap();
+    std::fs::write(dir.join("grid.toml"), grid("0.5, 1")).unwrap();
+    let o = cbdem(&dir, &["sweep", "grid.toml", "--out", "out", "--jobs", "2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    std::fs::remove_dir_all(dir.join("out/tiny_k1_fb_factor2")).unwrap();
+    let o = cbdem(
+        &dir,
+        &["sweep", "grid.toml", "--out", "out", "--report-only"],
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(dir.join("out/summary.csv")).unwrap();
+    let header = csv.lines().next().unwrap();
+    assert!(
+        header.starts_with("scene,cap.k,interelement.fb_factor,status,"),
+        "{header}"
+    );
+    assert!(csv.contains("tiny_k1_fb_factor2,,,not run,"), "{csv}");
+}
+
+fn text_of(o: &Output) -> String {
+    text(o)
+}

@@ -103,7 +103,7 @@ pub struct RunArgs {
     #[arg(long)]
     pub force: bool,
     /// Compressive steps between frames (default: the scene's output.frames_every; 0: none).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(..=i64::MAX as u64))]
     pub frames_every: Option<u64>,
     /// What the frames' colours show (default: state; a resume's are its run's).
     #[arg(long, value_enum)]
@@ -310,7 +310,7 @@ pub struct SweepArgs {
     )]
     pub sbatch_arg: Vec<String>,
     /// With --task: the task map (tasks.tsv of an --emit folder) that names each task's scene.
-    #[arg(long, value_name = "TSV", requires = "task")]
+    #[arg(long, value_name = "TSV", requires = "task", conflicts_with = "emit")]
     pub task_map: Option<PathBuf>,
     /// With --emit: at most this many array tasks at once (Slurm's %K; 0: no limit).
     #[arg(long, default_value_t = 0, requires = "emit")]
@@ -333,10 +333,13 @@ fn order_range(text: &str) -> Result<[u64; 2], String> {
     let (lo, hi) = text
         .split_once(',')
         .ok_or_else(|| format!("{text:?}: give two compressive steps as LO,HI"))?;
+    // At most i64::MAX: the run folder records it in TOML, whose integers are i64.
     let step = |s: &str| {
         s.trim()
             .parse::<u64>()
-            .map_err(|_| format!("{s:?} is not a compressive step"))
+            .ok()
+            .filter(|&v| v <= i64::MAX as u64)
+            .ok_or_else(|| format!("{s:?} is not a compressive step"))
     };
     let (lo, hi) = (step(lo)?, step(hi)?);
     if lo >= hi {

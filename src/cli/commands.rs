@@ -439,7 +439,8 @@ fn emit_job(kind: &str, dir: &Path, e: EmitJob<'_>) -> Result<()> {
         max_running: e.max_running,
         max_array_size: e.max_array_size,
     };
-    let done = cbdem::slurm::emit(&job, dir)?;
+    // Absolute, so that submit.sh works from any folder.
+    let done = cbdem::slurm::emit(&job, &job.workdir.join(dir))?;
     println!(
         "{} tasks: submit with {} (or sbatch {} and then {}); {} maps each index to its scene",
         done.count,

@@ -136,12 +136,14 @@ fn flatten(scene: &Scene) -> BTreeMap<String, String> {
     out
 }
 
-/// The keys whose values are not the same in every scene (a key some scenes lack included).
+/// The keys whose values are not the same in every scene (a key some scenes lack included);
+/// a scene whose folder holds none (it did not run) has no say.
 fn varied(flat: &[BTreeMap<String, String>]) -> Vec<String> {
-    let keys: BTreeSet<&String> = flat.iter().flat_map(|f| f.keys()).collect();
+    let known: Vec<&BTreeMap<String, String>> = flat.iter().filter(|f| !f.is_empty()).collect();
+    let keys: BTreeSet<&String> = known.iter().flat_map(|f| f.keys()).collect();
     keys.into_iter()
         .filter(|k| {
-            let mut values = flat.iter().map(|f| f.get(*k));
+            let mut values = known.iter().map(|f| f.get(*k));
             let first = values.next().flatten();
             values.any(|v| v != first)
         })

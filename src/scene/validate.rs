@@ -117,6 +117,17 @@ impl Scene {
                 "not UTF-8 text: not a scene file",
             ))
         })?;
+        if text
+            .parse::<toml::Table>()
+            .is_ok_and(|t| t.contains_key("sweep"))
+        {
+            return Err(Error::Toml {
+                path: path.to_path_buf(),
+                message: "a sweep file, not a scene: run it with `cbdem sweep FILE --out DIR` \
+                          (`cbdem check FILE` lists its scenes)"
+                    .into(),
+            });
+        }
         let stem = path
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -525,10 +536,11 @@ fn resolve_name(name: Option<String>, default_name: &str) -> Result<String> {
             && name != "."
             && name != ".."
             && !name.contains(['/', '\\', '\0'])
+            && !name.chars().any(char::is_control)
             && !name.starts_with('.'),
         "name",
         format!("{name:?}"),
-        "must be a plain file name (no path separators, not starting with '.'): it names the output folder",
+        "must be a plain file name (no path separators or control characters, not starting with '.'): it names the output folder",
     )?;
     Ok(name)
 }
