@@ -35,3 +35,10 @@ pub fn requested() -> bool {
 pub fn request() {
     REQUESTED.store(true, Ordering::SeqCst);
 }
+
+/// Forgets a stop asked for: an embedding program (the Python package) that goes on after an
+/// interrupted run starts the next one afresh. The CLI never calls it: a process asked to stop
+/// stops.
+pub fn clear() {
+    REQUESTED.store(false, Ordering::SeqCst);
+}

@@ -179,7 +179,9 @@ def run(
     ``out`` defaults to ``out/<scene name>``; ``precision`` None is f64 on the CPU (f32 on the
     GPU); ``progress`` is a bool or a callable ``(done, total)``. Further options, as the
     command line's flags: ``threads``, ``force``, ``renderer``, ``checkpoint_every``, ``vtk``,
-    ``allow_unstable``. The GIL is released while it runs; Ctrl-C takes effect once it ends.
+    ``allow_unstable``. The GIL is released while it runs; Ctrl-C stops it at the end of a
+    compressive step (seen every 20), with every output written and the folder
+    ``interrupted`` (resumable with ``cbdem run --resume``), then raises KeyboardInterrupt.
     """
     if not isinstance(scene, Scene):
         scene = os.fspath(scene)

@@ -84,10 +84,26 @@ impl Observer for Progress {
     }
 
     fn progress(&self, done: u64, _label: &str) {
+        // Ctrl-C while the run holds no GIL: Python's handler has only set its flag. Seen
+        // here, it asks the run to stop at the end of its compressive step, with every output
+        // written and the folder `interrupted`, and the KeyboardInterrupt is raised after.
+        if let Err(e) = Python::attach(|py| py.check_signals()) {
+            cbdem::interrupt::request();
+            self.keep_first(e);
+        }
         let total = self.current.lock().expect("not poisoned").total;
         if let Some(cb) = &self.callback {
-            if let Err(e) = Python::attach(|py| cb.call1(py, (done, total)).map(drop)) {
-                self.keep_first(e);
+            let interrupted = Python::attach(|py| match cb.call1(py, (done, total)) {
+                Ok(_) => false,
+                Err(e) => {
+                    // Ctrl-C that Python delivered inside the callback: a stop, as above.
+                    let ctrl_c = e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py);
+                    self.keep_first(e);
+                    ctrl_c
+                }
+            });
+            if interrupted {
+                cbdem::interrupt::request();
             }
             return;
         }

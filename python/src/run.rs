@@ -155,6 +155,8 @@ pub fn run<'py>(
         None => true.into_pyobject(py)?.to_owned().into_any(),
     };
     let observer = Progress::new(&shown)?;
+    // An earlier run's Ctrl-C is not this run's.
+    cbdem::interrupt::clear();
     let done = py.detach(|| run_scene::run(&req, &observer));
     if let Some(e) = observer.failed.lock().expect("not poisoned").take() {
         return Err(e);

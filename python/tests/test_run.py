@@ -125,3 +125,28 @@ def test_as_frame(py_run):
     df = cbdem.as_frame(py_run.events)
     assert list(df.columns) == list(py_run.events)
     assert len(df) == len(py_run.events["kind"])
+
+
+def test_ctrl_c_stops_the_run_with_its_outputs_and_raises(tmp_path):
+    import os
+    import signal
+
+    calls = []
+
+    def progress(done, total):
+        # Ctrl-C as a terminal sends it, once, while the run holds no GIL.
+        if not calls:
+            os.kill(os.getpid(), signal.SIGINT)
+        calls.append(done)
+
+    out = tmp_path / "cut"
+    with pytest.raises(KeyboardInterrupt):
+        cbdem.run(SCENE, out=out, steps=STEPS, progress=progress, frames_every=0)
+    run = cbdem.load(out)
+    assert run.summary["status"] == "interrupted"
+    # Stopped within a few progress reports, not run to its end.
+    assert 0 < run.summary["compressive_steps"] < STEPS
+    assert run.stress_strain["compressive_step"][-1] == run.summary["compressive_steps"]
+    # The next run is not stopped by the last one's Ctrl-C.
+    again = cbdem.run(SCENE, out=tmp_path / "again", steps=40, progress=False, frames_every=0)
+    assert again.summary["status"] == "complete"
