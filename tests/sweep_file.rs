@@ -303,7 +303,7 @@ fn malformed_sweeps_maps_and_options_are_refused_by_name() {
     let refused = |file: &str, text: &str, args: &[&str], want: &[&str]| {
         std::fs::write(dir.join(file), text).unwrap();
         let o = cbdem(&dir, args);
-        let t = text_of(&o);
+        let t = text(&o);
         assert!(!o.status.success(), "{file}: accepted: {t}");
         for w in want {
             assert!(t.contains(w), "{file}: no {w:?} in: {t}");
@@ -373,24 +373,24 @@ fn malformed_sweeps_maps_and_options_are_refused_by_name() {
         &[&emit[..], &["--task-map", "jobs/tasks.tsv"]].concat(),
     );
     assert!(
-        !o.status.success() && text_of(&o).contains("--task-map"),
+        !o.status.success() && text(&o).contains("--task-map"),
         "{}",
-        text_of(&o)
+        text(&o)
     );
     let o = cbdem(
         &dir,
         &[&emit[..], &["--sbatch-arg=--job-name=my run"]].concat(),
     );
     assert!(
-        !o.status.success() && text_of(&o).contains("white space"),
+        !o.status.success() && text(&o).contains("white space"),
         "{}",
-        text_of(&o)
+        text(&o)
     );
     let o = cbdem(
         &dir,
         &[&emit[..], &["--backend", "gpu", "--sbatch-arg=--gpus=2"]].concat(),
     );
-    assert!(o.status.success(), "{}", text_of(&o));
+    assert!(o.status.success(), "{}", text(&o));
     let array = std::fs::read_to_string(dir.join("jobs/array.sbatch")).unwrap();
     assert!(
         array.contains("#SBATCH --gpus=2\n") && !array.contains("--gres"),
@@ -406,9 +406,9 @@ fn malformed_sweeps_maps_and_options_are_refused_by_name() {
     std::fs::write(dir.join("jobs/tasks.tsv"), map.replace("1\t", "0\t")).unwrap();
     let o = cbdem(&dir, &emit);
     assert!(
-        !o.status.success() && text_of(&o).contains("index 0 is given to both"),
+        !o.status.success() && text(&o).contains("index 0 is given to both"),
         "{}",
-        text_of(&o)
+        text(&o)
     );
 }
 
@@ -432,8 +432,4 @@ fn summary_csv_keeps_its_columns_when_a_folder_is_missing() {
         "{header}"
     );
     assert!(csv.contains("tiny_k1_fb_factor2,,,not run,"), "{csv}");
-}
-
-fn text_of(o: &Output) -> String {
-    text(o)
 }
