@@ -300,8 +300,8 @@ fn a_sweep_draws_its_scenes_frames_as_they_ask_and_a_task_done_is_skipped() {
 fn malformed_sweeps_maps_and_options_are_refused_by_name() {
     let dir = temp("hostile");
     std::fs::write(dir.join("base.toml"), BASE).unwrap();
-    let refused = |file: &str, text: &str, args: &[&str], want: &[&str]| {
-        std::fs::write(dir.join(file), text).unwrap();
+    let refused = |file: &str, body: &str, args: &[&str], want: &[&str]| {
+        std::fs::write(dir.join(file), body).unwrap();
         let o = cbdem(&dir, args);
         let t = text(&o);
         assert!(!o.status.success(), "{file}: accepted: {t}");
