@@ -37,7 +37,8 @@ fn fs_disc(in: VertexOut) -> @location(0) vec4<f32> {
     if d > 1.0 {
         discard;
     }
-    // A rim about 1.2 px wide, so touching discs stay apart to the eye.
+    // A rim about 1.2 px wide, so touching discs stay apart to the eye (RIM_PX and RIM_SHADE
+    // of src/render/discs.rs: the CPU rasteriser draws the same rim).
     let rim = 1.0 - 1.2 / max(in.radius_px, 1.0);
     if d > rim {
         return vec4<f32>(in.color.rgb * 0.45, 1.0);

@@ -119,6 +119,24 @@ fn difference(a: &[u8], b: &[u8], width: usize) -> (usize, u8, usize) {
     (n, most, off_edge)
 }
 
+/// Asserts that CPU picture `a` differs from GPU picture `b` (RGB, `width` wide) in under
+/// `most_share` of its pixels, each within two pixels of an edge of `b`.
+fn only_edges_differ(what: &str, a: &[u8], b: &[u8], width: usize, most_share: f64) {
+    let (n, most, off_edge) = difference(a, b, width);
+    let pixels = a.len() / 3;
+    let share = n as f64 / pixels as f64;
+    eprintln!(
+        "{what}: {n} of {pixels} pixels differ ({:.4} %), by at most {most}, {off_edge} off an edge",
+        100.0 * share
+    );
+    assert!(
+        share < most_share,
+        "{what}: {n} pixels ({:.3} %) differ",
+        100.0 * share
+    );
+    assert_eq!(off_edge, 0, "{what}: pixels differ off every edge");
+}
+
 fn a_cpu_frame_differs_from_the_gpu_frame_only_at_disc_edges() -> Outcome {
     adapter()?;
     let (_, snap) = small();
@@ -127,21 +145,10 @@ fn a_cpu_frame_differs_from_the_gpu_frame_only_at_disc_edges() -> Outcome {
         let gpu = Frames::still(snap.extent_mm, style(Renderer::Gpu, color_by)).unwrap();
         assert_eq!(gpu.renderer(), "gpu");
         let (a, b) = (cpu.image(&snap).unwrap(), gpu.image(&snap).unwrap());
-        let width = cpu.size().0 as usize;
-        let (n, most, off_edge) = difference(&a, &b, width);
-        let share = n as f64 / (a.len() / 3) as f64;
-        eprintln!(
-            "{color_by:?}: {n} pixels ({:.4} %) differ, by at most {most}, {off_edge} off an edge",
-            100.0 * share
-        );
         // Measured on lavapipe: 0.28 % (state) and 0.20 % (stress) of the pixels, all of
         // them on an edge of the GPU frame (a disc's or its rim's).
-        assert!(
-            share < 0.03,
-            "{color_by:?}: {n} pixels ({:.3} %) differ",
-            100.0 * share
-        );
-        assert_eq!(off_edge, 0, "{color_by:?}: pixels differ off every edge");
+        let what = format!("{color_by:?}");
+        only_edges_differ(&what, &a, &b, cpu.size().0 as usize, 0.03);
     }
     Ok(())
 }
@@ -156,15 +163,10 @@ fn scene() -> PathBuf {
 
 /// The README's run, 2000 compressive steps with a frame every 500, into `dir`; its stderr.
 fn run(dir: &Path, hide_adapters: bool, renderer: &str) -> String {
-    run_steps(dir, hide_adapters, renderer, 2000)
-}
-
-fn run_steps(dir: &Path, hide_adapters: bool, renderer: &str, steps: u64) -> String {
     std::fs::remove_dir_all(dir).ok();
     let mut cmd = Command::new(bin());
     cmd.arg("run").arg(scene());
-    let steps = steps.to_string();
-    cmd.args(["--steps", &steps, "--frames-every", "500", "--quiet"]);
+    cmd.args(["--steps", "2000", "--frames-every", "500", "--quiet"]);
     cmd.args(["--renderer", renderer, "--checkpoint-every", "0", "--out"]);
     cmd.arg(dir);
     if hide_adapters {
@@ -253,21 +255,9 @@ fn a_run_s_cpu_pictures_differ_from_its_lavapipe_pictures_only_at_disc_edges() -
         let (w, h, a) = read_png(&cpu_dir.join(p));
         let (w2, h2, b) = read_png(&gpu_dir.join(p));
         assert_eq!((w, h), (w2, h2), "{p}");
-        let (n, most, off_edge) = difference(&a, &b, w as usize);
-        let share = n as f64 / (w * h) as f64;
-        eprintln!(
-            "{p}: {n} of {} pixels differ ({:.4} %), by at most {most}, {off_edge} off an edge",
-            w * h,
-            100.0 * share
-        );
         // Measured on lavapipe: 0.44 to 0.49 % of the pixels of a frame and the final
         // pictures, none of stress_strain.png (no discs), all of them on an edge.
-        assert!(
-            share < 0.05,
-            "{p}: {n} pixels ({:.3} %) differ",
-            100.0 * share
-        );
-        assert_eq!(off_edge, 0, "{p}: pixels differ off every edge");
+        only_edges_differ(p, &a, &b, w as usize, 0.05);
     }
     std::fs::remove_dir_all(&gpu_dir).ok();
     Ok(())

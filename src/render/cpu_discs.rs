@@ -9,7 +9,7 @@
 
 use tiny_skia::{BlendMode, Color, FillRule, Paint, PathBuilder, Pixmap, Transform};
 
-use super::discs::Disc;
+use super::discs::{Disc, RIM_PX, RIM_SHADE};
 use crate::error::{Error, Result};
 
 /// Frames of `width`×`height` drawn on the CPU.
@@ -40,9 +40,9 @@ impl CpuDiscs {
         };
         for d in discs {
             // The shader's rim: the part of the disc beyond 1 − 1.2 / r of its radius.
-            let rim = 1.0 - 1.2 / d.radius.max(1.0);
+            let rim = 1.0 - RIM_PX / d.radius.max(1.0);
             let [r, g, b, a] = d.color;
-            let dark = Color::from_rgba(r * 0.45, g * 0.45, b * 0.45, 1.0);
+            let dark = Color::from_rgba(r * RIM_SHADE, g * RIM_SHADE, b * RIM_SHADE, 1.0);
             let own = Color::from_rgba(r, g, b, a);
             for (radius, color) in [(d.radius, dark), (d.radius * rim, own)] {
                 let (Some(path), Some(color)) = (

@@ -9,6 +9,11 @@ use wgpu::util::DeviceExt;
 use crate::error::{Error, Result};
 use crate::gpu::GpuContext;
 
+/// The disc rim of `shaders/render.wgsl`, for what draws or quantises the same discs on the
+/// CPU: its width (px, of the radius) and its shade (the share of the disc's colour).
+pub const RIM_PX: f32 = 1.2;
+pub const RIM_SHADE: f32 = 0.45;
+
 /// One disc (WGSL vertex inputs of `vs_disc`).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]

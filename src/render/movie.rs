@@ -80,7 +80,8 @@ impl Movie {
 pub const RESERVED: [[u8; 3]; 14] = {
     use super::frame::{INTACT_COLOR, ONCE, SEED, TWICE};
     const fn rim(c: [u8; 3]) -> [u8; 3] {
-        // The disc rim of render.wgsl: 0.45 of the colour, as the render pass rounds it.
+        // The disc rim of render.wgsl (super::discs::RIM_SHADE = 0.45 of the colour), rounded
+        // half up in whole numbers.
         [
             ((c[0] as u32 * 45 + 50) / 100) as u8,
             ((c[1] as u32 * 45 + 50) / 100) as u8,

@@ -122,10 +122,21 @@ pub fn final_order_png_with(
     snap: &Snapshot,
     first_cs: &[Option<u64>],
 ) -> Result<PathBuf> {
+    let path = out_dir.join(FINAL_ORDER);
+    order_png(frames, &path, snap, first_cs)?;
+    Ok(path)
+}
+
+/// The order view of `snap` into `path`, over the colour map of `frames`' style (its
+/// `order_range`, else the first compactions' own span).
+pub fn order_png(
+    frames: &Frames,
+    path: &Path,
+    snap: &Snapshot,
+    first_cs: &[Option<u64>],
+) -> Result<()> {
     let order = OrderColors::in_range(first_cs.to_vec(), frames.style().order_range);
     let rgb = frames.image_with(snap, ColorBy::Order, Some(&order), false)?;
     let (w, h) = frames.size();
-    let path = out_dir.join(FINAL_ORDER);
-    write_png(&path, w, h, &rgb, png::Compression::Fast)?;
-    Ok(path)
+    write_png(path, w, h, &rgb, png::Compression::Fast)
 }

@@ -11,6 +11,7 @@ use crate::error::{Error, Result};
 use crate::output;
 use crate::records::Event;
 use crate::setup::Setup;
+use crate::snapshot::Snapshot;
 
 /// Everything the report says about one run folder.
 pub struct RunFacts {
@@ -21,6 +22,9 @@ pub struct RunFacts {
     pub final_frame: Option<PathBuf>,
     /// events.csv, read once for the band analysis and kept for the tip records.
     pub events: Vec<Event>,
+    /// The last snapshot, read once for the band analysis and kept for the contact sheet's
+    /// order views.
+    pub snap: Snapshot,
 }
 
 pub fn facts(dir: &Path) -> Result<RunFacts> {
@@ -40,6 +44,7 @@ pub fn facts(dir: &Path) -> Result<RunFacts> {
         setup,
         summary,
         band,
+        snap,
     })
 }
 
@@ -340,14 +345,9 @@ fn shared_order(
         let run_dir = out.join(&f.name);
         let mut style = output::resolved::frame_style(&run_dir).unwrap_or_default();
         style.order_range = Some([lo, hi.max(lo + 1)]);
-        let (_, snap) = output::snapshots::last(&run_dir)?;
-        let frames = crate::render::Frames::still(snap.extent_mm, style)?;
-        let written = crate::render::order::final_order_png_with(&frames, &dir, &snap, first)?;
+        let frames = crate::render::Frames::still(f.snap.extent_mm, style)?;
         let path = dir.join(format!("{}.png", f.name));
-        std::fs::rename(&written, &path).map_err(|source| Error::Output {
-            path: path.clone(),
-            source,
-        })?;
+        crate::render::order::order_png(&frames, &path, &f.snap, first)?;
         tile.2 = Some(path);
     }
     Ok(())
