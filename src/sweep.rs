@@ -415,10 +415,10 @@ fn file_scenes(f: &std::path::Path, replicas: u32) -> Result<Vec<Scene>> {
             message: e.to_string(),
         },
     };
-    let text = std::fs::read_to_string(f).ok();
-    let Some(text) = text.filter(|t| crate::sweep_file::is_sweep(t)) else {
-        return replicate(Scene::load(f).map_err(in_file)?, replicas);
-    };
+    let text = Scene::read_text(f).map_err(in_file)?;
+    if !crate::sweep_file::is_sweep(&text) {
+        return replicate(Scene::from_file_text(f, &text).map_err(in_file)?, replicas);
+    }
     let expanded = crate::sweep_file::expand(f, &text)?;
     let replicas = if replicas > 0 {
         replicas

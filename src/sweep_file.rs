@@ -75,7 +75,7 @@ pub fn expand(path: &Path, text: &str) -> Result<Expanded> {
     let file: File = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
     let t = file.sweep;
     let base_path = path.parent().unwrap_or(Path::new(".")).join(&t.base);
-    let base_text = std::fs::read_to_string(&base_path).map_err(|e| {
+    let base_text = Scene::read_text(&base_path).map_err(|e| {
         bad(format!(
             "its base scene {} cannot be read: {e}",
             base_path.display()

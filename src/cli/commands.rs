@@ -104,7 +104,7 @@ pub fn run(a: RunArgs) -> Result<()> {
 
 /// `cbdem check`.
 pub fn check(scene: &Path) -> Result<()> {
-    let text = std::fs::read_to_string(scene).unwrap_or_default();
+    let text = Scene::read_text(scene)?;
     if cbdem::sweep_file::is_sweep(&text) {
         // A sweep file: each of its scenes checked, and named with the folder it runs into.
         let scenes = sweep::task_scenes(&[scene.to_path_buf()], 0)?;
@@ -121,7 +121,7 @@ pub fn check(scene: &Path) -> Result<()> {
         }
         return Ok(());
     }
-    super::print::check(&Setup::new(Scene::load(scene)?, false)?);
+    super::print::check(&Setup::new(Scene::from_file_text(scene, &text)?, false)?);
     Ok(())
 }
 

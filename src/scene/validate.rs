@@ -91,6 +91,11 @@ pub const MAX_SCENE_BYTES: u64 = 1 << 20;
 impl Scene {
     /// Reads and validates a scene file; the scene's name defaults to the file stem.
     pub fn load(path: &Path) -> Result<Scene> {
+        Scene::from_file_text(path, &Scene::read_text(path)?)
+    }
+
+    /// A scene file's text, read no further than a scene can be.
+    pub fn read_text(path: &Path) -> Result<String> {
         let io = |source| Error::Io {
             path: path.to_path_buf(),
             source,
@@ -111,12 +116,17 @@ impl Scene {
                 ),
             });
         }
-        let text = String::from_utf8(bytes).map_err(|_| {
+        String::from_utf8(bytes).map_err(|_| {
             io(std::io::Error::new(
                 std::io::ErrorKind::InvalidData,
                 "not UTF-8 text: not a scene file",
             ))
-        })?;
+        })
+    }
+
+    /// The scene of the file at `path` whose text is `text` ([`Scene::read_text`]); errors
+    /// name the file.
+    pub fn from_file_text(path: &Path, text: &str) -> Result<Scene> {
         if text
             .parse::<toml::Table>()
             .is_ok_and(|t| t.contains_key("sweep"))
@@ -132,7 +142,7 @@ impl Scene {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "scene".into());
-        Scene::parse(&text, &stem).map_err(|e| match e {
+        Scene::parse(text, &stem).map_err(|e| match e {
             Error::Toml { message, .. } => Error::Toml {
                 path: path.to_path_buf(),
                 message,
