@@ -156,6 +156,8 @@ pub fn drive(
     let start = Instant::now();
     let total = plan.total;
     let (first, mut run) = Progress::starting(resume, total);
+    // The servo's walls go where the rows kept so far put them (none: the start).
+    setup.replay_servo(&run.rows);
     let mut stopped = None;
     let mut interrupted = false;
     engine.set_horizon(
@@ -167,6 +169,11 @@ pub fn drive(
     for cs in first..=total {
         if plan.sync_at == Some(cs - 1) {
             engine.set_horizon(total);
+        }
+        // A servo moves its walls from each step's row: a backend that works ahead in batches
+        // runs one compressive step at a time.
+        if setup.servo.is_some() {
+            engine.set_horizon(cs);
         }
         let (row, settled) = match run.step(setup, engine, plan, cs)? {
             Ok(stepped) => stepped,
@@ -296,6 +303,7 @@ impl Progress {
             }
         }
         self.rows.push(row);
+        setup.record_servo(&row);
         Ok(Ok((row, settled)))
     }
 

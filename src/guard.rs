@@ -6,29 +6,32 @@ use crate::engine::Engine;
 use crate::records::Row;
 use crate::setup::Setup;
 
-/// Work done by the walls in one compressive step (J): wall forces times wall moves.
+/// Work done by the walls in one compressive step (J): each wall's force times its move.
 pub fn wall_work(setup: &Setup, row: &Row) -> f64 {
-    let w = &setup.scene.walls;
     let d = setup.lattice.d;
-    let disp = setup.wall_disp(row.compressive_step);
+    let cs = row.compressive_step;
+    let disp = setup.wall_disp(cs);
+    let before = setup.wall_disp(cs.saturating_sub(1));
     let width = setup.lattice.width - disp[0] - disp[1];
     let height = setup.lattice.height - disp[2] - disp[3];
-    let moves = |k: usize| if setup.scene.wall_moves(k) { 1.0 } else { 0.0 };
-    row.sigma_yy * width * d * (moves(2) + moves(3)) * w.step_y
-        + row.sigma_xx * height * d * (moves(0) + moves(1)) * w.step_x
+    let force = [
+        row.sigma_xx * height * d,
+        row.sigma_xx * height * d,
+        row.sigma_yy * width * d,
+        row.sigma_yy * width * d,
+    ];
+    (0..4).map(|k| force[k] * (disp[k] - before[k])).sum()
 }
 
 /// Energy one wall step can put into the elements touching the moving walls (J): ½·Kw·step²
 /// for each of them.
 fn wall_kick(setup: &Setup) -> f64 {
-    let w = &setup.scene.walls;
-    let step = [w.step_x, w.step_x, w.step_y, w.step_y];
     let gaps = setup.lattice.wall_gaps();
     (0..4)
-        .filter(|&k| setup.scene.wall_moves(k))
         .map(|k| {
+            let step = setup.wall_step(k);
             let touching = gaps.iter().filter(|g| g[k] == 0.0).count() as f64;
-            0.5 * setup.derived.kw * step[k] * step[k] * touching
+            0.5 * setup.derived.kw * step * step * touching
         })
         .sum()
 }

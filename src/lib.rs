@@ -13,6 +13,7 @@
 //! - [`switches`]: the one list of kernel features a scene compiles out.
 //! - [`memory`]: the memory a scene needs, estimated before the run, against what is available.
 //! - [`setup`]: a scene made ready to run (lattice, derived values, switches, seeds).
+//! - [`servo`]: stress-controlled walls, their recorded path (beyond the paper).
 //! - [`records`]: the records every layer passes: events, rows, a backend's state in its precision.
 //! - [`real`]: the float type the kernels are generic over (f64 reference, f32 as the GPU).
 //! - [`state`]: the state arrays both backends hold, with their WGSL twins.
@@ -46,12 +47,14 @@
 //! - [`sweep_bench`]: one sweep timed four ways in one run (CPU f64/f32, GPU engines, GPU ensembles).
 //! - [`slurm`]: a sweep as a Slurm job array, one scene per task.
 //! - [`bench`]: element-steps per second of the backends.
+//! - [`bench_as_run`]: `cbdem run` timed as a user runs it, frames included, in variants.
 //! - [`observe`]: how the library reports progress and notes (it prints nothing).
 //! - [`error`]: the error type; every message names its field, step or limit.
 
 pub mod backend;
 pub mod band;
 pub mod bench;
+pub mod bench_as_run;
 pub mod checkpoint;
 pub mod cpu;
 pub mod device;
@@ -80,6 +83,7 @@ pub mod reports;
 pub mod run_folder;
 pub mod run_scene;
 pub mod scene;
+pub mod servo;
 pub mod setup;
 pub mod slurm;
 pub mod snapshot;

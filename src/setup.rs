@@ -4,7 +4,9 @@ use crate::error::Result;
 use crate::lattice::Lattice;
 use crate::params::Derived;
 use crate::real::Real;
+use crate::records::Row;
 use crate::scene::Scene;
+use crate::servo::{OtherPair, ServoPath};
 use crate::state::{Model, State};
 use crate::switches::Switches;
 
@@ -22,6 +24,8 @@ pub struct Setup {
     pub switches: Switches,
     /// Whether each element is a seed (weak element).
     pub seeds: Vec<bool>,
+    /// The stress-controlled walls' recorded path, where the scene has a servo.
+    pub servo: Option<ServoPath>,
 }
 
 impl Setup {
@@ -52,12 +56,24 @@ impl Setup {
         for &[r, c] in &scene.seeds.elements {
             seeds[lattice.index(r, c)] = true;
         }
+        let servo = scene.walls.servo.map(|servo| {
+            let gaps = lattice.wall_gaps();
+            let touching = std::array::from_fn(|w| gaps.iter().filter(|g| g[w] == 0.0).count());
+            let w = &scene.walls;
+            let step = if servo.pair().0[0] == 0 {
+                w.step_y
+            } else {
+                w.step_x
+            };
+            ServoPath::new(servo, touching, derived.kw, lattice.d, step)
+        });
         Ok(Setup {
             scene,
             lattice,
             derived,
             switches,
             seeds,
+            servo,
         })
     }
 
@@ -84,18 +100,82 @@ impl Setup {
         st
     }
 
-    /// Inward displacement of each wall after `compressive_step` compressive steps
-    /// (an integer count times the step size, never a running sum: docs/model.md §5).
+    /// Inward displacement of each wall during compressive step `compressive_step`: for a
+    /// strain-controlled wall an integer count times the step size, never a running sum
+    /// (docs/model.md §5); for a wall the servo holds, where its recorded path has put it.
     pub fn wall_disp(&self, compressive_step: u64) -> [f64; 4] {
         let w = &self.scene.walls;
         let step = [w.step_x, w.step_x, w.step_y, w.step_y];
-        std::array::from_fn(|k| {
+        let counted = |k: usize, from: f64, steps: u64| {
             if self.scene.wall_moves(k) {
-                compressive_step as f64 * step[k]
+                from + steps as f64 * step[k]
             } else {
-                0.0
+                from
+            }
+        };
+        let Some(s) = &self.servo else {
+            return std::array::from_fn(|k| {
+                if self.scene.wall_moves(k) {
+                    compressive_step as f64 * step[k]
+                } else {
+                    0.0
+                }
+            });
+        };
+        let (held, other) = s.disp(compressive_step);
+        std::array::from_fn(|k| {
+            if s.held.walls.contains(&k) {
+                held
+            } else {
+                match other {
+                    OtherPair::Held(disp) => disp,
+                    OtherPair::Loading { from, steps } => counted(k, from, steps),
+                }
             }
         })
+    }
+
+    /// The most wall `k` moves in one compressive step (m).
+    pub fn wall_step(&self, k: usize) -> f64 {
+        let w = &self.scene.walls;
+        let step = if self.scene.wall_moves(k) {
+            [w.step_x, w.step_x, w.step_y, w.step_y][k]
+        } else {
+            0.0
+        };
+        match &self.servo {
+            Some(s) if s.held.walls.contains(&k) => s.held.max_step,
+            Some(s) if s.servo.confine_steps > 0 => step.max(s.other.max_step),
+            _ => step,
+        }
+    }
+
+    /// Moves the servo's walls after the compressive step of `row`, just measured (nothing
+    /// without a servo). Only the loading driver calls it, once per step in order.
+    pub fn record_servo(&self, row: &Row) {
+        if let Some(s) = &self.servo {
+            let disp = self.wall_disp(row.compressive_step);
+            let height = self.lattice.height - disp[2] - disp[3];
+            let width = self.lattice.width - disp[0] - disp[1];
+            // A side wall is as long as the specimen is high, a top or bottom one as it is wide.
+            let lengths = if s.held.walls[0] == 0 {
+                [height, width]
+            } else {
+                [width, height]
+            };
+            s.record(row, lengths);
+        }
+    }
+
+    /// The servo's path replayed from a run's `rows` (a resume, a chunk of a notebook's
+    /// engine), as the run that measured them recorded it.
+    pub fn replay_servo(&self, rows: &[Row]) {
+        if let Some(s) = &self.servo {
+            s.reset();
+            for row in rows {
+                self.record_servo(row);
+            }
+        }
     }
 
     /// Time steps of the whole run, or of its first `compressive_steps`.

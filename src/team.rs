@@ -3,6 +3,7 @@
 //! barrier between the phases of a time step.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex};
 
 use crate::records::StepCounts;
 
@@ -31,13 +32,30 @@ pub(crate) fn share(len: usize, threads: usize, k: usize) -> (usize, usize) {
     (start, (start + chunk).min(len) - start)
 }
 
-/// A sense-reversing barrier that spins briefly, then yields: the phases are
-/// a few microseconds long, far below a futex wake-up, but a spinning thread
-/// must not starve a descheduled team mate on a busy 2-core machine.
+/// How long a thread waits at the barrier spinning before it parks. A phase of the small
+/// model is a few microseconds, so a team mate that is running arrives well within this; one
+/// that lost its core (a hypervisor, a neighbour's job, lavapipe's render threads) does not,
+/// and then the waiting thread gives its core up instead of spinning a time slice away.
+pub(crate) const SPIN_FOR: std::time::Duration = std::time::Duration::from_micros(50);
+
+/// Spins between two reads of the clock.
+const SPINS_PER_CHECK: u32 = 64;
+
+/// A barrier that spins for at most [`SPIN_FOR`], then parks on a condition variable until
+/// the last thread arrives.
+///
+/// The last thread bumps `generation`, then wakes the parked ones if `parked` counts any. A
+/// parking thread counts itself in `parked`, then reads `generation` again under the lock
+/// before it sleeps. Both pairs are sequentially consistent, so either the last thread sees
+/// the parked count or the parking thread sees the new generation. The wake-up is sent under
+/// the lock, which the parking thread holds from its count until it sleeps, so none is lost.
 pub(crate) struct SpinBarrier {
     threads: usize,
     arrived: AtomicUsize,
     generation: AtomicUsize,
+    parked: AtomicUsize,
+    lock: Mutex<()>,
+    wake: Condvar,
 }
 
 impl SpinBarrier {
@@ -46,6 +64,9 @@ impl SpinBarrier {
             threads,
             arrived: AtomicUsize::new(0),
             generation: AtomicUsize::new(0),
+            parked: AtomicUsize::new(0),
+            lock: Mutex::new(()),
+            wake: Condvar::new(),
         }
     }
 
@@ -53,19 +74,31 @@ impl SpinBarrier {
         let gen = self.generation.load(Ordering::Acquire);
         if self.arrived.fetch_add(1, Ordering::AcqRel) + 1 == self.threads {
             self.arrived.store(0, Ordering::Relaxed);
-            self.generation
-                .store(gen.wrapping_add(1), Ordering::Release);
+            self.generation.store(gen.wrapping_add(1), Ordering::SeqCst);
+            if self.parked.load(Ordering::SeqCst) > 0 {
+                let _held = self.lock.lock().unwrap_or_else(|e| e.into_inner());
+                self.wake.notify_all();
+            }
             return;
         }
-        let mut spins = 0u32;
-        while self.generation.load(Ordering::Acquire) == gen {
-            if spins < 2000 {
+        let start = std::time::Instant::now();
+        loop {
+            for _ in 0..SPINS_PER_CHECK {
+                if self.generation.load(Ordering::Acquire) != gen {
+                    return;
+                }
                 std::hint::spin_loop();
-                spins += 1;
-            } else {
-                std::thread::yield_now();
+            }
+            if start.elapsed() >= SPIN_FOR {
+                break;
             }
         }
+        let mut held = self.lock.lock().unwrap_or_else(|e| e.into_inner());
+        self.parked.fetch_add(1, Ordering::SeqCst);
+        while self.generation.load(Ordering::SeqCst) == gen {
+            held = self.wake.wait(held).unwrap_or_else(|e| e.into_inner());
+        }
+        self.parked.fetch_sub(1, Ordering::SeqCst);
     }
 }
 
@@ -115,5 +148,36 @@ pub(crate) fn team_steps(
             }
             barrier.wait();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Three threads pass 2,000 phases; before each barrier each adds to the phase's counter,
+    /// after it each checks the counter is complete. Every 100th phase one thread sleeps past
+    /// SPIN_FOR first, so the others park and must be woken.
+    #[test]
+    fn the_barrier_orders_every_phase_spinning_or_parked() {
+        let threads = 3;
+        let barrier = SpinBarrier::new(threads);
+        let counts: Vec<AtomicUsize> = (0..2000).map(|_| AtomicUsize::new(0)).collect();
+        std::thread::scope(|s| {
+            for k in 0..threads {
+                let (barrier, counts) = (&barrier, &counts);
+                s.spawn(move || {
+                    for (phase, count) in counts.iter().enumerate() {
+                        if phase % 100 == k {
+                            std::thread::sleep(SPIN_FOR * 4);
+                        }
+                        count.fetch_add(1, Ordering::Relaxed);
+                        barrier.wait();
+                        assert_eq!(count.load(Ordering::Relaxed), threads, "phase {phase}");
+                    }
+                });
+            }
+        });
+        assert_eq!(barrier.parked.load(Ordering::SeqCst), 0);
     }
 }

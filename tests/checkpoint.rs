@@ -27,6 +27,7 @@ fn main() {
     common::run(trials![
         cpu_f64_killed_and_resumed_matches_the_uninterrupted_run,
         cpu_f32_killed_and_resumed_matches_the_uninterrupted_run,
+        a_servo_run_killed_and_resumed_matches_the_uninterrupted_run,
         interrupted_with_sigint_and_resumed_matches_with_frames_and_movie,
         a_checkpoint_with_events_awaiting_their_settled_fn_resumes_bit_identically,
         a_damaged_or_mismatched_checkpoint_is_refused,
@@ -44,11 +45,26 @@ const SCENE: &str = "[lattice]\nrows = 13\ncolumns = 48\n[seeds]\nshape = \"diam
 const TOTAL: u64 = 1000;
 
 fn temp(name: &str) -> PathBuf {
+    temp_with(name, SCENE)
+}
+
+/// A fresh folder holding `scene` as small.toml.
+fn temp_with(name: &str, scene: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("cbdem-checkpoint-{name}-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    std::fs::write(d.join("small.toml"), SCENE).unwrap();
+    std::fs::write(d.join("small.toml"), scene).unwrap();
     d
+}
+
+/// The scene with its side walls held at 10 MPa by the servo (src/servo.rs), confined first
+/// over 100 compressive steps, so that the checkpoint at 200 or later falls in the loading
+/// after the ramp and the servo's path is replayed from the checkpoint's rows.
+fn servo_scene() -> String {
+    SCENE.replace(
+        "[walls]\n",
+        "[walls]\nservo = { sides = 10e6, confine_steps = 100, max_move = 5 }\nmoving = [\"bottom\", \"top\"]\n",
+    )
 }
 
 fn setup() -> Setup {
@@ -206,7 +222,11 @@ fn same_outputs(a: &Path, b: &Path) {
 
 /// Uninterrupted, and killed after a checkpoint then resumed, with the same `flags`.
 fn killed_and_resumed(name: &str, flags: &[&str]) {
-    let dir = temp(name);
+    killed_and_resumed_scene(name, SCENE, flags)
+}
+
+fn killed_and_resumed_scene(name: &str, scene: &str, flags: &[&str]) {
+    let dir = temp_with(name, scene);
     let whole = run_whole(&dir, "whole", flags);
     let events = std::fs::read_to_string(whole.join("events.csv")).unwrap();
     assert!(events.lines().count() > 1000, "the run has its band");
@@ -225,6 +245,11 @@ fn killed_and_resumed(name: &str, flags: &[&str]) {
 
 fn cpu_f64_killed_and_resumed_matches_the_uninterrupted_run() -> Outcome {
     killed_and_resumed("f64", &[]);
+    Ok(())
+}
+
+fn a_servo_run_killed_and_resumed_matches_the_uninterrupted_run() -> Outcome {
+    killed_and_resumed_scene("servo", &servo_scene(), &[]);
     Ok(())
 }
 

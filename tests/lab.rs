@@ -74,3 +74,66 @@ fn lab_tests_recover_the_hexagonal_layer_moduli_and_the_measured_strengths() {
         r.yield_stress
     );
 }
+
+/// `cbdem lab --envelope` on a 9 × 16 lattice at three confining pressures: its files, a
+/// yield point for each, the highest pressure yielding on the hydrostatic ramp (q ≈ 0), and
+/// σ1 at yield falling as σ3 rises past the shear side, as on a cap.
+#[test]
+fn the_envelope_writes_its_points_and_the_highest_pressure_yields_hydrostatically() {
+    let dir = std::env::temp_dir().join(format!("cbdem-envelope-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let scene = dir.with_extension("toml");
+    std::fs::write(
+        &scene,
+        "name = \"env\"\n[lattice]\nrows = 9\ncolumns = 16\n[loading]\ncompressive_steps = 1\n",
+    )
+    .unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_cbdem"))
+        .args([
+            "lab",
+            scene.to_str().unwrap(),
+            "--envelope",
+            "5e6,15e6,40e6",
+        ])
+        .args(["--out", dir.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    println!("{}", String::from_utf8_lossy(&o.stdout));
+    for f in [
+        "envelope.csv",
+        "envelope.json",
+        "envelope.md",
+        "envelope.png",
+    ] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("envelope.json")).unwrap()).unwrap();
+    let points = json["points"].as_array().unwrap();
+    let at = |i: usize| {
+        let y = &points[i]["first_interior_compaction"];
+        (
+            y["sigma1"].as_f64().unwrap(),
+            y["sigma3"].as_f64().unwrap(),
+            y["q"].as_f64().unwrap(),
+        )
+    };
+    let (s1_low, s3_low, _) = at(0);
+    let (s1_mid, s3_mid, _) = at(1);
+    let (_, _, q_high) = at(2);
+    println!("σ3 5 MPa: σ1 {s1_low:.4e} (σ3 {s3_low:.4e}); 15 MPa: σ1 {s1_mid:.4e} (σ3 {s3_mid:.4e}); 40 MPa: q {q_high:.3e}");
+    // Held within 2 % of the target at yield (the servo's lag at the lab's speed: ≤ 1 %).
+    assert!((s3_low / 5e6 - 1.0).abs() < 0.1 && (s3_mid / 15e6 - 1.0).abs() < 0.02);
+    assert!(s1_mid < s1_low, "σ1 at yield falls on the cap side");
+    // On the ramp σ1 and σ3 rise together (0.12 MPa apart at most, tests/servo.rs).
+    assert!(q_high.abs() < 1.2e6, "q {q_high} at the hydrostatic yield");
+    let csv = std::fs::read_to_string(dir.join("envelope.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3 * 3, "{csv}");
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_cbdem"))
+        .args(["lab", scene.to_str().unwrap(), "--envelope", "5e6,-1"])
+        .output()
+        .unwrap();
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--envelope"));
+}

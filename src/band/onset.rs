@@ -137,7 +137,7 @@ pub fn central_onset(setup: &Setup, rows: &[Row], events: &[Event]) -> CentralOn
         out.step = Some(e.step);
         out.compressive_step = Some(cs);
         out.sigma_yy = Some(e.sigma_yy);
-        out.eps_yy = Some(crate::measure::strains(setup, setup.wall_disp(cs)).0);
+        out.eps_yy = Some(eps_yy_at(setup, rows, cs));
     }
     let window = setup.scene.output.every.max(5);
     let mut k = 0;
@@ -168,4 +168,14 @@ pub fn central_onset(setup: &Setup, rows: &[Row], events: &[Event]) -> CentralOn
         });
     }
     out
+}
+
+/// εyy during compressive step `cs`: from the walls' steps, or under a servo (whose path only
+/// the rows record) from the row of `cs` in `rows`.
+pub fn eps_yy_at(setup: &Setup, rows: &[Row], cs: u64) -> f64 {
+    let from_rows = setup.servo.is_some();
+    match rows.binary_search_by_key(&cs, |r| r.compressive_step) {
+        Ok(k) if from_rows => rows[k].eps_yy,
+        _ => crate::measure::strains(setup, setup.wall_disp(cs)).0,
+    }
 }

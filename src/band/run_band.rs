@@ -95,13 +95,12 @@ pub fn analyze(setup: &Setup, snap: &Snapshot, rows: &[Row], events: &[Event]) -
     let (onset_eps_yy, propagation_sigma_xx) = match onset {
         Some(e) => {
             let cs = e.step.div_ceil(substeps);
-            let disp = setup.wall_disp(cs);
             let before = rows
                 .iter()
                 .rev()
                 .find(|r| r.compressive_step < cs)
                 .map(|r| r.sigma_xx);
-            (Some(crate::measure::strains(setup, disp).0), before)
+            (Some(super::onset::eps_yy_at(setup, rows, cs)), before)
         }
         None => (None, None),
     };

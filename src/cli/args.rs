@@ -214,6 +214,20 @@ pub struct BenchArgs {
     /// GPU adapter whose name contains this (else WGPU_ADAPTER_NAME, else the default).
     #[arg(long)]
     pub adapter: Option<String>,
+    /// With --scenes: time `cbdem run SCENE` as a user runs it, frames included, beside the
+    /// thread and frame variants, each --repeat times, interleaved (folders under --out).
+    #[arg(long, requires = "scenes")]
+    pub as_run: bool,
+    /// Rounds of --as-run (the median, min and max are reported).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u64).range(1..=1000))]
+    pub repeat: u64,
+    /// With --as-run: also time every variant beside a competing busy process (a child
+    /// spinning on one core).
+    #[arg(long, requires = "as_run")]
+    pub busy: bool,
+    /// Spin until killed (the competing busy process of --busy).
+    #[arg(long, hide = true)]
+    pub spin: bool,
 }
 
 /// The arguments of `cbdem convergence`.
@@ -258,9 +272,18 @@ pub struct ReadingsArgs {
 pub struct LabArgs {
     /// The scene file whose lattice and material are tested.
     pub scene: PathBuf,
-    /// Output folder (default: out/<scene name>_lab).
+    /// Output folder (default: out/<scene name>_lab, or out/<scene name>_envelope).
     #[arg(long)]
     pub out: Option<PathBuf>,
+    /// Instead of the lab tests: the yield envelope, from compressions of the intact lattice
+    /// with the side walls held at each of these confining pressures σ3 (Pa, comma-separated,
+    /// e.g. 0,10e6,20e6) — envelope.csv, envelope.png and the fitted cap.
+    #[arg(long, value_delimiter = ',', value_name = "SIGMA3,...")]
+    pub envelope: Option<Vec<f64>>,
+    /// Tests run side by side for --envelope, each on one thread (default: the cores this
+    /// process may use).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
 }
 
 /// The arguments of `cbdem sweep`.

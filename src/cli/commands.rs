@@ -304,8 +304,16 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
 
 /// `cbdem lab`.
 pub fn lab(a: LabArgs) -> Result<()> {
-    let LabArgs { scene, out } = a;
+    let LabArgs {
+        scene,
+        out,
+        envelope,
+        threads,
+    } = a;
     let scene = Scene::load(&scene)?;
+    if let Some(sigma3) = envelope {
+        return lab_envelope(&scene, &sigma3, threads, out);
+    }
     let dir = out.unwrap_or_else(|| Path::new("out").join(format!("{}_lab", scene.name)));
     let t = std::time::Instant::now();
     let (_, table) = lab::write_folder(&scene, &dir)?;
@@ -315,6 +323,45 @@ pub fn lab(a: LabArgs) -> Result<()> {
         t.elapsed().as_secs_f64(),
         dir.display()
     );
+    print!("{table}");
+    Ok(())
+}
+
+/// `cbdem lab --envelope`.
+fn lab_envelope(
+    scene: &Scene,
+    sigma3: &[f64],
+    threads: usize,
+    out: Option<std::path::PathBuf>,
+) -> Result<()> {
+    use cbdem::studies::envelope;
+    envelope::check_pressures(sigma3)?;
+    let dir = out.unwrap_or_else(|| Path::new("out").join(format!("{}_envelope", scene.name)));
+    let (e, table) = envelope::write_folder(scene, sigma3, threads, &dir)?;
+    println!(
+        "yield envelope of {} at {} confining pressure{} ({:.1} s, {} test{} at a time); results in {}",
+        scene.name,
+        sigma3.len(),
+        if sigma3.len() == 1 { "" } else { "s" },
+        e.wall_s,
+        e.threads,
+        if e.threads == 1 { "" } else { "s" },
+        dir.display()
+    );
+    for p in &e.points {
+        let show = |y: Option<envelope::Yield>| {
+            y.map_or("—".to_string(), |y| {
+                format!("σ1 {:.1} σ3 {:.1} MPa", y.sigma1 * 1e-6, y.sigma3 * 1e-6)
+            })
+        };
+        println!(
+            "  σ3 = {:.1} MPa: first compaction {}, inside {}, first stress drop {}",
+            p.sigma3_target * 1e-6,
+            show(p.first_compaction),
+            show(p.first_interior_compaction),
+            show(p.first_drop)
+        );
+    }
     print!("{table}");
     Ok(())
 }
@@ -371,7 +418,32 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         out,
         backend,
         adapter,
+        as_run,
+        repeat,
+        busy,
+        spin,
     } = a;
+    if spin {
+        cbdem::bench_as_run::spin();
+    }
+    if as_run {
+        use cbdem::bench_as_run as as_run;
+        let files = sweep::scene_files(&scenes)?;
+        let busy: &[bool] = if busy { &[false, true] } else { &[false] };
+        for f in &files {
+            let rows = as_run::time_as_run(
+                f,
+                &as_run::variants(),
+                repeat as usize,
+                busy,
+                &out,
+                &Bar::new(false),
+            )?;
+            println!("{}:", f.display());
+            print!("{}", as_run::table(&rows));
+        }
+        return Ok(());
+    }
     if !sweep_scenes.is_empty() {
         let files = sweep::scene_files(&sweep_scenes)?;
         let scratch = out.join("bench_sweep");

@@ -190,6 +190,29 @@ pub struct WallsFile {
     pub moving: Option<Vec<String>>,
     /// Whether the left and right walls exist (false: sides free, as in unconfined lab tests).
     pub sides: Option<bool>,
+    /// Stress-controlled walls (beyond the paper): `{ sides = σ3 }` or `{ top_bottom = σ }`.
+    pub servo: Option<ServoFile>,
+}
+
+/// `[walls] servo`: one pair of walls held at a mean stress (Pa, compression positive) by
+/// moving them under a gain, once per compressive step ([`crate::servo`]).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoFile {
+    /// Target mean stress on the left and right walls (Pa).
+    pub sides: Option<f64>,
+    /// Target mean stress on the bottom and top walls (Pa).
+    pub top_bottom: Option<f64>,
+    /// Fraction of the stress error closed per compressive step against the walls' contact
+    /// stiffness, in (0, 1] (default 1).
+    pub gain: Option<f64>,
+    /// Most a servo wall moves in one compressive step, in steps of the other pair's
+    /// strain-controlled step, in (0, 100] (default 100).
+    pub max_move: Option<f64>,
+    /// Confine first, as a triaxial cell does, over this many compressive steps: both pairs
+    /// follow a stress ramped from 0 to the target, and once both are within 1 % of it the
+    /// other pair loads by its steps (default 0: no confining phase).
+    pub confine_steps: Option<i64>,
 }
 
 #[derive(Debug, Default, Deserialize)]

@@ -11,6 +11,7 @@ mod file;
 mod validate;
 
 pub use file::*;
+pub use validate::MAX_SERVO_MOVE;
 
 use serde::Serialize;
 
@@ -116,6 +117,45 @@ pub struct Walls {
     pub step_x: f64,
     pub moving: Vec<String>,
     pub sides: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub servo: Option<Servo>,
+}
+
+/// A resolved `[walls] servo` (written back as it is read: one of `sides`, `top_bottom`).
+#[derive(Debug, Clone, Copy, Serialize, PartialEq)]
+pub struct Servo {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sides: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub top_bottom: Option<f64>,
+    pub gain: f64,
+    pub max_move: f64,
+    /// Confine first over this many compressive steps (0: not): both pairs are held at a
+    /// stress ramped from 0 to the target (hydrostatic loading), and once both are within
+    /// [`crate::servo::CONFINED`] of it the other pair loads by its steps.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub confine_steps: u64,
+}
+
+fn is_zero(n: &u64) -> bool {
+    *n == 0
+}
+
+impl Servo {
+    /// The walls held (left and right, or bottom and top, in [`WALL_NAMES`] order) and the
+    /// mean stress they are held at.
+    pub fn pair(&self) -> ([usize; 2], f64) {
+        match (self.sides, self.top_bottom) {
+            (Some(s), _) => ([0, 1], s),
+            (None, Some(s)) => ([2, 3], s),
+            (None, None) => unreachable!("a resolved servo holds one pair"),
+        }
+    }
+
+    /// Whether wall `w` is held by the servo.
+    pub fn holds(&self, w: usize) -> bool {
+        self.pair().0.contains(&w)
+    }
 }
 
 #[derive(Debug, Clone, Copy, Serialize)]

@@ -22,12 +22,22 @@ use crate::setup::Setup;
 pub struct Curve {
     pub eps_yy: Vec<f64>,
     pub sigma_yy: Vec<f64>,
+    /// |σxx| (Pa) on the side walls (0 without them).
+    pub sigma_xx: Vec<f64>,
     pub lattice_eps_yy: Vec<f64>,
     pub eps_xx: Vec<f64>,
     /// Index of the first point after the first bond break (the end of the elastic part).
     pub first_break: Option<usize>,
     /// σyy at the first compaction (yield test only).
     pub first_compaction_sigma: Option<f64>,
+    /// Index of the point of the first compaction.
+    pub first_compaction: Option<usize>,
+    /// Index of the point of the first compaction inside the lattice: of an element that
+    /// touches no wall, through a bond (the walls are frictionless, so a wall contact reaches
+    /// its cap at Fn = Ff whatever k is).
+    pub first_interior_compaction: Option<usize>,
+    /// Stress drops count from this σyy up ([`drop_floor`], Pa).
+    pub drop_floor: f64,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -57,7 +67,13 @@ pub struct LabResult {
 /// kinetic energy stays below 1e-6 of the elastic energy at the elastic fit).
 const SPEEDUP: f64 = 5.0;
 
-fn lab_scene(base: &Scene, tension: bool, cap: bool, sides: bool) -> Scene {
+/// The most compressive steps of one lab loading.
+pub const LAB_STEPS: u64 = 20_000;
+
+/// The lab's loading of the scene's lattice with its seeds removed: the top and bottom walls
+/// compress (or pull, `tension`, gripping the outer rows) at [`SPEEDUP`] times the reference
+/// wall speed, the side walls fixed (`sides`) or absent, the cap on or off.
+pub fn lab_scene(base: &Scene, tension: bool, cap: bool, sides: bool) -> Scene {
     let mut s = base.clone();
     s.seeds.elements.clear();
     s.cap.enabled = cap;
@@ -66,6 +82,7 @@ fn lab_scene(base: &Scene, tension: bool, cap: bool, sides: bool) -> Scene {
     let step = 2.04e-9 * SPEEDUP;
     s.walls.step_y = if tension { -step } else { step };
     s.walls.step_x = 0.0;
+    s.walls.servo = None;
     if tension {
         // Walls grip the outermost rows: the boundary-layer reading drives them outward.
         s.readings.wall_stiffness = WallStiffness::BoundaryLayer;
@@ -82,14 +99,16 @@ struct LabHooks {
     top: Vec<usize>,
     span_y: f64,
     span_x: f64,
-    until_compaction: bool,
+    until: Until,
+    /// Whether each element touches a wall at the start.
+    boundary: Vec<bool>,
     curve: Curve,
     peak: f64,
     compacted_for: u32,
 }
 
 impl LabHooks {
-    fn new(setup: &Setup, until_compaction: bool) -> LabHooks {
+    fn new(setup: &Setup, until: Until) -> LabHooks {
         let lat = &setup.lattice;
         let (mut left, mut right) = (Vec::new(), Vec::new());
         for row in 0..lat.rows {
@@ -101,15 +120,20 @@ impl LabHooks {
         let top: Vec<usize> = (0..lat.row_len(top_row))
             .map(|c| lat.index(top_row, c))
             .collect();
+        let curve = Curve {
+            drop_floor: drop_floor(&setup.scene),
+            ..Curve::default()
+        };
         LabHooks {
+            curve,
+            boundary: lat.wall_gaps().iter().map(|g| g.contains(&0.0)).collect(),
             span_y: lat.pos[top[0]][1] - lat.pos[bottom[0]][1],
             span_x: lat.width - lat.d,
             left,
             right,
             bottom,
             top,
-            until_compaction,
-            curve: Curve::default(),
+            until,
             peak: 0.0,
             compacted_for: 0,
         }
@@ -126,6 +150,7 @@ impl Hooks for LabHooks {
         let s = step.row.sigma_yy.abs();
         c.eps_yy.push(step.row.eps_yy.abs());
         c.sigma_yy.push(s);
+        c.sigma_xx.push(step.row.sigma_xx.abs());
         c.lattice_eps_yy
             .push(((mean(&self.bottom, 1) - mean(&self.top, 1)) / self.span_y).abs());
         c.eps_xx
@@ -138,14 +163,31 @@ impl Hooks for LabHooks {
             && events.iter().any(|e| e.kind == EventKind::Compaction)
         {
             c.first_compaction_sigma = Some(s);
+            c.first_compaction = Some(c.sigma_yy.len() - 1);
+        }
+        if c.first_interior_compaction.is_none()
+            && events[step.new.clone()].iter().any(|e| {
+                e.kind == EventKind::Compaction && e.wall.is_none() && !self.boundary[e.index]
+            })
+        {
+            c.first_interior_compaction = Some(c.sigma_yy.len() - 1);
         }
         self.peak = self.peak.max(s);
         if self.peak > 0.0 && s < 0.5 * self.peak {
             return Ok(Flow::Stop);
         }
-        if self.until_compaction && c.first_compaction_sigma.is_some() {
+        let dropped = self.until == Until::Drop && first_drop(&c.sigma_yy, c.drop_floor).is_some();
+        if c.first_compaction.is_some() || dropped {
             self.compacted_for += 1;
-            if self.compacted_for > 200 {
+            let done = match self.until {
+                Until::Peak => false,
+                Until::Compaction => self.compacted_for > 200,
+                Until::Drop => {
+                    self.compacted_for > DROP_WINDOW
+                        || (dropped && c.first_interior_compaction.is_some())
+                }
+            };
+            if done {
                 return Ok(Flow::Stop);
             }
         }
@@ -153,18 +195,69 @@ impl Hooks for LabHooks {
     }
 }
 
-/// Loads until |σyy| has fallen below half its peak after the peak, or 200 compressive steps
-/// after the first compaction when `until_compaction`, or `max_steps`. Lateral strain from the
-/// outermost element of every row on each side; vertical strain from the bottom and top rows.
-fn load(scene: Scene, max_steps: u64, until_compaction: bool) -> Result<Curve> {
+/// When a lab loading ends (besides |σyy| falling below half its peak, and its step limit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Until {
+    /// At the fall after the peak.
+    Peak,
+    /// 200 compressive steps after the first compaction.
+    Compaction,
+    /// Once both the first interior compaction and the first stress drop ([`first_drop`]) are
+    /// seen, or [`DROP_WINDOW`] compressive steps after the first compaction or drop.
+    Drop,
+}
+
+/// Compressive steps after its first compaction or stress drop within which a confined test
+/// looks for the other.
+pub const DROP_WINDOW: u32 = 2000;
+
+/// A stress drop: σyy this far below its running peak (a compaction avalanche, not the
+/// wave-scale ripple of a quasi-static loading).
+pub const DROP_FRACTION: f64 = 0.01;
+
+/// Where a test's stress drops begin to count: above the servo's target, if any, and above
+/// 5 % of the rock's compressive strength (`material.Cu`), so that the ripple of the first
+/// steps, at stresses near zero, is not taken for a drop.
+pub fn drop_floor(scene: &Scene) -> f64 {
+    let target = scene.walls.servo.map_or(0.0, |s| s.pair().1);
+    target.max(0.05 * scene.material.compressive)
+}
+
+/// The index of the running peak before the first stress drop of `sigma`: the first point
+/// where σ lies [`DROP_FRACTION`] below the largest σ before it, that largest σ above `floor`.
+pub fn first_drop(sigma: &[f64], floor: f64) -> Option<usize> {
+    let mut peak = 0;
+    for (k, &s) in sigma.iter().enumerate() {
+        if s > sigma[peak] {
+            peak = k;
+        } else if sigma[peak] > floor && s < (1.0 - DROP_FRACTION) * sigma[peak] {
+            return Some(peak);
+        }
+    }
+    None
+}
+
+/// Loads until |σyy| has fallen below half its peak after the peak, or as `until` says, or
+/// `max_steps`. Lateral strain from the outermost element of every row on each side;
+/// vertical strain from the bottom and top rows.
+pub fn load(scene: Scene, max_steps: u64, until: Until) -> Result<Curve> {
+    load_with(scene, max_steps, until, 0)
+}
+
+/// [`load`] to [`LAB_STEPS`] on `threads` threads (0: the default team).
+pub fn load_on(scene: Scene, until: Until, threads: usize) -> Result<Curve> {
+    load_with(scene, LAB_STEPS, until, threads)
+}
+
+fn load_with(scene: Scene, max_steps: u64, until: Until, threads: usize) -> Result<Curve> {
     let setup = Setup::new(scene, false)?;
-    let mut engine = CpuEngine::<f64>::new(&setup, 0);
+    let mut engine = CpuEngine::<f64>::new(&setup, threads);
     let plan = Plan {
         guards: false,
         interruptible: false,
         ..Plan::new(max_steps)
     };
-    let mut hooks = LabHooks::new(&setup, until_compaction);
+    let mut hooks = LabHooks::new(&setup, until);
     drive(&setup, &mut engine, &plan, None, &mut hooks)?;
     Ok(hooks.curve)
 }
@@ -193,7 +286,7 @@ pub const MIN_ROWS: usize = 4;
 pub const MIN_COLUMNS: usize = 6;
 
 /// Refuses a lattice too small for the lab tests, naming the scene's lattice field.
-fn check_lattice(base: &Scene) -> Result<()> {
+pub fn check_lattice(base: &Scene) -> Result<()> {
     let l = base.lattice;
     for (field, value, min) in [
         ("lattice.rows", l.rows, MIN_ROWS),
@@ -219,9 +312,13 @@ fn check_lattice(base: &Scene) -> Result<()> {
 pub fn run(base: &Scene) -> Result<LabResult> {
     check_lattice(base)?;
     let setup = Setup::new(base.clone(), false)?;
-    let ucs_curve = load(lab_scene(base, false, false, false), 20_000, false)?;
-    let tension_curve = load(lab_scene(base, true, false, false), 20_000, false)?;
-    let yield_curve = load(lab_scene(base, false, true, true), 20_000, true)?;
+    let ucs_curve = load(lab_scene(base, false, false, false), LAB_STEPS, Until::Peak)?;
+    let tension_curve = load(lab_scene(base, true, false, false), LAB_STEPS, Until::Peak)?;
+    let yield_curve = load(
+        lab_scene(base, false, true, true),
+        LAB_STEPS,
+        Until::Compaction,
+    )?;
     // Elastic part: up to the first bond break (or the peak), between 10 % and 90 % of that stress.
     let end = ucs_curve.first_break.unwrap_or(ucs_curve.sigma_yy.len());
     let top = ucs_curve.sigma_yy[..end]
@@ -337,4 +434,49 @@ pub fn write_folder(scene: &Scene, dir: &Path) -> Result<(LabResult, String)> {
     let md = table(&r);
     crate::files::write(&dir.join("lab.md"), &md)?;
     Ok((r, md))
+}
+
+/// The most a confined test's side walls move in one compressive step, in its loading's steps
+/// (SPEEDUP times the reference step): the same absolute bound as a run's default, 100
+/// reference steps.
+const CONFINED_MAX_MOVE: f64 = crate::scene::MAX_SERVO_MOVE / SPEEDUP;
+
+/// Compressive steps of a confined test's hydrostatic ramp to σ3: slow enough that both
+/// pairs follow it (σxx and σyy within 1 % of each other, measured on the small model at
+/// 30 MPa), fast next to the loading (the 13 × 48 lattice yields in about 2500 steps).
+pub const CONFINE_STEPS: u64 = 1000;
+
+/// The lab's compression with the side walls held at `sigma3` (Pa) by the servo
+/// ([`crate::servo`]) and the cap on or off: a biaxial test at constant confining pressure,
+/// confined first (all four walls brought to σ3, then the top and bottom walls load).
+pub fn confined_scene(base: &Scene, sigma3: f64, cap: bool) -> Scene {
+    let mut s = lab_scene(base, false, cap, true);
+    // The lattice's envelope, not the walls': a frictionless wall contact has no shear, so
+    // it reaches its cap at Fn = Ff whatever k is, and at the walls' stress concentration
+    // it would compact first (25.6–26.0 MPa at every σ3 and k, measured).
+    s.readings.cap_on_walls = false;
+    s.walls.servo = Some(crate::scene::Servo {
+        sides: Some(sigma3),
+        top_bottom: None,
+        gain: 1.0,
+        max_move: CONFINED_MAX_MOVE,
+        confine_steps: CONFINE_STEPS,
+    });
+    s
+}
+
+#[cfg(test)]
+mod drop_tests {
+    use super::first_drop;
+
+    #[test]
+    fn a_drop_is_one_percent_below_the_running_peak_above_the_floor() {
+        // A ripple below the floor does not count; a 0.5 % dip does not; a 2 % fall does,
+        // and names the peak before it.
+        let s = [0.0, 0.5, 0.4, 1.0, 5.0, 10.0, 9.96, 10.5, 11.0, 10.7, 12.0];
+        assert_eq!(first_drop(&s, 2.0), Some(8));
+        assert_eq!(first_drop(&s[..9], 2.0), None);
+        assert_eq!(first_drop(&s, 0.1), Some(1));
+        assert_eq!(first_drop(&s, 20.0), None);
+    }
 }

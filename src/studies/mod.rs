@@ -1,8 +1,10 @@
 //! Studies: they run engines through the loading driver ([`crate::drive`]) and measure what
-//! comes out: the run's own error check, the virtual laboratory, the convergence study, the
+//! comes out: the run's own error check, the virtual laboratory and its yield envelope, the convergence study, the
 //! tip's force-state paths.
 
 pub mod convergence;
+pub mod envelope;
+pub mod envelope_plot;
 pub mod error_check;
 pub mod lab;
 pub mod tip_paths;

@@ -151,7 +151,10 @@ pub fn fits(setup: &Setup) -> bool {
 /// so there a member's compressive step must stay well inside that: [`loop_iterations`] at
 /// most half of it.
 pub fn suits(setup: &Setup, info: &wgpu::AdapterInfo) -> bool {
-    fits(setup) && (info.device_type != wgpu::DeviceType::Cpu || loop_iterations(setup) <= 32_768)
+    // A servo's walls follow each compressive step's row: such a scene runs alone.
+    setup.servo.is_none()
+        && fits(setup)
+        && (info.device_type != wgpu::DeviceType::Cpu || loop_iterations(setup) <= 32_768)
 }
 
 /// An upper bound on the loop iterations one invocation of the ensemble kernel runs in one
