@@ -28,6 +28,8 @@ pub fn variants() -> Vec<Variant> {
     };
     vec![
         v("default (the README's command)", &[]),
+        v("--renderer gpu", &["--renderer", "gpu"]),
+        v("--renderer cpu", &["--renderer", "cpu"]),
         v("--threads 2", &["--threads", "2"]),
         v(
             "--threads 2 --frames-every 0",

@@ -135,6 +135,9 @@ pub struct Loaded {
     /// Part of it spent in [`Hooks::on_frame`] (s).
     pub frame_s: f64,
     pub backend: String,
+    /// Compressive steps run on one thread and on the whole team, where the engine picked
+    /// between them ([`Engine::thread_steps`]).
+    pub thread_steps: Option<[u64; 2]>,
 }
 
 impl Loaded {
@@ -229,6 +232,7 @@ pub fn drive(
         stopped,
         interrupted,
         backend: engine.describe(),
+        thread_steps: engine.thread_steps(),
     })
 }
 

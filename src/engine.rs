@@ -59,6 +59,11 @@ pub trait Engine {
     /// The loading is over: no compressive step follows, though the state may still be read
     /// (an ensemble member leaves the lockstep here, so the others run on while it writes).
     fn finish(&mut self) {}
+    /// Compressive steps run on one thread and on the whole team, where the backend picks
+    /// between them as it goes (the fast path under `--threads 0`).
+    fn thread_steps(&self) -> Option<[u64; 2]> {
+        None
+    }
     /// The GPU device the backend runs on, for the frame renderer to share (None: the CPU).
     fn gpu_context(&self) -> Option<std::sync::Arc<crate::device::GpuContext>> {
         None

@@ -22,7 +22,9 @@ pub enum ColorBy {
 #[serde(rename_all = "lowercase")]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Renderer {
-    /// The GPU adapter (the engine's device, or the one asked for), else the CPU, with a note.
+    /// A hardware GPU adapter (the engine's device, or the one asked for); the CPU on a
+    /// software adapter (lavapipe: slower, and its threads compete with the run's), and
+    /// without one, with a note.
     #[default]
     Auto,
     /// A GPU adapter; a run with frames and without one is refused before it starts.

@@ -52,6 +52,11 @@ fn tiny() -> (Setup, Snapshot) {
 /// fails where `CI` is set); a panic where one did and the renderer still could not start.
 fn frames(dir: &std::path::Path, extent: [f64; 2], style: FrameStyle) -> Result<Frames, NoAdapter> {
     adapter()?;
+    // On the GPU even where it is a software one (which `auto` leaves for the CPU).
+    let style = FrameStyle {
+        renderer: cbdem::style::Renderer::Gpu,
+        ..style
+    };
     Ok(Frames::new(dir, extent, style, true)
         .unwrap_or_else(|e| panic!("the adapter opened but frames cannot be rendered: {e}")))
 }
@@ -202,6 +207,8 @@ fn frames_on_the_gpu_engine_s_device_are_the_frames_of_their_own() -> Outcome {
         width: 400,
         color_by: ColorBy::State,
         bonds: true,
+        // Both on the GPU, even where it is a software one (which `auto` leaves for the CPU).
+        renderer: cbdem::style::Renderer::Gpu,
         ..FrameStyle::default()
     };
     let own_dir = std::env::temp_dir().join(format!("cbdem-render-own-{}", std::process::id()));

@@ -89,6 +89,14 @@ pub fn summary(out: &RunOutput, dir: &Path) {
         "  wall time {:.2} s, {:.3e} element-steps/s (simulation alone)",
         s.wall_time_s, s.element_steps_per_s
     );
+    if let Some([one, team]) = s.thread_steps {
+        let all = (one + team).max(1) as f64;
+        println!(
+            "  threads picked by measuring (--threads 0): one thread ran {:.0} % of the compressive steps, the team {:.0} %",
+            100.0 * one as f64 / all,
+            100.0 * team as f64 / all
+        );
+    }
     println!("  outputs in {}", dir.display());
 }
 

@@ -2,6 +2,7 @@
 //! bit in everything it reports (events, measure rows, checkpoints, settled Fn, guard).
 
 use super::features::{Features, Matdem, NoShear, PaperFeatures, RuntimeFeatures, Variant};
+use super::pick::ThreadPick;
 use super::soa::{Bonds, Elems};
 use super::state::FastModel;
 use super::team::FastTeam;
@@ -22,24 +23,31 @@ pub struct FastEngine<T: Real> {
     pub elems: Elems<T>,
     pub bonds: Bonds<T>,
     pub exec: FastTeam,
+    /// With the thread count left to the engine (0) on more than one core: the one-thread team
+    /// and the choice between it and `exec`, made by measuring both ([`super::pick`]).
+    pub auto: Option<(FastTeam, ThreadPick)>,
     pub variant: Variant,
     /// Time steps done.
     pub steps: u64,
 }
 
 impl<T: Real> FastEngine<T> {
-    /// The engine of `setup` on `threads` threads (0: one per core). The quasi-static cap
-    /// reading is not served here: [`crate::backend::engine`] keeps the twin for it.
+    /// The engine of `setup` on `threads` threads (0: one or one per core, whichever measures
+    /// faster as the run goes). The quasi-static cap reading is not served here:
+    /// [`crate::backend::engine`] keeps the twin for it.
     pub fn new(setup: &Setup, threads: usize) -> FastEngine<T> {
         let model = FastModel::new(setup.model::<T>());
         let st = setup.initial_state(&model.model);
         let (elems, bonds) = model.from_state(&st);
         let exec = FastTeam::new(&model, threads);
+        let auto = (threads == 0 && exec.threads() > 1)
+            .then(|| (FastTeam::new(&model, 1), ThreadPick::default()));
         FastEngine {
             model,
             elems,
             bonds,
             exec,
+            auto,
             variant: Variant::of(&setup.switches),
             steps: 0,
         }
@@ -72,7 +80,12 @@ impl<T: Real> FastEngine<T> {
             let st = model.to_state(e, b);
             log_events(setup, &st, first + s as u64 + 1, disp, counts, events)
         };
-        self.exec.run_steps(
+        let team = match &self.auto {
+            Some((solo, pick)) if pick.next() == 0 => solo,
+            _ => &self.exec,
+        };
+        let start = std::time::Instant::now();
+        team.run_steps(
             model,
             &setup.switches,
             f,
@@ -82,6 +95,9 @@ impl<T: Real> FastEngine<T> {
             &ctx,
             &mut log,
         );
+        if let Some((_, pick)) = &mut self.auto {
+            pick.ran(start.elapsed());
+        }
         self.steps += substeps as u64;
     }
 }
@@ -89,6 +105,9 @@ impl<T: Real> FastEngine<T> {
 impl<T: Real> Engine for FastEngine<T> {
     fn describe(&self) -> String {
         let t = self.exec.threads();
+        if self.auto.is_some() {
+            return format!("cpu {} ×1 or {t} threads (auto)", T::NAME);
+        }
         format!(
             "cpu {} ×{} thread{}",
             T::NAME,
@@ -140,6 +159,10 @@ impl<T: Real> Engine for FastEngine<T> {
 
     fn state_f64(&mut self) -> State<f64> {
         to_f64(&self.state())
+    }
+
+    fn thread_steps(&self) -> Option<[u64; 2]> {
+        self.auto.as_ref().map(|(_, pick)| pick.steps)
     }
 
     fn bond_normal_forces(&mut self, bonds: &[usize]) -> Option<Vec<f64>> {

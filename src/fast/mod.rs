@@ -17,6 +17,7 @@
 //! - [`elements`]: the vectorised element pass (force sums, `wall_contacts`, `integrate`).
 //! - [`cap`]: the yield cap and the front-end marks, scalar, as the twin (they run rarely).
 //! - [`team`]: the thread team with the twin's spin barrier.
+//! - [`pick`]: one thread or the whole team, whichever measures faster (`--threads 0`).
 //! - [`engine`]: [`FastEngine`], an [`crate::engine::Engine`] that equals [`crate::cpu::engine::CpuEngine`].
 
 pub mod bonds;
@@ -25,6 +26,7 @@ pub mod engine;
 pub mod features;
 pub mod layout;
 pub mod order;
+pub mod pick;
 pub mod scalar;
 pub mod simd;
 pub mod soa;

@@ -60,6 +60,10 @@ pub struct Summary {
     pub frame_time_s: f64,
     /// Element-steps per second of the simulation alone (frames excluded).
     pub element_steps_per_s: f64,
+    /// Under `--threads 0` on the fast path: the compressive steps run on one thread and on
+    /// the whole team, as the engine picked by measuring both (a resumed run: since the resume).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thread_steps: Option<[u64; 2]>,
     pub stopped: Option<String>,
     /// The module header's table: `complete`, `stopped`, `interrupted` or `unstable` here
     /// (`running` and `failed` are written by [`write_running`] and [`write_failed`]).
@@ -89,6 +93,7 @@ impl Summary {
         Summary {
             scene: setup.scene.name.clone(),
             backend: run.backend.clone(),
+            thread_steps: run.thread_steps,
             build: crate::provenance::build(),
             version: crate::provenance::VERSION.into(),
             commit: crate::provenance::COMMIT.into(),

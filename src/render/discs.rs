@@ -39,6 +39,11 @@ pub struct DiscRenderer {
 }
 
 impl DiscRenderer {
+    /// Whether the adapter is a software one (lavapipe, llvmpipe): `auto` draws on the CPU then.
+    pub fn is_software(&self) -> bool {
+        self.gpu.info.device_type == wgpu::DeviceType::Cpu
+    }
+
     /// Opens the default adapter (WGPU_ADAPTER_NAME's, if set) for frames of `width`×`height`.
     pub fn new(width: u32, height: u32) -> Result<DiscRenderer> {
         Self::open(None, width, height)

@@ -1,7 +1,8 @@
 //! band.gif: the frames at half size, appended as they are rendered.
 //!
 //! Each frame has a palette of its own: the colours the legend and the state colouring use,
-//! reserved exactly ([`RESERVED`]), and NeuQuant's choice for the rest. Quantised alone, a
+//! reserved exactly ([`RESERVED`]), then the frame's other colours exactly where they fit,
+//! else NeuQuant's choice for the rest. Quantised alone, a
 //! colour few pixels have (the legend's "compacted twice" swatch before any element has
 //! compacted twice) is merged into a neighbour and the legend shows the wrong colour.
 
@@ -46,20 +47,18 @@ impl Movie {
         })
     }
 
-    /// Adds an RGB frame of the full size.
+    /// Adds an RGB frame of the full size, at half size: every other pixel of every other row,
+    /// so that the movie's colours are the frame's own (a 2×2 average blends the edges of
+    /// discs into new colours, past the 256 a GIF palette holds, and then needs the
+    /// quantiser, which was a frame's largest cost).
     pub fn add(&mut self, rgb: &[u8]) -> Result<()> {
         let (w, h) = (self.width / 2, self.height / 2);
-        // 2×2 box filter down to half size.
         let mut small = Vec::with_capacity((w * h * 3) as usize);
         let stride = (self.width * 3) as usize;
         for y in 0..h as usize {
+            let row = &rgb[2 * y * stride..];
             for x in 0..w as usize {
-                for c in 0..3 {
-                    let at = |dy: usize, dx: usize| {
-                        rgb[(2 * y + dy) * stride + (2 * x + dx) * 3 + c] as u32
-                    };
-                    small.push(((at(0, 0) + at(0, 1) + at(1, 0) + at(1, 1) + 2) / 4) as u8);
-                }
+                small.extend_from_slice(&row[6 * x..6 * x + 3]);
             }
         }
         let frame = quantised(w as u16, h as u16, &small);
@@ -106,32 +105,77 @@ pub const RESERVED: [[u8; 3]; 14] = {
     ]
 };
 
-/// One GIF frame of `rgb` (`w`×`h`): [`RESERVED`] first in its palette, NeuQuant's colours
-/// for the rest; a pixel of a reserved colour keeps it exactly.
+/// One GIF frame of `rgb` (`w`×`h`): [`RESERVED`] first in its palette, then the frame's
+/// other colours exactly where they fit in 256, else NeuQuant's choice for the rest; a pixel
+/// of a reserved colour keeps it exactly.
 pub fn quantised(w: u16, h: u16, rgb: &[u8]) -> gif::Frame<'static> {
-    let rgba: Vec<u8> = rgb
-        .chunks(3)
-        .flat_map(|p| [p[0], p[1], p[2], 255])
-        .collect();
-    // Speed 20 of 1..30, as the movie used before: a frame's palette costs milliseconds.
-    let nq = color_quant::NeuQuant::new(20, 256 - RESERVED.len(), &rgba);
-    let mut palette: Vec<u8> = RESERVED.iter().flatten().copied().collect();
-    palette.extend(nq.color_map_rgb());
-    let exact: std::collections::HashMap<[u8; 3], u8> = RESERVED
-        .iter()
-        .enumerate()
-        .map(|(i, &c)| (c, i as u8))
-        .collect();
-    let indices: Vec<u8> = rgba
-        .chunks(4)
-        .map(|p| match exact.get(&[p[0], p[1], p[2]]) {
-            Some(&i) => i,
-            None => (RESERVED.len() + nq.index_of(p)) as u8,
-        })
-        .collect();
+    let (palette, indices) = exact(rgb).unwrap_or_else(|| neuquant(rgb));
     let mut frame = gif::Frame::from_palette_pixels(w, h, indices, palette, None);
     frame.delay = 12;
     frame
+}
+
+/// The index of `c` among `colours`, looked up from the last pixel's first: a frame is runs
+/// of one colour, so most pixels cost one comparison.
+fn lookup(colours: &[[u8; 3]], c: [u8; 3], last: &mut (usize, [u8; 3])) -> Option<usize> {
+    if last.1 == c {
+        return Some(last.0);
+    }
+    let i = colours.iter().position(|&k| k == c)?;
+    *last = (i, c);
+    Some(i)
+}
+
+/// The palette of every colour in `rgb` (the reserved ones first) and its indices, where
+/// there are 256 or fewer: a frame of flat discs and a legend has far fewer, and needs no
+/// quantiser (NeuQuant was a frame's largest cost).
+fn exact(rgb: &[u8]) -> Option<(Vec<u8>, Vec<u8>)> {
+    let mut colours: Vec<[u8; 3]> = RESERVED.to_vec();
+    let mut last = (0, RESERVED[0]);
+    let mut indices = Vec::with_capacity(rgb.len() / 3);
+    for p in rgb.chunks(3) {
+        let c = [p[0], p[1], p[2]];
+        let i = match lookup(&colours, c, &mut last) {
+            Some(i) => i,
+            None if colours.len() < 256 => {
+                colours.push(c);
+                last = (colours.len() - 1, c);
+                colours.len() - 1
+            }
+            None => return None,
+        };
+        indices.push(i as u8);
+    }
+    Some((colours.into_iter().flatten().collect(), indices))
+}
+
+/// [`RESERVED`] and NeuQuant's colours for the rest (a frame of more than 256 colours),
+/// NeuQuant learning from the other pixels alone: the reserved ones are kept as they are.
+fn neuquant(rgb: &[u8]) -> (Vec<u8>, Vec<u8>) {
+    let mut last = (0, RESERVED[0]);
+    let reserved: Vec<Option<usize>> = rgb
+        .chunks(3)
+        .map(|p| lookup(&RESERVED, [p[0], p[1], p[2]], &mut last))
+        .collect();
+    let others: Vec<u8> = rgb
+        .chunks(3)
+        .zip(&reserved)
+        .filter(|(_, r)| r.is_none())
+        .flat_map(|(p, _)| [p[0], p[1], p[2], 255])
+        .collect();
+    // Speed 20 of 1..30, as the movie used before: a frame's palette costs milliseconds.
+    let nq = color_quant::NeuQuant::new(20, 256 - RESERVED.len(), &others);
+    let mut palette: Vec<u8> = RESERVED.iter().flatten().copied().collect();
+    palette.extend(nq.color_map_rgb());
+    let indices: Vec<u8> = rgb
+        .chunks(3)
+        .zip(&reserved)
+        .map(|(p, r)| match r {
+            Some(i) => *i as u8,
+            None => (RESERVED.len() + nq.index_of(&[p[0], p[1], p[2], 255])) as u8,
+        })
+        .collect();
+    (palette, indices)
 }
 
 #[cfg(test)]
@@ -170,5 +214,32 @@ mod tests {
             lost.count() > 0,
             "NeuQuant alone keeps every rare colour here"
         );
+    }
+}
+
+#[cfg(test)]
+mod exact_tests {
+    use super::*;
+
+    /// A frame of few colours keeps every one exactly, with no quantiser; one of more than
+    /// 256 falls back to NeuQuant with the reserved colours kept.
+    #[test]
+    fn a_frame_of_few_colours_is_kept_exactly() {
+        let (w, h) = (40u16, 10u16);
+        let colours = [[255, 255, 255], [10, 200, 30], RESERVED[2], [1, 2, 3]];
+        let rgb: Vec<u8> = (0..w as usize * h as usize)
+            .flat_map(|i| colours[(i / 7) % colours.len()])
+            .collect();
+        let frame = quantised(w, h, &rgb);
+        let palette = frame.palette.as_ref().unwrap();
+        assert!(palette.len() <= 3 * (RESERVED.len() + colours.len()));
+        for (i, px) in rgb.chunks(3).enumerate() {
+            let k = frame.buffer[i] as usize;
+            assert_eq!(&palette[3 * k..3 * k + 3], px, "pixel {i}");
+        }
+        let many: Vec<u8> = (0..300u32)
+            .flat_map(|i| [i as u8, (i >> 8) as u8, 7])
+            .collect();
+        assert!(exact(&many).is_none());
     }
 }

@@ -25,7 +25,13 @@ impl Rasteriser {
         Ok(match choice {
             Renderer::Cpu => (Rasteriser::Cpu(CpuDiscs::new(width, height)), None),
             Renderer::Gpu => (Rasteriser::Gpu(open_gpu(width, height)?), None),
+            // A software adapter (lavapipe) draws slower than tiny-skia and its render threads
+            // take the cores from the run's team: measured on the 2-core VM, 36 frames of the
+            // small model took 0.84–0.94 s on lavapipe against 0.71–0.77 s on the CPU.
             Renderer::Auto => match open_gpu(width, height) {
+                Ok(gpu) if gpu.is_software() => {
+                    (Rasteriser::Cpu(CpuDiscs::new(width, height)), None)
+                }
                 Ok(gpu) => (Rasteriser::Gpu(gpu), None),
                 Err(e) => (
                     Rasteriser::Cpu(CpuDiscs::new(width, height)),
