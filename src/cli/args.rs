@@ -87,7 +87,8 @@ pub struct RunArgs {
     /// Precision of the CPU backend (default f64, the reference); the GPU runs f32 only.
     #[arg(long, value_enum)]
     pub precision: Option<Precision>,
-    /// CPU threads (0: one per core).
+    /// CPU threads (0: on the fast path, one thread or one per core this process may use,
+    /// whichever measures faster as the run goes; on the reference twin, one per core).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
     /// Run only the first N compressive steps.
