@@ -182,6 +182,38 @@ fn small_model_with_compactions_is_the_twin_bit_for_bit() {
     }
 }
 
+/// `--threads 0` on more than one core: the engine moves between one thread and the team
+/// every few compressive steps as it measures them (src/fast/pick.rs), and still gives the
+/// twin's results bit for bit.
+#[test]
+fn the_picked_thread_count_is_the_twin_bit_for_bit() {
+    let setup = small(400.0, |_| {});
+    let mut engine = FastEngine::<f64>::new(&setup, 0);
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let picked = run(&setup, &mut engine);
+    let twin = run(&setup, &mut CpuEngine::<f64>::new(&setup, 1));
+    assert!(twin.rows == picked.rows, "rows");
+    assert_eq!(twin.events.len(), picked.events.len());
+    for (a, b) in twin.events.iter().zip(&picked.events) {
+        assert_eq!(event_bits(a), event_bits(b));
+    }
+    assert!(
+        state_bits(&twin.state) == state_bits(&picked.state),
+        "final state"
+    );
+    match engine.thread_steps() {
+        // Measuring runs blocks on each team in turn: both ran.
+        Some([one, team]) => {
+            eprintln!("{one} compressive steps on one thread, {team} on the team of {cores}");
+            assert!(cores > 1 && one > 0 && team > 0 && one + team == STEPS);
+        }
+        None => assert_eq!(
+            cores, 1,
+            "the engine picks wherever there are cores to pick from"
+        ),
+    }
+}
+
 #[test]
 fn other_readings_are_the_twin_bit_for_bit() {
     let scenes: Vec<(&str, Setup)> = vec![
