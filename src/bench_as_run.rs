@@ -50,6 +50,9 @@ pub struct Timed {
     pub flags: Vec<String>,
     pub busy: bool,
     pub seconds: Vec<f64>,
+    /// Compressive steps the runs put on one thread and on the team, where the engine picked
+    /// (summary.json's `thread_steps`, summed over the rounds).
+    pub thread_steps: Option<[u64; 2]>,
 }
 
 impl Timed {
@@ -132,6 +135,7 @@ pub fn time_as_run(
                 flags: v.flags.clone(),
                 busy: b,
                 seconds: Vec::new(),
+                thread_steps: None,
             })
             .collect();
         for round in 0..repeat.max(1) {
@@ -171,6 +175,10 @@ pub fn time_as_run(
                     round + 1
                 ));
                 t.seconds.push(s);
+                if let Some([one, team]) = thread_steps(&dir) {
+                    let [a, b] = t.thread_steps.unwrap_or([0, 0]);
+                    t.thread_steps = Some([a + one, b + team]);
+                }
             }
         }
         out.extend(timed);
@@ -180,14 +188,26 @@ pub fn time_as_run(
     Ok(out)
 }
 
-/// The timings as a markdown table, each variant's median against the first variant's.
+/// summary.json's `thread_steps` in the run folder `dir`, where the engine picked.
+fn thread_steps(dir: &Path) -> Option<[u64; 2]> {
+    let text = std::fs::read_to_string(dir.join(crate::output::summary::FILE)).ok()?;
+    let v: serde_json::Value = serde_json::from_str(&text).ok()?;
+    let t = v.get("thread_steps")?.as_array()?;
+    Some([t.first()?.as_u64()?, t.get(1)?.as_u64()?])
+}
+
+/// The timings as a markdown table, with the share of compressive steps the engine put on
+/// one thread where it picked.
 pub fn table(rows: &[Timed]) -> String {
     let mut s = String::from(
-        "| command | competing busy process | runs | median (s) | min–max (s) | max/min |\n|---|---|---|---|---|---|\n",
+        "| command | competing busy process | runs | median (s) | min–max (s) | max/min | steps on one thread (picked) |\n|---|---|---|---|---|---|---|\n",
     );
     for r in rows {
+        let picked = r.thread_steps.map_or("—".to_string(), |[one, team]| {
+            format!("{:.0} %", 100.0 * one as f64 / (one + team).max(1) as f64)
+        });
         s += &format!(
-            "| `cbdem run SCENE {}` | {} | {} | {:.2} | {:.2}–{:.2} | {:.2} |\n",
+            "| `cbdem run SCENE {}` | {} | {} | {:.2} | {:.2}–{:.2} | {:.2} | {picked} |\n",
             r.flags.join(" "),
             if r.busy { "yes" } else { "no" },
             r.seconds.len(),
