@@ -26,12 +26,11 @@ pub fn wall_work(setup: &Setup, row: &Row) -> f64 {
 /// Energy one wall step can put into the elements touching the moving walls (J): ½·Kw·step²
 /// for each of them.
 fn wall_kick(setup: &Setup) -> f64 {
-    let gaps = setup.lattice.wall_gaps();
+    let touching = setup.lattice.touching_walls();
     (0..4)
         .map(|k| {
             let step = setup.wall_step(k);
-            let touching = gaps.iter().filter(|g| g[k] == 0.0).count() as f64;
-            0.5 * setup.derived.kw * step * step * touching
+            0.5 * setup.derived.kw * step * step * touching[k] as f64
         })
         .sum()
 }

@@ -117,6 +117,13 @@ impl Lattice {
             .collect()
     }
 
+    /// How many elements touch each wall at the start (left, right, bottom, top): those of
+    /// gap 0 in [`Lattice::wall_gaps`].
+    pub fn touching_walls(&self) -> [usize; 4] {
+        let gaps = self.wall_gaps();
+        std::array::from_fn(|w| gaps.iter().filter(|g| g[w] == 0.0).count())
+    }
+
     /// Bonds of each element as a compressed list: `start[i]..start[i+1]`
     /// indexes `entries`, each `bond << 1 | end` where `end` is 1 when the
     /// element is the bond's second element. Bonds appear in increasing

@@ -57,8 +57,7 @@ impl Setup {
             seeds[lattice.index(r, c)] = true;
         }
         let servo = scene.walls.servo.map(|servo| {
-            let gaps = lattice.wall_gaps();
-            let touching = std::array::from_fn(|w| gaps.iter().filter(|g| g[w] == 0.0).count());
+            let touching = lattice.touching_walls();
             let w = &scene.walls;
             let step = if servo.pair().0[0] == 0 {
                 w.step_y
@@ -104,23 +103,15 @@ impl Setup {
     /// strain-controlled wall an integer count times the step size, never a running sum
     /// (docs/model.md §5); for a wall the servo holds, where its recorded path has put it.
     pub fn wall_disp(&self, compressive_step: u64) -> [f64; 4] {
-        let w = &self.scene.walls;
-        let step = [w.step_x, w.step_x, w.step_y, w.step_y];
-        let counted = |k: usize, from: f64, steps: u64| {
-            if self.scene.wall_moves(k) {
-                from + steps as f64 * step[k]
-            } else {
-                from
-            }
+        let step = self.wall_steps();
+        // From the start (`None`) the count alone: 0.0 + a −0.0 would turn it into +0.0.
+        let counted = |k: usize, from: Option<f64>, steps: u64| match from {
+            _ if !self.scene.wall_moves(k) => from.unwrap_or(0.0),
+            None => steps as f64 * step[k],
+            Some(f) => f + steps as f64 * step[k],
         };
         let Some(s) = &self.servo else {
-            return std::array::from_fn(|k| {
-                if self.scene.wall_moves(k) {
-                    compressive_step as f64 * step[k]
-                } else {
-                    0.0
-                }
-            });
+            return std::array::from_fn(|k| counted(k, None, compressive_step));
         };
         let (held, other) = s.disp(compressive_step);
         std::array::from_fn(|k| {
@@ -129,17 +120,22 @@ impl Setup {
             } else {
                 match other {
                     OtherPair::Held(disp) => disp,
-                    OtherPair::Loading { from, steps } => counted(k, from, steps),
+                    OtherPair::Loading { from, steps } => counted(k, Some(from), steps),
                 }
             }
         })
     }
 
+    /// Each wall's strain-controlled step (left, right, bottom, top).
+    fn wall_steps(&self) -> [f64; 4] {
+        let w = &self.scene.walls;
+        [w.step_x, w.step_x, w.step_y, w.step_y]
+    }
+
     /// The most wall `k` moves in one compressive step (m).
     pub fn wall_step(&self, k: usize) -> f64 {
-        let w = &self.scene.walls;
         let step = if self.scene.wall_moves(k) {
-            [w.step_x, w.step_x, w.step_y, w.step_y][k]
+            self.wall_steps()[k]
         } else {
             0.0
         };

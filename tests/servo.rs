@@ -105,8 +105,9 @@ fn under_constant_sigma_xx_the_slope_is_the_lab_young_modulus() -> Outcome {
         .iter()
         .map(|s| (s / TARGET - 1.0).abs())
         .fold(0.0, f64::max);
-    let slope = fit(&ey, &sy);
-    let nu = fit(&ey, &ex);
+    let everywhere = (f64::NEG_INFINITY, f64::INFINITY);
+    let slope = lab::slope(&ey, &sy, everywhere.0, everywhere.1);
+    let nu = lab::slope(&ey, &ex, everywhere.0, everywhere.1);
     let fixed = lab.young / (1.0 - lab.nu * lab.nu);
     println!(
         "{} axial points, σxx within {:.2} %: dσyy/dεyy {:.4} GPa against the lab's E {:.4} GPa \
@@ -137,15 +138,6 @@ fn under_constant_sigma_xx_the_slope_is_the_lab_young_modulus() -> Outcome {
         lab.nu
     );
     Ok(())
-}
-
-/// Least-squares slope of y on x.
-fn fit(x: &[f64], y: &[f64]) -> f64 {
-    let n = x.len() as f64;
-    let (mx, my) = (x.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
-    let num: f64 = x.iter().zip(y).map(|(a, b)| (a - mx) * (b - my)).sum();
-    let den: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
-    num / den
 }
 
 fn bits(rows: &[Row]) -> Vec<u64> {

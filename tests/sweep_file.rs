@@ -29,6 +29,11 @@ fn cbdem(dir: &Path, args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// The command failed and its output says `what`.
+fn fails_saying(o: &Output, what: &str) {
+    assert!(!o.status.success() && text(o).contains(what), "{}", text(o));
+}
+
 fn text(o: &Output) -> String {
     format!(
         "{}{}",
@@ -190,22 +195,14 @@ fn adding_a_value_renames_nothing_and_keeps_the_task_indices() {
     )
     .unwrap();
     let o = emit(&[]);
-    assert!(
-        !o.status.success() && text(&o).contains("edited by hand"),
-        "{}",
-        text(&o)
-    );
+    fails_saying(&o, "edited by hand");
     std::fs::remove_file(dir.join("jobs/array.sbatch")).unwrap();
     let o = emit(&["--backend", "gpu"]);
     assert!(o.status.success(), "{}", text(&o));
     let array = std::fs::read_to_string(dir.join("jobs/array.sbatch")).unwrap();
     assert!(array.contains("#SBATCH --gres=gpu:1\n"), "{array}");
     let o = emit(&["--sbatch-arg", "time=1"]);
-    assert!(
-        !o.status.success() && text(&o).contains("--sbatch-arg"),
-        "{}",
-        text(&o)
-    );
+    fails_saying(&o, "--sbatch-arg");
 }
 
 #[test]
@@ -372,20 +369,12 @@ fn malformed_sweeps_maps_and_options_are_refused_by_name() {
         &dir,
         &[&emit[..], &["--task-map", "jobs/tasks.tsv"]].concat(),
     );
-    assert!(
-        !o.status.success() && text(&o).contains("--task-map"),
-        "{}",
-        text(&o)
-    );
+    fails_saying(&o, "--task-map");
     let o = cbdem(
         &dir,
         &[&emit[..], &["--sbatch-arg=--job-name=my run"]].concat(),
     );
-    assert!(
-        !o.status.success() && text(&o).contains("white space"),
-        "{}",
-        text(&o)
-    );
+    fails_saying(&o, "white space");
     let o = cbdem(
         &dir,
         &[&emit[..], &["--backend", "gpu", "--sbatch-arg=--gpus=2"]].concat(),
@@ -405,11 +394,7 @@ fn malformed_sweeps_maps_and_options_are_refused_by_name() {
     let map = std::fs::read_to_string(dir.join("jobs/tasks.tsv")).unwrap();
     std::fs::write(dir.join("jobs/tasks.tsv"), map.replace("1\t", "0\t")).unwrap();
     let o = cbdem(&dir, &emit);
-    assert!(
-        !o.status.success() && text(&o).contains("index 0 is given to both"),
-        "{}",
-        text(&o)
-    );
+    fails_saying(&o, "index 0 is given to both");
 }
 
 #[test]

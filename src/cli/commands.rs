@@ -335,7 +335,6 @@ fn lab_envelope(
     out: Option<std::path::PathBuf>,
 ) -> Result<()> {
     use cbdem::studies::envelope;
-    envelope::check_pressures(sigma3)?;
     let dir = out.unwrap_or_else(|| Path::new("out").join(format!("{}_envelope", scene.name)));
     let (e, table) = envelope::write_folder(scene, sigma3, threads, &dir)?;
     println!(

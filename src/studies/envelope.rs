@@ -127,15 +127,13 @@ pub fn fit_line(pq: &[(f64, f64)]) -> Option<LineFit> {
     if pq.len() < 2 {
         return None;
     }
-    let (mx, my) = (
-        pq.iter().map(|p| p.0).sum::<f64>() / n,
-        pq.iter().map(|p| p.1).sum::<f64>() / n,
-    );
-    let sxx: f64 = pq.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    if sxx.is_nan() || sxx <= 0.0 {
+    let (p, q): (Vec<f64>, Vec<f64>) = pq.iter().copied().unzip();
+    // NaN where the points share one p.
+    let slope = lab::slope(&p, &q, f64::NEG_INFINITY, f64::INFINITY);
+    if !slope.is_finite() {
         return None;
     }
-    let slope = pq.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum::<f64>() / sxx;
+    let (mx, my) = (p.iter().sum::<f64>() / n, q.iter().sum::<f64>() / n);
     let q0 = my - slope * mx;
     let rms = (pq
         .iter()
@@ -239,7 +237,7 @@ pub fn run(base: &Scene, sigma3: &[f64], threads: usize) -> Result<Envelope> {
             sigma3_target: target,
             first_compaction: c.first_compaction.map(|k| Yield::at(c, k)),
             first_interior_compaction: c.first_interior_compaction.map(|k| Yield::at(c, k)),
-            first_drop: lab::first_drop(&c.sigma_yy, c.drop_floor).map(|k| Yield::at(c, k)),
+            first_drop: c.first_drop.map(|k| Yield::at(c, k)),
             steps: c.sigma_yy.len(),
             wall_s: *wall_s,
         })

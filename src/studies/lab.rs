@@ -38,6 +38,9 @@ pub struct Curve {
     pub first_interior_compaction: Option<usize>,
     /// Stress drops count from this σyy up ([`drop_floor`], Pa).
     pub drop_floor: f64,
+    /// Index of the running peak before the first stress drop ([`first_drop`]), as the
+    /// loading went.
+    pub first_drop: Option<usize>,
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -100,6 +103,8 @@ struct LabHooks {
     span_y: f64,
     span_x: f64,
     until: Until,
+    /// The running peak the next stress drop is measured from.
+    watch: DropWatch,
     /// Whether each element touches a wall at the start.
     boundary: Vec<bool>,
     curve: Curve,
@@ -134,6 +139,7 @@ impl LabHooks {
             bottom,
             top,
             until,
+            watch: DropWatch::default(),
             peak: 0.0,
             compacted_for: 0,
         }
@@ -176,7 +182,10 @@ impl Hooks for LabHooks {
         if self.peak > 0.0 && s < 0.5 * self.peak {
             return Ok(Flow::Stop);
         }
-        let dropped = self.until == Until::Drop && first_drop(&c.sigma_yy, c.drop_floor).is_some();
+        if c.first_drop.is_none() {
+            c.first_drop = self.watch.see(&c.sigma_yy, c.drop_floor);
+        }
+        let dropped = self.until == Until::Drop && c.first_drop.is_some();
         if c.first_compaction.is_some() || dropped {
             self.compacted_for += 1;
             let done = match self.until {
@@ -226,15 +235,28 @@ pub fn drop_floor(scene: &Scene) -> f64 {
 /// The index of the running peak before the first stress drop of `sigma`: the first point
 /// where σ lies [`DROP_FRACTION`] below the largest σ before it, that largest σ above `floor`.
 pub fn first_drop(sigma: &[f64], floor: f64) -> Option<usize> {
-    let mut peak = 0;
-    for (k, &s) in sigma.iter().enumerate() {
-        if s > sigma[peak] {
-            peak = k;
-        } else if sigma[peak] > floor && s < (1.0 - DROP_FRACTION) * sigma[peak] {
-            return Some(peak);
+    let mut watch = DropWatch::default();
+    (1..=sigma.len()).find_map(|n| watch.see(&sigma[..n], floor))
+}
+
+/// [`first_drop`] as a curve grows: the running peak so far.
+#[derive(Debug, Clone, Copy, Default)]
+struct DropWatch {
+    peak: usize,
+}
+
+impl DropWatch {
+    /// With the last point of `sigma` new: the peak before the drop, where it is one.
+    fn see(&mut self, sigma: &[f64], floor: f64) -> Option<usize> {
+        let k = sigma.len().checked_sub(1)?;
+        let (s, top) = (sigma[k], sigma[self.peak]);
+        if s > top {
+            self.peak = k;
+        } else if top > floor && s < (1.0 - DROP_FRACTION) * top {
+            return Some(self.peak);
         }
+        None
     }
-    None
 }
 
 /// Loads until |σyy| has fallen below half its peak after the peak, or as `until` says, or
@@ -263,7 +285,7 @@ fn load_with(scene: Scene, max_steps: u64, until: Until, threads: usize) -> Resu
 }
 
 /// Least-squares slope of y on x over the points where y lies in [lo, hi] (absolute bounds).
-fn slope(x: &[f64], y: &[f64], lo: f64, hi: f64) -> f64 {
+pub fn slope(x: &[f64], y: &[f64], lo: f64, hi: f64) -> f64 {
     let pts: Vec<(f64, f64)> = x
         .iter()
         .zip(y)
