@@ -12,6 +12,11 @@ use crate::state::StepCtx;
 
 /// The force sums of one element run into `e.sx`, `e.sy` (whose index 0 is element `base`), in
 /// the twin's order: from +0, each bond added or subtracted in `Model::adj` order.
+///
+/// Runs of up to [`FUSED`] slots (every run of the close-packed lattice) are summed in one pass,
+/// each element's sum held in a register through its slots: `s − b` is `s + (−1)·b` exactly
+/// in IEEE arithmetic, so a sign per slot keeps the twin's sums bit for bit. Longer slot lists
+/// (a lattice with more neighbours) take a pass per slot.
 pub fn force_sums<T: Real>(
     b: &BondsRef<'_, T>,
     r: &ElemRun,
@@ -23,16 +28,78 @@ pub fn force_sums<T: Real>(
     let at = r.first - base;
     let sx = &mut e.sx[at..at + n];
     let sy = &mut e.sy[at..at + n];
-    sx.fill(T::ZERO);
-    sy.fill(T::ZERO);
-    for s in &r.slots {
-        let from = (r.first as isize + s.offset) as usize;
-        let (bx, by) = (&b.fx[from..from + n], &b.fy[from..from + n]);
-        if s.plus {
-            call!(avx2, add_base, add_avx2, (&mut *sx, &mut *sy, bx, by));
-        } else {
-            call!(avx2, sub_base, sub_avx2, (&mut *sx, &mut *sy, bx, by));
+    macro_rules! fused {
+        ($k:literal) => {{
+            let mut from = [0usize; $k];
+            let mut sign = [T::ZERO; $k];
+            for (q, s) in r.slots.iter().enumerate() {
+                from[q] = (r.first as isize + s.offset) as usize;
+                sign[q] = if s.plus { T::ONE } else { -T::ONE };
+            }
+            call!(
+                avx2,
+                fused_base,
+                fused_avx2,
+                (sx, sy, b.fx, b.fy, from, sign)
+            )
+        }};
+    }
+    match r.slots.len() {
+        0 => {
+            sx.fill(T::ZERO);
+            sy.fill(T::ZERO);
         }
+        1 => fused!(1),
+        2 => fused!(2),
+        3 => fused!(3),
+        4 => fused!(4),
+        5 => fused!(5),
+        6 => fused!(6),
+        _ => {
+            sx.fill(T::ZERO);
+            sy.fill(T::ZERO);
+            for s in &r.slots {
+                let from = (r.first as isize + s.offset) as usize;
+                let (bx, by) = (&b.fx[from..from + n], &b.fy[from..from + n]);
+                if s.plus {
+                    call!(avx2, add_base, add_avx2, (&mut *sx, &mut *sy, bx, by));
+                } else {
+                    call!(avx2, sub_base, sub_avx2, (&mut *sx, &mut *sy, bx, by));
+                }
+            }
+        }
+    }
+}
+
+/// The most slots [`force_sums`] sums in one pass.
+pub const FUSED: usize = 6;
+
+versions!(fn fused => fused_base, fused_avx2 <T: Real; const K> (
+    sx: &mut [T], sy: &mut [T], bx: &[T], by: &[T], from: [usize; K], sign: [T; K],
+) -> ());
+
+/// Each element's sum over its `K` slots: bond `from[q] + k` for element `k`, times `sign[q]`.
+#[inline(always)]
+fn fused<T: Real, const K: usize>(
+    sx: &mut [T],
+    sy: &mut [T],
+    bx: &[T],
+    by: &[T],
+    from: [usize; K],
+    sign: [T; K],
+) {
+    let n = sx.len();
+    let sy = &mut sy[..n];
+    let cx: [&[T]; K] = std::array::from_fn(|q| &bx[from[q]..from[q] + n]);
+    let cy: [&[T]; K] = std::array::from_fn(|q| &by[from[q]..from[q] + n]);
+    for k in 0..n {
+        let (mut ax, mut ay) = (T::ZERO, T::ZERO);
+        for q in 0..K {
+            ax += sign[q] * cx[q][k];
+            ay += sign[q] * cy[q][k];
+        }
+        sx[k] = ax;
+        sy[k] = ay;
     }
 }
 

@@ -28,6 +28,21 @@ macro_rules! versions {
             $body::<$($g),*>($($a),*)
         }
     };
+    // The same with one const parameter after the type parameters.
+    (fn $body:ident => $base:ident, $avx2:ident <$($g:ident : $b:path),* ; const $c:ident> ($($a:ident : $t:ty),* $(,)?) -> $r:ty) => {
+        #[inline(never)]
+        #[allow(clippy::too_many_arguments)]
+        fn $base<$($g: $b),*, const $c: usize>($($a: $t),*) -> $r {
+            $body::<$($g),*, $c>($($a),*)
+        }
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = "avx2")]
+        #[inline(never)]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn $avx2<$($g: $b),*, const $c: usize>($($a: $t),*) -> $r {
+            $body::<$($g),*, $c>($($a),*)
+        }
+    };
 }
 
 /// Calls the AVX2 build of a loop where `$avx2` (the CPU has it), else the baseline build.

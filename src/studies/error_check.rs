@@ -6,7 +6,9 @@ use std::time::Instant;
 
 use crate::cpu::engine::CpuEngine;
 use crate::drive::{drive, NoHooks, Plan};
+use crate::engine::Engine;
 use crate::error::Result;
+use crate::fast::engine::FastEngine;
 pub use crate::records::ErrorCheck;
 use crate::records::Row;
 use crate::setup::Setup;
@@ -19,15 +21,24 @@ fn reference(setup: &Setup, factor: u32, steps: u64) -> Result<Vec<f64>> {
     scene.loading.compressive_steps = steps;
     // Set up within the run, whose memory the check must not count against it.
     let reference = Setup::within_run(scene, true)?;
-    // One thread: a run in a sweep already has a core to itself, and a spinning team of two on
-    // top of another job's team slows both down by two orders of magnitude.
-    let mut engine = CpuEngine::<f64>::new(&reference, 1);
+    // One thread: a run in a sweep already has a core to itself, and a team of two on top of
+    // another job's team slows both down. The fast path is the twin bit for bit in every row it
+    // reports (tests/fast_cpu.rs) at about three times its speed, so it serves as CPU f64
+    // wherever it serves the scene: not under a reading that lives in the twin alone, nor under
+    // the quasi-static cap check (which the twin's dynamic steps stand in for here, as before).
+    let fast =
+        reference.scene.readings.twin_only().is_none() && !reference.switches.cap_quasi_static;
+    let mut engine: Box<dyn Engine> = if fast {
+        Box::new(FastEngine::<f64>::new(&reference, 1))
+    } else {
+        Box::new(CpuEngine::<f64>::new(&reference, 1))
+    };
     let plan = Plan {
         guards: false,
         interruptible: false,
         ..Plan::new(steps)
     };
-    let run = drive(&reference, &mut engine, &plan, None, &mut NoHooks)?;
+    let run = drive(&reference, engine.as_mut(), &plan, None, &mut NoHooks)?;
     Ok(run.rows.iter().map(|r| r.sigma_yy).collect())
 }
 
