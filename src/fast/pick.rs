@@ -15,9 +15,16 @@ use std::time::Duration;
 pub const BLOCK: u32 = 4;
 /// Blocks each team runs per measurement, alternating (the quicker of each team's counts).
 const TRIALS: u32 = 2;
-/// Blocks run on the chosen team between measurements: a measurement's blocks on the slower
-/// team cost at most 2·TRIALS/(2·TRIALS + RUN) of the run's time, 3 % at a 2× difference.
+/// Blocks run on the chosen team after a measurement whose winner differs from the last one's
+/// (and after the first): a measurement's blocks on the slower team then cost about
+/// TRIALS·(r − 1)/(2·TRIALS + RUN) of the run's time where that team is r× slower: 1.5 % at r = 2.
 const RUN: u32 = 128;
+/// Each measurement that the same team wins again doubles the stretch, up to this. Beside a
+/// busy process the two-thread team of the small model measured 6.8× slower than one thread
+/// (2026-12-22), and re-measuring it every RUN blocks cost 10 % of the run; at MAX_RUN that
+/// is about 1 %. A change of the machine is then followed within MAX_RUN blocks (4096
+/// compressive steps, under a quarter of the small model).
+const MAX_RUN: u32 = 8 * RUN;
 
 /// The choice between team 0 (one thread) and team 1 (all of them).
 #[derive(Debug, Clone)]
@@ -32,6 +39,9 @@ pub struct ThreadPick {
     best: [Option<Duration>; 2],
     /// The current block's time so far.
     block: Duration,
+    /// The last measurement's winner and the length of the stretch it earned.
+    winner: Option<usize>,
+    run: u32,
     /// Compressive steps run on each team.
     pub steps: [u64; 2],
 }
@@ -45,6 +55,8 @@ impl Default for ThreadPick {
             measuring: true,
             best: [None; 2],
             block: Duration::ZERO,
+            winner: None,
+            run: RUN,
             steps: [0; 2],
         }
     }
@@ -80,8 +92,14 @@ impl ThreadPick {
                     [Some(solo), Some(team)] if solo < team => 0,
                     _ => 1,
                 };
+                self.run = if self.winner == Some(self.team) {
+                    (2 * self.run).min(MAX_RUN)
+                } else {
+                    RUN
+                };
+                self.winner = Some(self.team);
                 self.measuring = false;
-                self.blocks = RUN;
+                self.blocks = self.run;
             }
         } else if self.blocks == 0 {
             self.measuring = true;
@@ -111,13 +129,35 @@ mod tests {
         run(&mut pick, 3 * stretch, [1000, 1500]);
         let share = pick.steps[0] as f64 / (3 * stretch) as f64;
         assert!(share > 0.95, "one thread ran {share} of the steps");
-        // The machine changes: the team becomes twice as fast.
+        // The machine changes: the team becomes twice as fast. The stretch has grown to at
+        // most 4·RUN blocks, so the change is seen within that (measured share: 0.672; a
+        // pick that never re-measures gives 0).
         pick.steps = [0; 2];
-        run(&mut pick, 3 * stretch, [1000, 500]);
-        let share = pick.steps[1] as f64 / (3 * stretch) as f64;
+        let after = 12 * stretch;
+        run(&mut pick, after, [1000, 500]);
+        let share = pick.steps[1] as f64 / after as f64;
         assert!(
-            share > 0.9,
+            share > 0.6,
             "the team ran {share} of the steps after the change"
+        );
+        // Once the new winner has won twice its stretch is back to RUN and then grows.
+        assert_eq!(pick.winner, Some(1));
+    }
+
+    #[test]
+    fn a_lasting_winner_is_measured_less_and_less_often() {
+        let mut pick = ThreadPick::default();
+        // The team 6.8× slower, as beside a busy process (src/fast/pick.rs, MAX_RUN).
+        let steps = 20 * MAX_RUN * BLOCK;
+        run(&mut pick, steps, [1000, 6800]);
+        assert_eq!(pick.run, MAX_RUN);
+        let time = pick.steps[0] as f64 * 1000.0 + pick.steps[1] as f64 * 6800.0;
+        let overhead = time / (steps as f64 * 1000.0) - 1.0;
+        // Measured: 1.30 % (the first measurements, at shorter stretches, included). At a
+        // fixed stretch of RUN blocks it is 8.8 %, which this bound must refuse.
+        assert!(
+            overhead < 0.02,
+            "the measurements cost {overhead} of the run"
         );
     }
 
