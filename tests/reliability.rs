@@ -17,6 +17,14 @@ use std::time::{Duration, Instant};
 use common::{adapter, NoAdapter, Outcome};
 
 fn main() {
+    // The children run on Vulkan alone (`cbdem`, below); the adapter probe that decides
+    // whether a GPU trial runs must see the same backends, or a machine with GL but no
+    // Vulkan would fail these trials instead of ignoring them (seen: llvmpipe on GL found,
+    // every child "no GPU adapter found").
+    if std::env::var_os("WGPU_BACKEND").is_none() {
+        // Before any thread starts: main's first statement.
+        std::env::set_var("WGPU_BACKEND", "vulkan");
+    }
     common::run(trials![
         two_runs_into_one_folder_leave_one_winner_on_the_cpu,
         two_runs_into_one_folder_leave_one_winner_on_the_gpu,
@@ -80,14 +88,11 @@ fn arg(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// `cbdem` with `args`; frames and pictures on Vulkan alone (no GL probing: a second saved per
-/// process).
+/// `cbdem` with `args`; frames and pictures on Vulkan alone unless WGPU_BACKEND says otherwise
+/// (no GL probing: a second saved per process), inherited from `main`.
 fn cbdem(args: &[&str]) -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_cbdem"));
     c.args(args).stdout(Stdio::piped()).stderr(Stdio::piped());
-    if std::env::var_os("WGPU_BACKEND").is_none() {
-        c.env("WGPU_BACKEND", "vulkan");
-    }
     c
 }
 

@@ -2,8 +2,10 @@
 //! ([`crate::cpu::step::PASSES`]): which kernels it fuses into one loop, and the one kernel it
 //! moves.
 //!
-//! * Bonds: `bond_forces` and `break_check` run fused in [`super::bonds::bond_run`], vectorised
-//!   over runs of bonds; `front_end` follows as in the twin.
+//! * Bonds: `bond_forces` and `break_check` run together in [`super::bonds::bond_run`],
+//!   vectorised over runs of bonds, as three short loops per run (the geometry; the forces
+//!   with the break check; the slide, where the run has a broken bond); `front_end` follows as
+//!   in the twin.
 //! * Elements: the wall springs (`wall_contacts`) are summed inside the vectorised
 //!   `integrate` ([`super::elements`]), from the positions before the update as the twin's
 //!   `wall_contacts` reads them; under the boundary layer [`super::scalar::boundary_layer`] writes
