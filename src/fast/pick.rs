@@ -15,16 +15,23 @@ use std::time::Duration;
 pub const BLOCK: u32 = 4;
 /// Blocks each team runs per measurement, alternating (the quicker of each team's counts).
 const TRIALS: u32 = 2;
-/// Blocks run on the chosen team after a measurement whose winner differs from the last one's
-/// (and after the first): a measurement's blocks on the slower team then cost about
-/// TRIALS·(r − 1)/(2·TRIALS + RUN) of the run's time where that team is r× slower: 1.5 % at r = 2.
+/// Blocks run on the chosen team after a measurement (unless [`SLOWER`] ends them early): a
+/// measurement's blocks on the slower team then cost about TRIALS·(r − 1)/(2·TRIALS + RUN) of
+/// the run's time where that team is r× slower: 1.5 % at r = 2.
 const RUN: u32 = 128;
-/// Each measurement that the same team wins again doubles the stretch, up to this. Beside a
-/// busy process the two-thread team of the small model measured 6.8× slower than one thread
-/// (2026-12-22), and re-measuring it every RUN blocks cost 10 % of the run; at MAX_RUN that
-/// is about 1 %. A change of the machine is then followed within MAX_RUN blocks (4096
-/// compressive steps, under a quarter of the small model).
+/// Where the loser measured at least [`FAR`]× slower and the same team won the last
+/// measurement too, the stretch doubles, up to this. Beside a busy process the two-thread team
+/// of the small model measured 6.8× slower than one thread (2026-12-22), and re-measuring it
+/// every RUN blocks cost 10 % of the run; at MAX_RUN that is about 1 %.
 const MAX_RUN: u32 = 8 * RUN;
+/// The loser's slowness, against the winner, from which re-measuring costs enough to space
+/// the measurements out.
+const FAR: f64 = 2.0;
+/// Where the teams measured closer than [`FAR`], a block of the winner's this much slower
+/// than its measured best starts a measurement at once. Idle on the VM the two-thread team
+/// swings from 1.4× faster to 1.5× slower than one thread within a run; a winner measured
+/// when it was fast is left as soon as it is not.
+const SLOWER: f64 = 1.5;
 
 /// The choice between team 0 (one thread) and team 1 (all of them).
 #[derive(Debug, Clone)]
@@ -39,9 +46,11 @@ pub struct ThreadPick {
     best: [Option<Duration>; 2],
     /// The current block's time so far.
     block: Duration,
-    /// The last measurement's winner and the length of the stretch it earned.
+    /// The last measurement's winner, the length of the stretch it earned, and the block time
+    /// past which the stretch ends early (none where the teams measured far apart).
     winner: Option<usize>,
     run: u32,
+    watch: Option<Duration>,
     /// Compressive steps run on each team.
     pub steps: [u64; 2],
 }
@@ -57,6 +66,7 @@ impl Default for ThreadPick {
             block: Duration::ZERO,
             winner: None,
             run: RUN,
+            watch: None,
             steps: [0; 2],
         }
     }
@@ -77,6 +87,7 @@ impl ThreadPick {
             return;
         }
         // A block is done.
+        let took_block = self.block;
         if self.measuring {
             let best = &mut self.best[self.team];
             *best = Some(best.map_or(self.block, |b| b.min(self.block)));
@@ -88,20 +99,25 @@ impl ThreadPick {
             if self.blocks > 0 {
                 self.team = 1 - self.team;
             } else {
-                self.team = match self.best {
-                    [Some(solo), Some(team)] if solo < team => 0,
-                    _ => 1,
+                let [solo, team] = self.best.map(|b| b.unwrap_or(Duration::MAX));
+                self.team = if solo < team { 0 } else { 1 };
+                let (won, lost) = if solo < team {
+                    (solo, team)
+                } else {
+                    (team, solo)
                 };
-                self.run = if self.winner == Some(self.team) {
+                let far = lost.as_secs_f64() >= FAR * won.as_secs_f64();
+                self.run = if far && self.winner == Some(self.team) {
                     (2 * self.run).min(MAX_RUN)
                 } else {
                     RUN
                 };
+                self.watch = (!far).then(|| won.mul_f64(SLOWER));
                 self.winner = Some(self.team);
                 self.measuring = false;
                 self.blocks = self.run;
             }
-        } else if self.blocks == 0 {
+        } else if self.blocks == 0 || self.watch.is_some_and(|w| took_block > w) {
             self.measuring = true;
             self.best = [None; 2];
             self.blocks = 2 * TRIALS;
@@ -129,19 +145,34 @@ mod tests {
         run(&mut pick, 3 * stretch, [1000, 1500]);
         let share = pick.steps[0] as f64 / (3 * stretch) as f64;
         assert!(share > 0.95, "one thread ran {share} of the steps");
-        // The machine changes: the team becomes twice as fast. The stretch has grown to at
-        // most 4·RUN blocks, so the change is seen within that (measured share: 0.672; a
-        // pick that never re-measures gives 0).
+        // The machine changes: the team becomes twice as fast. At 1.5× the teams are not far
+        // apart, so the stretch stayed at RUN blocks and the change is seen within it
+        // (measured share: 0.985; a pick that never re-measures gives 0).
         pick.steps = [0; 2];
-        let after = 12 * stretch;
+        let after = 3 * stretch;
         run(&mut pick, after, [1000, 500]);
         let share = pick.steps[1] as f64 / after as f64;
         assert!(
-            share > 0.6,
+            share > 0.9,
             "the team ran {share} of the steps after the change"
         );
-        // Once the new winner has won twice its stretch is back to RUN and then grows.
-        assert_eq!(pick.winner, Some(1));
+    }
+
+    #[test]
+    fn a_winner_that_slows_down_is_left_at_once() {
+        let mut pick = ThreadPick::default();
+        // The team 1.25× faster, then, in the middle of its stretch, 1.25× slower.
+        run(&mut pick, (2 * TRIALS + 10) * BLOCK, [1000, 800]);
+        assert_eq!((pick.next(), pick.measuring), (1, false));
+        pick.steps = [0; 2];
+        run(&mut pick, RUN * BLOCK, [1000, 1250]);
+        let share = pick.steps[0] as f64 / (RUN * BLOCK) as f64;
+        // Measured: 0.977 (one slow block, then a measurement); without the watch the team
+        // runs the rest of its stretch, 118 of these 128 blocks, and this share is about 0.
+        assert!(
+            share > 0.9,
+            "one thread ran {share} of the steps after the slow-down"
+        );
     }
 
     #[test]
