@@ -112,7 +112,10 @@ impl ThreadPick {
                 } else {
                     RUN
                 };
-                self.watch = (!far).then(|| won.mul_f64(SLOWER));
+                // (A team with no block measured counts as Duration::MAX, which has no 1.5×.)
+                self.watch = (!far)
+                    .then(|| Duration::try_from_secs_f64(won.as_secs_f64() * SLOWER).ok())
+                    .flatten();
                 self.winner = Some(self.team);
                 self.measuring = false;
                 self.blocks = self.run;
