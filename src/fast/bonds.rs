@@ -2,10 +2,11 @@
 //! order of operations, over a run of bonds whose ends step by one element (contiguous slices of
 //! the element arrays, no gathers).
 //!
-//! A run is walked in three loops rather than one: the geometry (a square root and two
+//! A run is walked in three loops rather than one: the geometry (a square root and three
 //! divisions per bond), the forces with the break check, and the slide of broken bonds, which
-//! runs only where the run has one. Each value is still the twin's expression, so the results
-//! are the same bit for bit; what changes is the length of each loop's body. One loop over the
+//! runs only where the run has one (and the scene has shear springs). Each value is still the
+//! twin's expression, so the results are the same bit for bit; what changes is the length of
+//! each loop's body. One loop over the
 //! whole bond was about 140 AVX2 instructions per 4 bonds with a chain of a square root and three
 //! divisions through it, so the core held less than two iterations in flight and waited on
 //! that chain (removing stores or divisions from it gained almost nothing); shorter bodies let

@@ -30,7 +30,9 @@ const FAR: f64 = 2.0;
 /// Where the teams measured closer than [`FAR`], a block of the winner's this much slower
 /// than its measured best starts a measurement at once. Idle on the VM the two-thread team
 /// swings from 1.4× faster to 1.5× slower than one thread within a run; a winner measured
-/// when it was fast is left as soon as it is not.
+/// when it was fast is left as soon as it is not. Where they measured [`FAR`] apart or more,
+/// the watch is [`FAR`]× the winner's best instead, so that a long stretch still ends as soon
+/// as its winner loses its lead (a team that loses cores to a neighbour mid-stretch).
 const SLOWER: f64 = 1.5;
 
 /// The choice between team 0 (one thread) and team 1 (all of them).
@@ -47,7 +49,7 @@ pub struct ThreadPick {
     /// The current block's time so far.
     block: Duration,
     /// The last measurement's winner, the length of the stretch it earned, and the block time
-    /// past which the stretch ends early (none where the teams measured far apart).
+    /// past which the stretch ends early.
     winner: Option<usize>,
     run: u32,
     watch: Option<Duration>,
@@ -113,9 +115,8 @@ impl ThreadPick {
                     RUN
                 };
                 // (A team with no block measured counts as Duration::MAX, which has no 1.5×.)
-                self.watch = (!far)
-                    .then(|| Duration::try_from_secs_f64(won.as_secs_f64() * SLOWER).ok())
-                    .flatten();
+                let margin = if far { FAR } else { SLOWER };
+                self.watch = Duration::try_from_secs_f64(won.as_secs_f64() * margin).ok();
                 self.winner = Some(self.team);
                 self.measuring = false;
                 self.blocks = self.run;
@@ -175,6 +176,25 @@ mod tests {
         assert!(
             share > 0.9,
             "one thread ran {share} of the steps after the slow-down"
+        );
+    }
+
+    #[test]
+    fn a_far_ahead_winner_that_falls_behind_is_left_within_its_stretch() {
+        let mut pick = ThreadPick::default();
+        // The team 4× faster for long enough that its stretch has grown to MAX_RUN.
+        run(&mut pick, 8 * MAX_RUN * BLOCK, [1000, 250]);
+        assert_eq!((pick.next(), pick.run), (1, MAX_RUN));
+        // Then 10× slower than it was: 2.5× slower than one thread.
+        pick.steps = [0; 2];
+        let after = MAX_RUN * BLOCK;
+        run(&mut pick, after, [1000, 2500]);
+        let share = pick.steps[0] as f64 / after as f64;
+        // Measured: 0.991; with no watch on a far-ahead winner (the previous rule) it is
+        // 0.080: the team runs out its stretch of MAX_RUN blocks.
+        assert!(
+            share > 0.9,
+            "one thread ran {share} of the steps after the fall"
         );
     }
 
