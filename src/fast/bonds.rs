@@ -6,11 +6,10 @@
 //! divisions per bond), the forces with the break check, and the slide of broken bonds, which
 //! runs only where the run has one (and the scene has shear springs). Each value is still the
 //! twin's expression, so the results are the same bit for bit; what changes is the length of
-//! each loop's body. One loop over the
-//! whole bond was about 140 AVX2 instructions per 4 bonds with a chain of a square root and three
-//! divisions through it, so the core held less than two iterations in flight and waited on
-//! that chain (removing stores or divisions from it gained almost nothing); shorter bodies let
-//! it overlap several. Measured on the 2-core Zen 3 VM, small_k2's first 3000 compressive steps
+//! each loop's body. One loop over the whole bond was about 140 AVX2 instructions per 4 bonds
+//! with a chain of a square root and three divisions through it, so the core held less than
+//! two iterations in flight and waited on that chain (removing stores or divisions from it
+//! gained almost nothing); shorter bodies let it overlap several. Measured on the 2-core Zen 3 VM, small_k2's first 3000 compressive steps
 //! on one thread, median of 6: 3.52e7 element-steps/s as one loop, 4.37e7 as three.
 
 use super::features::Features;
@@ -192,6 +191,8 @@ fn break_loop<T: Real, F: Features>(
     let (st, fn_, fs) = (&mut st[..n], &mut fn_[..n], &mut fs[..n]);
     let (fx, fy) = (&mut fx[..n], &mut fy[..n]);
     let mut broke = 0u32;
+    // A count, not a `bool` or-ed per bond: LLVM vectorises a sum reduction here and left the
+    // loop scalar with the `bool` (seen in the AVX2 build: no ymm register at all).
     let mut n_broken = 0u32;
     for k in 0..n {
         let (x, s0) = (xn[k], st[k]);

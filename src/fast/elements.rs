@@ -13,7 +13,7 @@ use crate::state::StepCtx;
 /// The force sums of one element run into `e.sx`, `e.sy` (whose index 0 is element `base`), in
 /// the twin's order: from +0, each bond added or subtracted in `Model::adj` order.
 ///
-/// Runs of up to [`FUSED`] slots (every run of the close-packed lattice) are summed in one pass,
+/// Runs of up to six slots (every run of the close-packed lattice) are summed in one pass,
 /// each element's sum held in a register through its slots: `s − b` is `s + (−1)·b` exactly
 /// in IEEE arithmetic, so a sign per slot keeps the twin's sums bit for bit. Longer slot lists
 /// (a lattice with more neighbours) take a pass per slot.
@@ -70,9 +70,6 @@ pub fn force_sums<T: Real>(
         }
     }
 }
-
-/// The most slots [`force_sums`] sums in one pass.
-pub const FUSED: usize = 6;
 
 versions!(fn fused => fused_base, fused_avx2 <T: Real; const K> (
     sx: &mut [T], sy: &mut [T], bx: &[T], by: &[T], from: [usize; K], sign: [T; K],

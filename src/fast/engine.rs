@@ -53,6 +53,13 @@ impl<T: Real> FastEngine<T> {
         }
     }
 
+    /// Whether the fast path serves `setup` as the twin would: every scene but one under a
+    /// reading that lives in the twin alone, or under the quasi-static cap check (for which
+    /// [`crate::backend::engine`] keeps the twin's own engines).
+    pub fn serves(setup: &Setup) -> bool {
+        setup.scene.readings.twin_only().is_none() && !setup.switches.cap_quasi_static
+    }
+
     /// The state as the twin holds it.
     pub fn state(&self) -> State<T> {
         self.model.to_state(&self.elems, &self.bonds)

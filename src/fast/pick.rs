@@ -101,13 +101,9 @@ impl ThreadPick {
             if self.blocks > 0 {
                 self.team = 1 - self.team;
             } else {
-                let [solo, team] = self.best.map(|b| b.unwrap_or(Duration::MAX));
-                self.team = if solo < team { 0 } else { 1 };
-                let (won, lost) = if solo < team {
-                    (solo, team)
-                } else {
-                    (team, solo)
-                };
+                let best = self.best.map(|b| b.unwrap_or(Duration::MAX));
+                self.team = if best[0] < best[1] { 0 } else { 1 };
+                let (won, lost) = (best[self.team], best[1 - self.team]);
                 let far = lost.as_secs_f64() >= FAR * won.as_secs_f64();
                 self.run = if far && self.winner == Some(self.team) {
                     (2 * self.run).min(MAX_RUN)

@@ -24,11 +24,8 @@ fn reference(setup: &Setup, factor: u32, steps: u64) -> Result<Vec<f64>> {
     // One thread: a run in a sweep already has a core to itself, and a team of two on top of
     // another job's team slows both down. The fast path is the twin bit for bit in every row it
     // reports (tests/fast_cpu.rs) at about three times its speed, so it serves as CPU f64
-    // wherever it serves the scene: not under a reading that lives in the twin alone, nor under
-    // the quasi-static cap check (which the twin's dynamic steps stand in for here, as before).
-    let fast =
-        reference.scene.readings.twin_only().is_none() && !reference.switches.cap_quasi_static;
-    let mut engine: Box<dyn Engine> = if fast {
+    // wherever it serves the scene; elsewhere the twin's dynamic steps stand in, as before.
+    let mut engine: Box<dyn Engine> = if FastEngine::<f64>::serves(&reference) {
         Box::new(FastEngine::<f64>::new(&reference, 1))
     } else {
         Box::new(CpuEngine::<f64>::new(&reference, 1))
