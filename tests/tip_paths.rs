@@ -49,7 +49,7 @@ fn the_tip_paths_end_at_the_runs_own_trigger_state() {
     // The small model at k = 2 loaded 20× faster (900 compressive steps): its central onset is
     // element 260 at compressive step 698.
     run_k2(o, &[]);
-    let text = cbdem(&["tip", o, "--plot"]);
+    let text = cbdem(&["tip", o, "--plot", "--element", "260"]);
     assert!(text.contains("← trigger"), "{text}");
     let t: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("tip_paths.json")).unwrap())

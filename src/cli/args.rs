@@ -148,10 +148,17 @@ pub struct TipArgs {
     /// and tip_paths.json in the folder).
     #[arg(long)]
     pub plot: bool,
-    /// With --plot: the tip element (default: the central onset's, the first element of the
-    /// seed-connected band past the seeds).
+    /// With --plot: the tip element (default: the first decision point of --decisions away
+    /// from the walls; the central onset's element is `--element` of the onset).
     #[arg(long, requires = "plot")]
     pub element: Option<usize>,
+    /// Replay the run on the CPU (f64) and find the decision points: compactions whose trigger
+    /// and runner-up were within 3 % in cap ratio and differed in |Fs|/Fn by more than 0.05,
+    /// with the k* at which their order flips; the counterfactual k (which contact would have
+    /// won at k = 0.5 … ∞ from the same force state), the trigger mix, the front's races and
+    /// the mirror symmetry (decisions.csv, counterfactual_k.csv and decisions.json).
+    #[arg(long)]
+    pub decisions: bool,
 }
 
 /// The arguments of `cbdem render`.

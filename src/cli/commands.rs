@@ -127,7 +127,12 @@ pub fn check(scene: &Path) -> Result<()> {
 
 /// `cbdem tip`.
 pub fn tip(a: TipArgs) -> Result<()> {
-    let TipArgs { dir, plot, element } = a;
+    let TipArgs {
+        dir,
+        plot,
+        element,
+        decisions,
+    } = a;
     let setup = output::resolved::setup_of(&dir)?;
     match output::summary::status(&dir).as_deref() {
         Some("complete") => {}
@@ -144,24 +149,89 @@ pub fn tip(a: TipArgs) -> Result<()> {
     let summary = tip::summarize(&setup, &records);
     println!("{} (k = {})", setup.scene.name, setup.scene.cap.k);
     print!("{}", tip::describe(&summary, &records));
+    let rows = if decisions || plot {
+        output::stress_strain::read(&dir)?
+    } else {
+        Vec::new()
+    };
+    // The decisions also pick the plot's element where --element does not.
+    let study = if decisions || (plot && element.is_none()) {
+        use cbdem::studies::decisions::{replay, report, study};
+        let r = replay::replay(&setup, &rows, &events)?;
+        let s = study::study(&setup, &rows, &events, &r);
+        print!("{}", report::describe(&s));
+        write_text(&dir.join("decisions.csv"), &report::decisions_csv(&s))?;
+        write_text(
+            &dir.join("counterfactual_k.csv"),
+            &report::counterfactual_csv(&s),
+        )?;
+        let json = serde_json::to_string_pretty(&s).expect("the decisions serialise");
+        write_text(&dir.join("decisions.json"), &json)?;
+        println!(
+            "wrote decisions.csv, counterfactual_k.csv and decisions.json in {}",
+            dir.display()
+        );
+        Some(s)
+    } else {
+        None
+    };
     if plot {
-        let rows = output::stress_strain::read(&dir)?;
-        let t = cbdem::studies::tip_paths::tip_paths(&setup, &rows, &events, element)?;
+        use cbdem::studies::decisions::study::Region;
+        // The first decision point away from the walls whose element has a tip record (a
+        // first compaction of a regular element): the paper's Fig. 6 is such a choice.
+        let first = study.as_ref().and_then(|s| {
+            s.decisions.iter().find(|d| {
+                d.region != Region::Wall
+                    && d.number == 1
+                    && records.iter().any(|r| r.element == d.element)
+            })
+        });
+        let element = match (element, first) {
+            (Some(e), _) => Some(e),
+            (None, Some(d)) => Some(d.element),
+            (None, None) => {
+                println!("no decision point away from the walls: drawing the central onset");
+                None
+            }
+        };
+        let mut t = cbdem::studies::tip_paths::tip_paths(&setup, &rows, &events, element)?;
+        let mark = study.as_ref().and_then(|s| {
+            s.decisions
+                .iter()
+                .find(|d| d.element == t.element && d.number == 1)
+        });
+        t.decision = mark.and_then(|d| {
+            Some(cbdem::studies::tip_paths::DecisionMark {
+                winner_bond: cbdem::records::Event::bond_of(d.winner.code)?,
+                loser_bond: cbdem::records::Event::bond_of(d.loser.code)?,
+                k_star: d.k_star,
+            })
+        });
         print!("{}", t.describe());
         let png = dir.join("tip_paths.png");
+        let what = if t.decision.is_some() {
+            "a decision point"
+        } else {
+            "the band tip"
+        };
         let title = format!(
-            "{}: the band tip (element {}), k = {}",
+            "{}: {what} (element {}), k = {}",
             setup.scene.name, t.element, t.k
         );
         cbdem::studies::tip_plot::tip_paths_png(&png, &title, &t)?;
         let json = dir.join("tip_paths.json");
         let text = serde_json::to_string(&t).expect("tip paths serialise");
-        std::fs::write(&json, text).map_err(|source| cbdem::Error::Output {
-            path: json.clone(),
-            source,
-        })?;
+        write_text(&json, &text)?;
         println!("wrote {} and {}", png.display(), json.display());
     }
+    Ok(())
+}
+
+fn write_text(path: &std::path::Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(|source| cbdem::Error::Output {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Ok(())
 }
 

@@ -3,6 +3,7 @@
 //! tip's force-state paths.
 
 pub mod convergence;
+pub mod decisions;
 pub mod envelope;
 pub mod envelope_plot;
 pub mod error_check;

@@ -60,6 +60,17 @@ pub struct TipPaths {
     pub pos_mm: Vec<[f64; 2]>,
     pub sigma_yy: Vec<f64>,
     pub compactions: Vec<u32>,
+    /// The decision A's compaction was, where it was one (`cbdem tip --decisions`): the two
+    /// competing bonds are drawn bold and the cap at k* beside the run's.
+    pub decision: Option<DecisionMark>,
+}
+
+/// The two bonds of a decision point and the k at which their order flips.
+#[derive(Debug, Clone, Serialize)]
+pub struct DecisionMark {
+    pub winner_bond: usize,
+    pub loser_bond: usize,
+    pub k_star: Option<f64>,
 }
 
 /// Replays the run of `setup` (its stress–strain rows and events) to the compaction of
@@ -180,6 +191,7 @@ pub fn tip_paths(
             .collect(),
         sigma_yy: sigma.iter().map(|s| s[1]).collect(),
         compactions: st.flags.iter().map(|f| f.compactions).collect(),
+        decision: None,
     })
 }
 

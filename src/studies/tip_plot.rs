@@ -101,17 +101,53 @@ fn paths(area: &Area, t: &TipPaths) -> DrawResult {
         .legend(|(x, y)| {
             PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5).stroke_width(2))
         });
+    // A decision point: the cap at k*, where the two competing bonds' order flips.
+    if let Some(k) = t.decision.as_ref().and_then(|d| d.k_star) {
+        let cap: Vec<(f64, f64)> = (0..=400)
+            .map(|n| {
+                let fs = y_max * n as f64 / 400.0;
+                ((t.ff * t.ff - (fs / k).powi(2)).max(0.0).sqrt(), fs)
+            })
+            .collect();
+        let grey = RGBColor(120, 120, 120);
+        chart
+            .draw_series(DashedLineSeries::new(cap, 10, 6, grey.stroke_width(3)))?
+            .label(format!(
+                "cap at k* = {k:.3}: the two competitors' order flips"
+            ))
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(3))
+            });
+    }
+    let role = |b: &crate::studies::tip_paths::BondPath| match &t.decision {
+        Some(d) if d.winner_bond == b.bond => Some("decision winner"),
+        Some(d) if d.loser_bond == b.bond => Some("decision loser"),
+        _ => None,
+    };
     for b in &t.bonds {
         let c = colour(b.direction_deg);
-        let width = if b.trigger { 4 } else { 2 };
-        let style = if b.into_band {
+        let competing = role(b);
+        let width = if competing.is_some() {
+            6
+        } else if b.trigger {
+            4
+        } else {
+            2
+        };
+        let style = if t.decision.is_some() && competing.is_none() {
+            c.mix(0.3).stroke_width(width)
+        } else if b.into_band {
             c.mix(0.45).stroke_width(width)
         } else {
             c.stroke_width(width)
         };
+        let text = match competing {
+            Some(r) => format!("{} — {r}", label(b)),
+            None => label(b),
+        };
         chart
             .draw_series(LineSeries::new(b.path.iter().map(|p| (p[0], p[1])), style))?
-            .label(label(b))
+            .label(text)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
         if let Some(p) = b.path.last() {
             chart.draw_series(std::iter::once(Circle::new((p[0], p[1]), 6, c.filled())))?;
