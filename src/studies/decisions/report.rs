@@ -57,13 +57,20 @@ fn k_name(k: f64) -> String {
 
 /// counterfactual_k.csv: each compaction's winner at each k of the set.
 pub fn counterfactual_csv(s: &Study) -> String {
-    let mut t = String::from("time_step,element,region,");
+    let mut t = String::from("time_step,element,region,trigger,");
     for k in K_SET {
         let _ = write!(t, "winner_k{},", k_name(k));
     }
     t += "decided_by_k\n";
     for c in &s.counterfactual {
-        let _ = write!(t, "{},{},{},", c.step, c.element, c.region.name());
+        let _ = write!(
+            t,
+            "{},{},{},{},",
+            c.step,
+            c.element,
+            c.region.name(),
+            c.trigger
+        );
         for w in &c.winners {
             let _ = write!(t, "{w},");
         }

@@ -47,6 +47,9 @@ pub struct Decision {
     pub step: u64,
     pub compressive_step: u64,
     pub element: usize,
+    /// The least of the element and its mirror images (left–right, up–down, both): a run
+    /// that keeps the lattice's symmetry takes each decision four times, once per image.
+    pub orbit: usize,
     pub row: u32,
     pub column: u32,
     pub number: u32,
@@ -65,6 +68,8 @@ pub struct Counterfactual {
     pub step: u64,
     pub element: usize,
     pub region: Region,
+    /// The contact that triggered it in the run.
+    pub trigger: String,
     /// The winning contact's label at each k (empty: no eligible contact).
     pub winners: Vec<String>,
     pub decided_by_k: bool,
@@ -237,6 +242,7 @@ pub fn study(setup: &Setup, rows: &[Row], events: &[Event], replay: &Replay) -> 
             step: c.step,
             element: i,
             region: reg,
+            trigger: trigger.map_or(String::new(), |t| t.label()),
             winners: wins
                 .iter()
                 .map(|w| w.map_or(String::new(), |c| c.label()))
@@ -272,6 +278,7 @@ pub fn study(setup: &Setup, rows: &[Row], events: &[Event], replay: &Replay) -> 
                     step: c.step,
                     compressive_step: c.compressive_step,
                     element: i,
+                    orbit: orbit(setup, i),
                     row,
                     column,
                     number: c.number,
@@ -348,6 +355,17 @@ pub fn study(setup: &Setup, rows: &[Row], events: &[Event], replay: &Replay) -> 
         central_onset_compressive_step: onset,
         diverged_at: replay.diverged_at,
     }
+}
+
+/// The least of element i and its mirror images.
+pub fn orbit(setup: &Setup, i: usize) -> usize {
+    let lat = &setup.lattice;
+    let ud = super::replay::up_down_mirror(setup, i);
+    [Some(i), Some(lat.mirror(i)), ud, ud.map(|m| lat.mirror(m))]
+        .into_iter()
+        .flatten()
+        .min()
+        .unwrap_or(i)
 }
 
 fn k_label(setup: &Setup) -> String {
