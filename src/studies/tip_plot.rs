@@ -52,6 +52,24 @@ fn label(b: &crate::studies::tip_paths::BondPath) -> String {
     )
 }
 
+/// A path as the panel draws it: held inside the chart (plotters does not clip a line at the
+/// chart's edge, so a bond in tension would run across the other panel), and without the
+/// near-duplicate consecutive points of the steps where a bond barely moves.
+fn drawable(path: &[[f64; 2]], x_max: f64, y_max: f64) -> Vec<(f64, f64)> {
+    let min_step = 2e-3 * x_max.max(y_max);
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (n, p) in path.iter().enumerate() {
+        let q = (p[0].clamp(0.0, x_max), p[1].clamp(0.0, y_max));
+        let far = out
+            .last()
+            .is_none_or(|l| (q.0 - l.0).hypot(q.1 - l.1) >= min_step);
+        if far || n + 1 == path.len() {
+            out.push(q);
+        }
+    }
+    out
+}
+
 fn paths(area: &Area, t: &TipPaths) -> DrawResult {
     let fs_max = t
         .bonds
@@ -146,7 +164,15 @@ fn paths(area: &Area, t: &TipPaths) -> DrawResult {
             None => label(b),
         };
         chart
-            .draw_series(LineSeries::new(b.path.iter().map(|p| (p[0], p[1])), style))?
+            // Segment by segment: plotters joins a wide polyline with mitres, and where a path
+            // turns back on itself (a bond unloading) the mitre becomes a spike across the
+            // picture.
+            .draw_series(
+                drawable(&b.path, x_max, y_max)
+                    .windows(2)
+                    .map(|w| PathElement::new(vec![w[0], w[1]], style))
+                    .collect::<Vec<_>>(),
+            )?
             .label(text)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
         if let Some(p) = b.path.last() {
