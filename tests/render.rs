@@ -21,6 +21,7 @@ fn main() {
         stress_colouring_and_bonds_render,
         frames_on_the_gpu_engine_s_device_are_the_frames_of_their_own,
         the_stress_strain_plot_is_written,
+        a_frame_past_the_adapters_texture_limit_is_refused_by_name,
     ]);
 }
 
@@ -243,6 +244,38 @@ fn pixels_of(img: &(u32, u32, Vec<u8>), c: [u8; 3]) -> Vec<(u32, u32)> {
         .filter(|(_, p)| *p == c)
         .map(|(k, _)| (k as u32 % img.0, k as u32 / img.0))
         .collect()
+}
+
+/// Issue 32: a frame taller than the adapter's largest texture (a 200 × 16 lattice at 1600 px
+/// wide is 16638 px tall; lavapipe and llvmpipe take 16384) panicked inside wgpu. The GPU
+/// renderer now refuses it by name and `auto` draws it on the CPU.
+fn a_frame_past_the_adapters_texture_limit_is_refused_by_name() -> Outcome {
+    adapter()?;
+    let gpu = std::sync::Arc::new(cbdem::gpu::GpuContext::new(None).unwrap());
+    let max = gpu.device.limits().max_texture_dimension_2d;
+    let err = match cbdem::render::discs::DiscRenderer::on(gpu.clone(), 1600, max + 1) {
+        Ok(_) => panic!("a {}-px frame opened on a {max}-px adapter", max + 1),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        err.contains("--renderer cpu") && err.contains(&max.to_string()),
+        "{err}"
+    );
+    assert!(cbdem::render::discs::DiscRenderer::on(gpu, 1600, 1000).is_ok());
+    let (r, why) = cbdem::render::rasteriser::Rasteriser::choose(
+        cbdem::style::Renderer::Auto,
+        1600,
+        max + 1,
+        |w, h| cbdem::render::discs::DiscRenderer::new(w, h),
+    )
+    .unwrap();
+    assert_eq!(r.kind(), "cpu");
+    // On a hardware adapter `auto` says why it drew on the CPU (a software one is left for
+    // the CPU without a word).
+    if let Some(why) = why {
+        assert!(why.contains("does not fit"), "{why}");
+    }
+    Ok(())
 }
 
 fn the_stress_strain_plot_is_written() -> Outcome {

@@ -63,6 +63,23 @@ impl DiscRenderer {
     /// Renders on an open device, the GPU engine's say, so a run opens one device only.
     pub fn on(gpu: Arc<GpuContext>, width: u32, height: u32) -> Result<DiscRenderer> {
         let device = &gpu.device;
+        // wgpu panics (a validation error) on a texture past the adapter's limit: a tall or wide
+        // lattice (200 × 16 elements) or a large --width reaches lavapipe's 16384 px. Refused
+        // here, `auto` draws such frames on the CPU instead.
+        let limits = device.limits();
+        let max = limits.max_texture_dimension_2d;
+        let readback = (width as u64 * 4).div_ceil(256) * 256 * height as u64;
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(Error::Picture(format!(
+                "a frame of {width}×{height} px does not fit this adapter's textures (at most {max}×{max} px): draw it with --renderer cpu, or ask for a smaller --width"
+            )));
+        }
+        if readback > limits.max_buffer_size {
+            return Err(Error::Picture(format!(
+                "a frame of {width}×{height} px needs a {readback}-byte read-back buffer, over this adapter's {} bytes: draw it with --renderer cpu, or ask for a smaller --width",
+                limits.max_buffer_size
+            )));
+        }
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("render"),
             source: wgpu::ShaderSource::Wgsl(include_str!("../../shaders/render.wgsl").into()),
