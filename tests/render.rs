@@ -266,7 +266,7 @@ fn a_frame_past_the_adapters_texture_limit_is_refused_by_name() -> Outcome {
         cbdem::style::Renderer::Auto,
         1600,
         max + 1,
-        |w, h| cbdem::render::discs::DiscRenderer::new(w, h),
+        cbdem::render::discs::DiscRenderer::new,
     )
     .unwrap();
     assert_eq!(r.kind(), "cpu");
