@@ -116,6 +116,19 @@ impl Derived {
                 stiffest,
             });
         }
+        // The damping −η·v is integrated explicitly: alone it decays a velocity by 1 − η·dt/m
+        // per step, which overshoots past 1 and diverges past 2 (η = 1000 N·s/m ran away in
+        // its first compressive step). Refused from 1 on; the paper's η gives 0.0126.
+        let damping = scene.loading.eta * dt / mass;
+        if damping >= 1.0 && !allow_unstable {
+            return Err(Error::Invalid {
+                field: "loading.eta".into(),
+                value: format!("{:e} N·s/m", scene.loading.eta),
+                allowed: format!(
+                    "η·dt/m below 1 (the explicit damping's stability; here {damping:.3} with dt = {dt:e} s and m = {mass:e} kg): a smaller eta or dt"
+                ),
+            });
+        }
         Ok(Derived {
             kn,
             ks,

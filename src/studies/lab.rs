@@ -274,14 +274,40 @@ pub fn load_on(scene: Scene, until: Until, threads: usize) -> Result<Curve> {
 fn load_with(scene: Scene, max_steps: u64, until: Until, threads: usize) -> Result<Curve> {
     let setup = Setup::new(scene, false)?;
     let mut engine = CpuEngine::<f64>::new(&setup, threads);
+    // The guards on, as for a run: a scene `check` accepts can still diverge in a lab test (a
+    // viscosity of 1000 N·s/m gave E = NaN and a UCS of 2.6e299 MPa, reported as a result).
+    // A signal (Ctrl-C, Slurm's TERM) ends the test and the command fails: a truncated
+    // loading curve is no result.
     let plan = Plan {
-        guards: false,
-        interruptible: false,
+        guards: true,
+        interruptible: true,
         ..Plan::new(max_steps)
     };
     let mut hooks = LabHooks::new(&setup, until);
-    drive(&setup, &mut engine, &plan, None, &mut hooks)?;
+    let loaded = drive(&setup, &mut engine, &plan, None, &mut hooks)?;
+    let test = &setup.scene.name;
+    if let Some(why) = loaded.stopped {
+        return Err(Error::Stopped(format!(
+            "lab test {test}: {why}; no lab result was written"
+        )));
+    }
+    if loaded.interrupted {
+        return Err(Error::Stopped(format!(
+            "lab test {test}: interrupted by a signal; no lab result was written"
+        )));
+    }
     Ok(hooks.curve)
+}
+
+/// Refuses a lab result that is not a number (a diverged or degenerate test), naming it.
+fn finite(what: &str, value: f64) -> Result<f64> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::Stopped(format!(
+            "lab: the {what} came out as {value}, not a measurement (a test that diverged or never loaded); no lab result was written"
+        )))
+    }
 }
 
 /// Least-squares slope of y on x over the points where y lies in [lo, hi] (absolute bounds).
@@ -370,10 +396,10 @@ pub fn run(base: &Scene) -> Result<LabResult> {
         input_ucs: base.material.compressive,
         layer_young,
         layer_nu,
-        young,
-        nu,
-        tensile: max(&tension_curve.sigma_yy),
-        ucs: max(&ucs_curve.sigma_yy),
+        young: finite("Young's modulus E", young)?,
+        nu: finite("Poisson's ratio ν", nu)?,
+        tensile: finite("tensile strength", max(&tension_curve.sigma_yy))?,
+        ucs: finite("UCS", max(&ucs_curve.sigma_yy))?,
         yield_stress: yield_curve.first_compaction_sigma.unwrap_or(f64::NAN),
         ucs_curve,
         tension_curve,
