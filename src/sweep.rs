@@ -327,10 +327,7 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
             allowed: "scene files, or folders holding *.toml scenes".into(),
         });
     }
-    let names: Vec<String> = task_scenes(files, opts.replicas)?
-        .into_iter()
-        .map(|s| s.name)
-        .collect();
+    let scenes = task_scenes(files, opts.replicas)?;
     let start = std::time::Instant::now();
     let time_file = opts.out.join(SECONDS_FILE);
     let seconds = if opts.report_only {
@@ -344,12 +341,20 @@ pub fn sweep(files: &[PathBuf], opts: &SweepOptions, observer: &dyn Observer) ->
         crate::output::write(&time_file, &format!("{s:.1}\n"))?;
         Some(s)
     };
-    let report = crate::reports::sweep_report::write(&opts.out, &names, seconds)?;
-    let incomplete = names
+    let report = crate::reports::sweep_report::write(&opts.out, &scenes, seconds)?;
+    let incomplete = scenes
         .iter()
-        .filter_map(|n| {
+        .filter_map(|scene| {
+            let n = &scene.name;
             let dir = opts.out.join(n);
-            match crate::output::summary::status(&dir) {
+            // A folder's summary is trusted only for the scene the sweep asked for.
+            match crate::reports::sweep_report::folder_status(&dir, scene) {
+                Some(st) if st == crate::reports::sweep_report::FOREIGN => Some((
+                    n.clone(),
+                    format!(
+                        "{st}: its resolved.toml differs from the sweep's scene (a run from outside the sweep, or an edited scene file)"
+                    ),
+                )),
                 Some(st) if st == "complete" => None,
                 Some(st) => Some((n.clone(), st)),
                 None => Some((n.clone(), "not run".to_string())),

@@ -34,6 +34,7 @@ fn main() {
         a_resubmitted_task_leaves_the_live_run_alone_on_the_gpu,
         an_interrupted_sweep_exits_nonzero_reports_its_statuses_and_resumes,
         an_interrupted_task_exits_nonzero,
+        a_run_from_outside_the_sweep_is_not_its_complete_result,
         sighup_interrupts_like_sigterm,
         a_resume_continues_the_runs_outputs_and_its_vtk_series,
         a_gpu_checkpoint_resumed_on_the_cpu_is_labelled_with_both,
@@ -446,6 +447,66 @@ fn an_interrupted_sweep_exits_nonzero_reports_its_statuses_and_resumes() -> Outc
         report.contains("**2 of 3 scenes are not complete**"),
         "{report}"
     );
+    Ok(())
+}
+
+/// Issue 32: `cbdem run SCENE --out SWEEP/scene --force --steps 100` into a sweep's folder
+/// left a 100-step run that report.md listed as `complete` and a sweep that exited 0.
+fn a_run_from_outside_the_sweep_is_not_its_complete_result() -> Outcome {
+    let dir = temp("foreign");
+    let scenes = dir.join("scenes");
+    std::fs::create_dir_all(&scenes).unwrap();
+    let a = scene(&scenes, "fA", 200, "");
+    scene(&scenes, "fB", 200, "");
+    let out = dir.join("out");
+    let o = cbdem(&["sweep", arg(&scenes), "--out", arg(&out)])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let o = cbdem(&[
+        "run",
+        arg(&a),
+        "--out",
+        arg(&out.join("fA")),
+        "--force",
+        "--steps",
+        "100",
+        "--quiet",
+    ])
+    .output()
+    .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(status(&out.join("fA")).as_deref(), Some("complete"));
+    let o = cbdem(&["sweep", arg(&scenes), "--out", arg(&out), "--report-only"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let said = text(&o);
+    assert!(said.contains("fA: not this sweep's scene"), "{said}");
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    let row = report.lines().find(|l| l.starts_with("| fA |")).unwrap();
+    assert!(row.contains("**not this sweep's scene**"), "{row}");
+    assert!(
+        report.contains("**1 of 2 scenes are not complete**"),
+        "{report}"
+    );
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let line = csv.lines().find(|l| l.starts_with("fA,")).unwrap();
+    assert!(!line.contains(",complete,"), "{line}");
+    // The sweep run again leaves the other run alone unless told to clear it, and fails.
+    let o = cbdem(&["sweep", arg(&scenes), "--out", arg(&out)])
+        .output()
+        .unwrap();
+    assert!(
+        !o.status.success() && text(&o).contains("--force"),
+        "{}",
+        text(&o)
+    );
+    let o = cbdem(&["sweep", arg(&scenes), "--out", arg(&out), "--force"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(steps_done(&out.join("fA")), 200);
     Ok(())
 }
 

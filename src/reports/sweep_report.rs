@@ -198,7 +198,34 @@ enum Read {
 /// Writes `out/report.md`, `out/summary.csv` ([`super::summary_csv`]), `out/contact_sheet.png` (final frames, with the order frame beside
 /// each state frame where the run wrote final_order.png) and `out/report.html` (see
 /// [`super::report_html`]) for the runs `names` under `out`.
-pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result<PathBuf> {
+/// A folder's status as the sweep's report and verdict take it: its summary's, except that a
+/// run of another scene than the sweep's own (`cbdem run … --out SWEEP/scene --steps 100`
+/// into the folder, a scene file edited since) is never this sweep's `complete` result.
+pub const FOREIGN: &str = "not this sweep's scene";
+
+/// Whether the scene a folder ran is the sweep's `expected` one.
+pub fn same_scene(ran: &crate::scene::Scene, expected: &crate::scene::Scene) -> bool {
+    let text = |s: &crate::scene::Scene| toml::to_string(s).ok();
+    text(ran) == text(expected)
+}
+
+/// The folder's status as the sweep takes it: [`FOREIGN`] where its resolved.toml is not
+/// `expected`, else its summary's (None: no summary, the scene did not run).
+pub fn folder_status(dir: &Path, expected: &crate::scene::Scene) -> Option<String> {
+    let status = output::summary::status(dir)?;
+    match output::resolved::setup_of(dir) {
+        Ok(ran) if !same_scene(&ran.scene, expected) => Some(FOREIGN.to_string()),
+        _ => Some(status),
+    }
+}
+
+pub fn write(
+    out: &Path,
+    scenes: &[crate::scene::Scene],
+    sweep_seconds: Option<f64>,
+) -> Result<PathBuf> {
+    let names: Vec<String> = scenes.iter().map(|s| s.name.clone()).collect();
+    let names = &names[..];
     let mut md = String::from("# Sweep report\n\n");
     if let Some(s) = sweep_seconds {
         let _ = writeln!(md, "Sweep wall time: {s:.0} s ({} scenes).\n", names.len());
@@ -211,10 +238,15 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
     let mut rows = Vec::new();
     // What summary.csv needs of each folder: its facts, or what could be read of it.
     let mut read: Vec<Read> = Vec::new();
-    for name in names {
+    for (name, expected) in names.iter().zip(scenes) {
         let dir = out.join(name);
         match facts(&dir) {
-            Ok(f) => {
+            Ok(mut f) => {
+                if !same_scene(&f.setup.scene, expected) {
+                    if let Some(o) = f.summary.as_object_mut() {
+                        o.insert("status".into(), FOREIGN.into());
+                    }
+                }
                 let cells = row_cells(&f);
                 let _ = writeln!(md, "| {} |", cells.join(" | "));
                 if let Some(p) = f.final_frame.clone() {
@@ -234,7 +266,7 @@ pub fn write(out: &Path, names: &[String], sweep_seconds: Option<f64>) -> Result
                 read.push(Read::Facts(Box::new(f)));
             }
             Err(e) => {
-                let status = output::summary::status(&dir);
+                let status = folder_status(&dir, expected);
                 let row = ReportRow {
                     name: name.clone(),
                     status: status.clone(),
