@@ -29,12 +29,17 @@ fn temp(name: &str) -> PathBuf {
 
 /// Runs a tiny scene into `out/<name>` the way a sweep does, then (where an adapter opens)
 /// writes its final order and analysis frames as the run's end will.
-fn run(out: &Path, name: &str, k: f64) -> bool {
+/// The tiny scene `name` at `k`, as the sweep's report expects it.
+fn scene(name: &str, k: f64) -> Scene {
     let text = format!(
         "name = {name:?}\n[cap]\nk = {k}\n[lattice]\nrows = 5\ncolumns = 6\n[seeds]\nelements = [[2, 2]]\n\
          [loading]\ncompressive_steps = 20\n[output]\nframes_every = 10\n"
     );
-    let setup = Setup::new(Scene::parse(&text, "tiny").unwrap(), false).unwrap();
+    Scene::parse(&text, "tiny").unwrap()
+}
+
+fn run(out: &Path, name: &str, k: f64) -> bool {
+    let setup = Setup::new(scene(name, k), false).unwrap();
     let backend = Backend::Cpu {
         precision: Precision::F64,
         threads: 1,
@@ -97,8 +102,8 @@ fn report_html_is_well_formed_escaped_and_links_only_what_exists() {
     let odd = "tiny_&_<one>";
     let drew = run(&out, odd, 0.5);
     run(&out, "tiny_k2", 2.0);
-    let names = vec![odd.to_string(), "tiny_k2".into(), "gone".into()];
-    sweep_report::write(&out, &names, Some(3.0)).unwrap();
+    let scenes = [scene(odd, 0.5), scene("tiny_k2", 2.0), scene("gone", 1.0)];
+    sweep_report::write(&out, &scenes, Some(3.0)).unwrap();
     let path = out.join("report.html");
     let html = std::fs::read_to_string(&path).unwrap();
 
