@@ -224,6 +224,19 @@ pub fn to_f64<T: Real>(s: &State<T>) -> State<f64> {
 /// than one diameter from its site, none moving more than 1 % of a diameter
 /// in one time step (a run-away long before NaN).
 pub fn check_state<T: Real>(setup: &Setup, st: &State<T>, cs: u64) -> Result<()> {
+    check_kinematics(setup, st, cs, true)
+}
+
+/// [`check_state`], with the one-diameter displacement bound only where `bound_displacement`:
+/// the lab's loading goes past the peak, where fragments of a failed lattice legitimately
+/// travel more than a diameter (the UCS test of the small model reached 1 mm at compressive
+/// step 11,473), while a divergence still shows as a non-finite value or a run-away speed.
+pub fn check_kinematics<T: Real>(
+    setup: &Setup,
+    st: &State<T>,
+    cs: u64,
+    bound_displacement: bool,
+) -> Result<()> {
     let d = setup.lattice.d;
     let vmax = 0.01 * d / setup.scene.loading.dt;
     let steps = cs * setup.scene.loading.substeps as u64;
@@ -246,7 +259,7 @@ pub fn check_state<T: Real>(setup: &Setup, st: &State<T>, cs: u64) -> Result<()>
             return bad("velocity", format!("{v:?} (not finite)"));
         }
         let un = (u[0] * u[0] + u[1] * u[1]).sqrt();
-        if un > d {
+        if bound_displacement && un > d {
             return bad(
                 "displacement",
                 format!("{un:.3e} m, more than one diameter ({d:.3e} m): run-away"),

@@ -94,7 +94,10 @@ pub fn lab_scene(base: &Scene, tension: bool, cap: bool, sides: bool) -> Scene {
 }
 
 /// The element sets the lattice strains are measured on, and the curve being recorded.
-struct LabHooks {
+struct LabHooks<'a> {
+    setup: &'a Setup,
+    /// Set where the state left physics ([`crate::engine::check_kinematics`]).
+    diverged: Option<String>,
     /// The outermost element of every row on each side, and the bottom and top rows.
     left: Vec<usize>,
     right: Vec<usize>,
@@ -112,8 +115,8 @@ struct LabHooks {
     compacted_for: u32,
 }
 
-impl LabHooks {
-    fn new(setup: &Setup, until: Until) -> LabHooks {
+impl<'a> LabHooks<'a> {
+    fn new(setup: &'a Setup, until: Until) -> LabHooks<'a> {
         let lat = &setup.lattice;
         let (mut left, mut right) = (Vec::new(), Vec::new());
         for row in 0..lat.rows {
@@ -130,6 +133,8 @@ impl LabHooks {
             ..Curve::default()
         };
         LabHooks {
+            setup,
+            diverged: None,
             curve,
             boundary: lat.wall_gaps().iter().map(|g| g.contains(&0.0)).collect(),
             span_y: lat.pos[top[0]][1] - lat.pos[bottom[0]][1],
@@ -146,9 +151,13 @@ impl LabHooks {
     }
 }
 
-impl Hooks for LabHooks {
+impl Hooks for LabHooks<'_> {
     fn on_step(&mut self, step: StepView<'_>, engine: &mut dyn Engine) -> Result<Flow> {
         let st = engine.state_f64();
+        if let Err(e) = crate::engine::check_kinematics(&self.setup, &st, step.cs, false) {
+            self.diverged = Some(e.to_string());
+            return Ok(Flow::Stop);
+        }
         let mean = |ids: &[usize], k: usize| {
             ids.iter().map(|&i| st.kin[i].u[k]).sum::<f64>() / ids.len() as f64
         };
@@ -274,19 +283,21 @@ pub fn load_on(scene: Scene, until: Until, threads: usize) -> Result<Curve> {
 fn load_with(scene: Scene, max_steps: u64, until: Until, threads: usize) -> Result<Curve> {
     let setup = Setup::new(scene, false)?;
     let mut engine = CpuEngine::<f64>::new(&setup, threads);
-    // The guards on, as for a run: a scene `check` accepts can still diverge in a lab test (a
-    // viscosity of 1000 N·s/m gave E = NaN and a UCS of 2.6e299 MPa, reported as a result).
-    // A signal (Ctrl-C, Slurm's TERM) ends the test and the command fails: a truncated
-    // loading curve is no result.
+    // A divergence is caught by the hooks' own check (non-finite values, run-away speeds; a
+    // viscosity of 1000 N·s/m once gave E = NaN and a UCS of 2.6e299 MPa, reported as a
+    // result), not the run's guards: past the peak a failed lattice's fragments travel more
+    // than a diameter and its walls do work the energy guard would call a run-away. A signal
+    // (Ctrl-C, Slurm's TERM) ends the test and the command fails: a truncated loading curve
+    // is no result.
     let plan = Plan {
-        guards: true,
+        guards: false,
         interruptible: true,
         ..Plan::new(max_steps)
     };
     let mut hooks = LabHooks::new(&setup, until);
     let loaded = drive(&setup, &mut engine, &plan, None, &mut hooks)?;
     let test = &setup.scene.name;
-    if let Some(why) = loaded.stopped {
+    if let Some(why) = hooks.diverged.take() {
         return Err(Error::Stopped(format!(
             "lab test {test}: {why}; no lab result was written"
         )));
