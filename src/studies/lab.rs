@@ -154,7 +154,7 @@ impl<'a> LabHooks<'a> {
 impl Hooks for LabHooks<'_> {
     fn on_step(&mut self, step: StepView<'_>, engine: &mut dyn Engine) -> Result<Flow> {
         let st = engine.state_f64();
-        if let Err(e) = crate::engine::check_kinematics(&self.setup, &st, step.cs, false) {
+        if let Err(e) = crate::engine::check_kinematics(self.setup, &st, step.cs, false) {
             self.diverged = Some(e.to_string());
             return Ok(Flow::Stop);
         }
