@@ -261,6 +261,18 @@ fn bad_servo_fields_are_refused_by_name() -> Outcome {
         let e = Scene::parse(&text, "bad").expect_err(walls).to_string();
         assert!(e.contains(field), "{walls}: {e}");
     }
+    // Issue 32: the errors state the bounds that hold, (0, 1] and (0, 100], not a generic
+    // upper limit of positive numbers.
+    for (walls, bound) in [
+        ("servo = { sides = 1e6, gain = 5000 }", "(0, 1]"),
+        ("servo = { sides = 1e6, gain = 0 }", "(0, 1]"),
+        ("servo = { sides = 1e6, max_move = 1e9 }", "(0, 100]"),
+        ("servo = { sides = 1e6, max_move = -1 }", "(0, 100]"),
+    ] {
+        let text = format!("{base}[walls]\n{walls}\n");
+        let e = Scene::parse(&text, "bad").expect_err(walls).to_string();
+        assert!(e.contains(bound), "{walls}: {e}");
+    }
     let layer = format!(
         "{base}[walls]\nservo = {{ sides = 1e6 }}\n[readings]\nwall_stiffness = \"boundary_layer\"\n"
     );

@@ -297,7 +297,10 @@ pub fn describe(s: &TipSummary, records: &[TipRecord]) -> String {
             );
         }
         _ => {
-            let _ = writeln!(t, "trigger bond's Fn once settled: not recorded (GPU run)");
+            let _ = writeln!(
+                t,
+                "trigger bond's Fn once settled: not recorded in this run's events.csv (the GPU backend works batches ahead and does not record it)"
+            );
         }
     }
     let _ = writeln!(

@@ -531,8 +531,8 @@ fn resolve_servo(s: &ServoFile, sides: bool, readings: &Readings) -> Result<Serv
     let servo = Servo {
         sides: target(s.sides, "walls.servo.sides")?,
         top_bottom: target(s.top_bottom, "walls.servo.top_bottom")?,
-        gain: positive(s.gain, 1.0, "walls.servo.gain")?,
-        max_move: positive(s.max_move, MAX_SERVO_MOVE, "walls.servo.max_move")?,
+        gain: s.gain.unwrap_or(1.0),
+        max_move: s.max_move.unwrap_or(MAX_SERVO_MOVE),
         confine_steps: count(
             s.confine_steps,
             Some(0),
@@ -550,14 +550,16 @@ fn resolve_servo(s: &ServoFile, sides: bool, readings: &Readings) -> Result<Serv
     // The walls' immediate stiffness is at most that of their contact springs, so each step
     // multiplies the stress error by 1 − gain·(stiffness seen / contact stiffness), within
     // [1 − gain, 1): a gain above 1 can overshoot and above 2 diverges.
+    // One check each, with the bounds that hold (a generic positive-number check first
+    // stated the wrong upper bound for both).
     check(
-        servo.gain <= 1.0,
+        servo.gain.is_finite() && servo.gain > 0.0 && servo.gain <= 1.0,
         "walls.servo.gain",
         servo.gain,
         "must be in (0, 1]: above 1 a step can overshoot the target (the servo's stability bound)",
     )?;
     check(
-        servo.max_move <= MAX_SERVO_MOVE,
+        servo.max_move.is_finite() && servo.max_move > 0.0 && servo.max_move <= MAX_SERVO_MOVE,
         "walls.servo.max_move",
         servo.max_move,
         &format!("must be in (0, {MAX_SERVO_MOVE}] (the most a held wall moves in one compressive step, in steps of the strain-controlled pair)"),
