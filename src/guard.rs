@@ -54,7 +54,23 @@ pub fn energy_runaway(
     // touching element at once, before the wall's force (and so its measured work) has risen.
     let kick = wall_kick(setup) * cs as f64;
     let per_compaction = 3.0 * setup.derived.kn * setup.derived.shrink * setup.derived.shrink;
-    let limit = 10.0 * (work.abs() + floor + kick + row.compactions as f64 * per_compaction);
+    // Sources the walls do not account for, so that a scene with no wall moving is not a
+    // run-away at its first step (its limit was 10 × 0, issue 32): gravity can release at
+    // most m·g·d per element before the displacement guard stops the run, and a replica's
+    // perturbation stores at most ½·Kn·(2·amplitude·d)² per bond.
+    let n = setup.lattice.len() as f64;
+    let gravity = setup.derived.mass * l.gravity.abs() * setup.lattice.d * n;
+    let perturbation = setup.scene.perturbation.map_or(0.0, |p| {
+        let x = 2.0 * p.amplitude * setup.lattice.d;
+        0.5 * setup.derived.kn * x * x * setup.lattice.bonds.len() as f64
+    });
+    let limit = 10.0
+        * (work.abs()
+            + floor
+            + kick
+            + row.compactions as f64 * per_compaction
+            + gravity
+            + perturbation);
     if row.kinetic.is_finite() && row.kinetic <= limit {
         return None;
     }

@@ -116,16 +116,17 @@ impl Derived {
                 stiffest,
             });
         }
-        // The damping −η·v is integrated explicitly: alone it decays a velocity by 1 − η·dt/m
-        // per step, which overshoots past 1 and diverges past 2 (η = 1000 N·s/m ran away in
-        // its first compressive step). Refused from 1 on; the paper's η gives 0.0126.
+        // The damping −η·v is integrated explicitly: alone it multiplies a velocity by
+        // 1 − η·dt/m per step, which diverges past 2 (η = 1000 N·s/m, 25 here, ran away in
+        // its first compressive step). Refused from 2 on; the paper's η gives 0.0126, and the
+        // 0.1-mm stress scene runs stably at 1.26 (tests/stress.rs).
         let damping = scene.loading.eta * dt / mass;
-        if damping >= 1.0 && !allow_unstable {
+        if damping >= 2.0 && !allow_unstable {
             return Err(Error::Invalid {
                 field: "loading.eta".into(),
                 value: format!("{:e} N·s/m", scene.loading.eta),
                 allowed: format!(
-                    "η·dt/m below 1 (the explicit damping's stability; here {damping:.3} with dt = {dt:e} s and m = {mass:e} kg): a smaller eta or dt"
+                    "η·dt/m below 2 (the explicit damping's stability limit; here {damping:.3} with dt = {dt:e} s and m = {mass:e} kg): a smaller eta or dt"
                 ),
             });
         }

@@ -204,6 +204,14 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
             });
         }
     }
+    // The VTK series is written at the frames: a run with none would write none, silently.
+    if req.vtk && frames_every == 0 {
+        return Err(Error::Flag {
+            flag: "--vtk".into(),
+            value: "with no frames".into(),
+            allowed: "a run with frames: the VTK series is written at each frame, and this run has none (--frames-every 0 or output.frames_every = 0); give --frames-every N > 0 with --vtk".into(),
+        });
+    }
     if checkpoint.is_none() {
         crate::output::folder::claim(&lock, req.force)?;
     }

@@ -118,6 +118,31 @@ pub fn run_all(
         setups.push(Setup::new(scene, false)?);
     }
     let jobs = resolve_jobs(opts.jobs)?;
+    // Each scene was checked alone; `jobs` of them run at once, so the largest `jobs` must
+    // fit together (four replicas of a 78 MB scene at --jobs 2 under a 100 MB limit were
+    // accepted and peaked at 242 MB). A GPU ensemble holds its states on the device and its
+    // host copies are counted the same way: an overestimate there, never an under-count.
+    let mut sizes: Vec<u64> = setups
+        .iter()
+        .map(|s| crate::memory::MemoryEstimate::of(&s.scene).total())
+        .collect();
+    sizes.sort_unstable_by(|a, b| b.cmp(a));
+    let together: u64 = sizes.iter().take(jobs).sum();
+    if let Some(a) = crate::memory::memory_available() {
+        if together > a.bytes {
+            return Err(Error::Flag {
+                flag: "--jobs".into(),
+                value: jobs.to_string(),
+                allowed: format!(
+                    "scenes that fit in memory together: the {} largest of this sweep take {} at once, and {} is {} (each scene alone fits); lower --jobs, or split the sweep",
+                    jobs.min(sizes.len()),
+                    crate::error::Bytes(together),
+                    a.from,
+                    crate::error::Bytes(a.bytes),
+                ),
+            });
+        }
+    }
     for s in &setups {
         // Released at once: held for the whole sweep, thousands of scenes would be thousands
         // of open files. Each is taken again before its scene runs.
@@ -381,8 +406,28 @@ pub fn task_scenes(files: &[PathBuf], replicas: u32) -> Result<Vec<Scene>> {
             allowed: format!("at most {MAX_SCENES} scenes in one sweep: split it into several"),
         });
     }
+    // The sweep writes these beside its scene folders: a scene of the same name would run,
+    // then the report would fail to write over its folder.
+    const SWEEP_FILES: [&str; 6] = [
+        "report.md",
+        "report.html",
+        "summary.csv",
+        "contact_sheet.png",
+        "contact_sheet_order",
+        SECONDS_FILE,
+    ];
     for f in files {
         for scene in file_scenes(f, replicas)? {
+            if SWEEP_FILES.contains(&scene.name.as_str()) {
+                return Err(Error::SweepScene {
+                    file: f.clone(),
+                    scene: scene.name.clone(),
+                    message: format!(
+                        "the name is one of the sweep's own files ({}): give the scene another `name`",
+                        SWEEP_FILES.join(", ")
+                    ),
+                });
+            }
             if let Some(other) = names.insert(scene.name.clone(), f.clone()) {
                 return Err(Error::DuplicateName {
                     name: scene.name,

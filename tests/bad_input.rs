@@ -219,15 +219,17 @@ fn the_cli_reports_bad_scenes_without_panicking() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// Issue 32: a viscosity the explicit damping cannot take (η·dt/m ≥ 1) passed `check` and
+/// Issue 32: a viscosity the explicit damping cannot take (η·dt/m ≥ 2) passed `check` and
 /// gave the lab E = NaN and a UCS of 2.6e299 MPa with exit code 0.
 #[test]
 fn damping_too_strong_for_the_time_step_is_refused_by_name() {
     let e = error_of(&with("loading", "eta", "1000.0"));
-    assert_names(&e, "loading.eta", "η·dt/m below 1");
+    assert_names(&e, "loading.eta", "η·dt/m below 2");
     // The paper's η (0.5023 N·s/m, η·dt/m = 0.0126) and a value just below the bound
-    // (η·dt/m = 0.99: 0.99 · m/dt = 39.4 N·s/m) are accepted.
-    for eta in ["0.5023", "39.0"] {
+    // (η·dt/m = 1.96: 1.96 · m/dt = 78.0 N·s/m) are accepted; just above it is not.
+    let e = error_of(&with("loading", "eta", "80.0"));
+    assert_names(&e, "loading.eta", "η·dt/m below 2");
+    for eta in ["0.5023", "78.0"] {
         let text = with("loading", "eta", eta);
         Setup::new(Scene::parse(&text, "ok").unwrap(), false).unwrap();
     }

@@ -866,6 +866,36 @@ fn a_scene_near_the_memory_limit_is_checked_once_before_the_run() -> Outcome {
         !o.status.success() && said.contains("cgroup") && said.contains("`lattice.rows`"),
         "{said}"
     );
+    // Issue 32: a sweep runs `--jobs` scenes at once, so two copies that fit one at a time
+    // but not together are refused before either runs, naming --jobs.
+    let scenes = dir.join("two");
+    std::fs::create_dir_all(&scenes).unwrap();
+    for n in ["big1", "big2"] {
+        std::fs::write(
+            scenes.join(format!("{n}.toml")),
+            std::fs::read_to_string(&s)
+                .unwrap()
+                .replace("\"big\"", &format!("{n:?}")),
+        )
+        .unwrap();
+    }
+    let o = cbdem(&[
+        "sweep",
+        arg(&scenes),
+        "--out",
+        arg(&dir.join("sw")),
+        "--jobs",
+        "2",
+    ])
+    .env(cbdem::setup::MEMORY_LIMIT_VAR, &limit)
+    .output()
+    .unwrap();
+    let said = text(&o);
+    assert!(
+        !o.status.success() && said.contains("--jobs") && said.contains("at once"),
+        "{said}"
+    );
+    assert!(!dir.join("sw").join("big1").join("summary.json").exists());
     Ok(())
 }
 

@@ -189,3 +189,45 @@ fn the_attached_flag_form_is_dropped_and_shared_names_are_refused() {
     let text = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && text.contains("c.toml"), "{text}");
 }
+
+/// Issue 32: `--emit slurm` wrote a job array for a scene whose dt is above its stability
+/// limit, which then failed on the cluster; a scene named like one of the sweep's own files
+/// ran and then broke the report.
+#[test]
+fn emit_makes_the_run_checks_and_sweep_file_names_are_refused() {
+    let dir = temp("checks");
+    std::fs::create_dir_all(dir.join("scenes")).unwrap();
+    std::fs::write(
+        dir.join("scenes/fast.toml"),
+        TINY.replace("compressive_steps = 5", "compressive_steps = 5\ndt = 1e-3"),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_cbdem"))
+        .args(["sweep", "scenes", "--out", "out", "--emit", "slurm", "jobs"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(err.contains("stability") && err.contains("fast"), "{err}");
+    assert!(!dir.join("jobs").exists(), "no job array written");
+    std::fs::remove_file(dir.join("scenes/fast.toml")).unwrap();
+    std::fs::write(
+        dir.join("scenes/a.toml"),
+        format!("name = \"report.md\"\n{TINY}"),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_cbdem"))
+        .args(["sweep", "scenes", "--out", "out"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.contains("report.md") && err.contains("the sweep's own files"),
+        "{err}"
+    );
+    assert!(!dir.join("out/report.md").exists(), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

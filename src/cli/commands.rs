@@ -565,16 +565,22 @@ fn emit_job(kind: &str, dir: &Path, e: EmitJob<'_>) -> Result<()> {
             _ => args.push(a),
         }
     }
+    let scenes = sweep::task_scenes(e.files, e.replicas)?;
+    // The checks a run makes before it starts (dt against its stability limit, damping,
+    // sizes), made here: a job array of scenes that would fail on the cluster is refused on
+    // the login node instead. Not the memory check: the login node's memory is not the
+    // compute nodes'.
+    for scene in &scenes {
+        cbdem::setup::Setup::within_run(scene.clone(), false)
+            .with_context(|| format!("--emit slurm: scene {}", scene.name))?;
+    }
     let workdir = std::env::current_dir()?;
     let job = cbdem::slurm::Job {
         binary: std::env::current_exe()?,
         out: workdir.join(e.out),
         workdir,
         sweep_args: args,
-        scenes: sweep::task_scenes(e.files, e.replicas)?
-            .into_iter()
-            .map(|s| s.name)
-            .collect(),
+        scenes: scenes.into_iter().map(|s| s.name).collect(),
         sbatch_args: e.sbatch_args,
         gpu: e.gpu,
         max_running: e.max_running,
