@@ -135,5 +135,10 @@ fn the_envelope_writes_its_points_and_the_highest_pressure_yields_hydrostaticall
         .output()
         .unwrap();
     assert!(!bad.status.success());
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("--envelope"));
+    let err = String::from_utf8_lossy(&bad.stderr);
+    // A flag, named as one (issue 32: it was called a scene field).
+    assert!(
+        err.contains("`--envelope`") && !err.contains("scene field"),
+        "{err}"
+    );
 }

@@ -174,8 +174,9 @@ pub fn check_pressures(sigma3: &[f64]) -> Result<()> {
         .iter()
         .find(|s| !(s.is_finite() && **s >= 0.0 && **s <= 1e12));
     if sigma3.is_empty() || bad.is_some() {
-        return Err(Error::Invalid {
-            field: "--envelope".into(),
+        // A flag, not a scene field (Error::Invalid says "scene field").
+        return Err(Error::Flag {
+            flag: "--envelope".into(),
             value: bad.map_or("(none)".into(), |b| b.to_string()),
             allowed: "one or more confining pressures σ3 in Pa, each finite and in [0, 1e12], comma-separated (e.g. 0,5e6,10e6)".into(),
         });
