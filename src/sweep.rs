@@ -563,10 +563,9 @@ pub fn run_task(
     let dir = opts.out.join(&scene.name);
     let lock = FolderLock::take(&dir)?;
     let name = scene.name.clone();
-    let text = |s: &Scene| toml::to_string(s).ok();
     // The folder's own scene: a complete run of an edited scene file is run again.
-    let same_scene =
-        crate::output::resolved::setup_of(&dir).is_ok_and(|ran| text(&ran.scene) == text(&scene));
+    let same_scene = crate::output::resolved::setup_of(&dir)
+        .is_ok_and(|ran| crate::reports::sweep_report::same_scene(&ran.scene, &scene));
     if same_scene && crate::output::summary::status(&dir).as_deref() == Some("complete") {
         return Ok(TaskOutcome::Skipped { name });
     }

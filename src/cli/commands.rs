@@ -154,76 +154,112 @@ pub fn tip(a: TipArgs) -> Result<()> {
     } else {
         Vec::new()
     };
-    // The decisions also pick the plot's element where --element does not.
+    // The decisions also pick the plot's element where --element does not; where the
+    // replay cannot read a scene's decisions, --plot alone falls back to the central onset.
     let study = if decisions || (plot && element.is_none()) {
         use cbdem::studies::decisions::{replay, report, study};
-        let r = replay::replay(&setup, &rows, &events)?;
+        let r = match replay::replay(&setup, &rows, &events) {
+            Ok(r) => r,
+            Err(e) if !decisions => {
+                println!("no decisions for this scene ({e}): drawing the central onset");
+                return tip_plot(&dir, &setup, &rows, &events, &records, element, None);
+            }
+            Err(e) => return Err(e.into()),
+        };
         let s = study::study(&setup, &rows, &events, &r);
-        print!("{}", report::describe(&s));
-        write_text(&dir.join("decisions.csv"), &report::decisions_csv(&s))?;
-        write_text(
-            &dir.join("counterfactual_k.csv"),
-            &report::counterfactual_csv(&s),
-        )?;
-        let json = serde_json::to_string_pretty(&s).expect("the decisions serialise");
-        write_text(&dir.join("decisions.json"), &json)?;
-        println!(
-            "wrote decisions.csv, counterfactual_k.csv and decisions.json in {}",
-            dir.display()
-        );
+        // Written only where asked for: --plot alone uses them to pick its element.
+        if decisions {
+            print!("{}", report::describe(&s));
+            write_text(&dir.join("decisions.csv"), &report::decisions_csv(&s))?;
+            write_text(
+                &dir.join("counterfactual_k.csv"),
+                &report::counterfactual_csv(&s),
+            )?;
+            let json = serde_json::to_string_pretty(&s).expect("the decisions serialise");
+            write_text(&dir.join("decisions.json"), &json)?;
+            println!(
+                "wrote decisions.csv, counterfactual_k.csv and decisions.json in {}",
+                dir.display()
+            );
+        }
         Some(s)
     } else {
         None
     };
     if plot {
-        use cbdem::studies::decisions::study::Region;
-        // The first decision point away from the walls whose element has a tip record (a
-        // first compaction of a regular element): the paper's Fig. 6 is such a choice.
-        let first = study.as_ref().and_then(|s| {
-            s.decisions.iter().find(|d| {
-                d.region != Region::Wall
-                    && d.number == 1
-                    && records.iter().any(|r| r.element == d.element)
-            })
-        });
-        let element = match (element, first) {
-            (Some(e), _) => Some(e),
-            (None, Some(d)) => Some(d.element),
-            (None, None) => {
-                println!("no decision point away from the walls: drawing the central onset");
-                None
-            }
-        };
-        let mut t = cbdem::studies::tip_paths::tip_paths(&setup, &rows, &events, element)?;
-        let mark = study.as_ref().and_then(|s| {
-            s.decisions
-                .iter()
-                .find(|d| d.element == t.element && d.number == 1)
-        });
-        t.decision = mark.and_then(|d| {
-            Some(cbdem::studies::tip_paths::DecisionMark {
-                winner_bond: cbdem::records::Event::bond_of(d.winner.code)?,
-                loser_bond: cbdem::records::Event::bond_of(d.loser.code)?,
-                k_star: d.k_star,
-            })
-        });
-        print!("{}", t.describe());
-        let png = dir.join("tip_paths.png");
-        let what = if t.decision.is_some() {
-            "a decision point"
-        } else {
-            "the band tip"
-        };
-        let title = format!(
-            "{}: {what} (element {}), k = {}",
-            setup.scene.name, t.element, t.k
-        );
-        cbdem::studies::tip_plot::tip_paths_png(&png, &title, &t)?;
-        let json = dir.join("tip_paths.json");
-        let text = serde_json::to_string(&t).expect("tip paths serialise");
-        write_text(&json, &text)?;
-        println!("wrote {} and {}", png.display(), json.display());
+        tip_plot(
+            &dir,
+            &setup,
+            &rows,
+            &events,
+            &records,
+            element,
+            study.as_ref(),
+        )?;
     }
+    Ok(())
+}
+
+/// `cbdem tip --plot`: the first decision point away from the walls (or `element`, or the
+/// central onset where there is neither) drawn as tip_paths.png and .json.
+fn tip_plot(
+    dir: &Path,
+    setup: &Setup,
+    rows: &[cbdem::records::Row],
+    events: &[cbdem::records::Event],
+    records: &[tip::TipRecord],
+    element: Option<usize>,
+    study: Option<&cbdem::studies::decisions::study::Study>,
+) -> Result<()> {
+    use cbdem::studies::decisions::study::Region;
+    // The first decision point away from the walls whose element has a tip record (a
+    // first compaction of a regular element): the paper's Fig. 6 is such a choice.
+    let first = study.and_then(|s| {
+        s.decisions.iter().find(|d| {
+            d.region != Region::Wall
+                && d.number == 1
+                && records.iter().any(|r| r.element == d.element)
+        })
+    });
+    let element = match (element, first) {
+        (Some(e), _) => Some(e),
+        (None, Some(d)) => Some(d.element),
+        (None, None) => {
+            if study.is_some() {
+                println!("no decision point away from the walls: drawing the central onset");
+            }
+            None
+        }
+    };
+    let mut t = cbdem::studies::tip_paths::tip_paths(setup, rows, events, element)?;
+    let mark = study.and_then(|s| {
+        s.decisions
+            .iter()
+            .find(|d| d.element == t.element && d.number == 1)
+    });
+    t.decision = mark.and_then(|d| {
+        Some(cbdem::studies::tip_paths::DecisionMark {
+            winner_bond: cbdem::records::Event::bond_of(d.winner.code)?,
+            loser_bond: cbdem::records::Event::bond_of(d.loser.code)?,
+            k_star: d.k_star,
+        })
+    });
+    print!("{}", t.describe());
+    let png = dir.join("tip_paths.png");
+    let what = if t.decision.is_some() {
+        "a decision point"
+    } else {
+        "the band tip"
+    };
+    let title = format!(
+        "{}: {what} (element {}), k = {}",
+        setup.scene.name, t.element, t.k
+    );
+    cbdem::studies::tip_plot::tip_paths_png(&png, &title, &t)?;
+    let json = dir.join("tip_paths.json");
+    let text = serde_json::to_string(&t).expect("tip paths serialise");
+    write_text(&json, &text)?;
+    println!("wrote {} and {}", png.display(), json.display());
     Ok(())
 }
 

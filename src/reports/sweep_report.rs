@@ -206,7 +206,11 @@ pub const FOREIGN: &str = "not this sweep's scene";
 /// Whether the scene a folder ran is the sweep's `expected` one.
 pub fn same_scene(ran: &crate::scene::Scene, expected: &crate::scene::Scene) -> bool {
     let text = |s: &crate::scene::Scene| toml::to_string(s).ok();
-    text(ran) == text(expected)
+    // A run records `output.vtk` as it ran: off where the scene has no frames to write the
+    // series at (run_folder::open), so the scene asked for is compared the same way.
+    let mut expected = expected.clone();
+    expected.output.vtk &= expected.output.frames_every > 0;
+    text(ran) == text(&expected)
 }
 
 /// The folder's status as the sweep takes it: [`FOREIGN`] where its resolved.toml is not

@@ -310,6 +310,19 @@ fn load_with(scene: Scene, max_steps: u64, until: Until, threads: usize) -> Resu
     Ok(hooks.curve)
 }
 
+/// A strength: finite and above 0 (the peak is taken from 0, so a test that never loaded
+/// gives exactly 0).
+fn strength(what: &str, value: f64) -> Result<f64> {
+    let v = finite(what, value)?;
+    if v > 0.0 {
+        Ok(v)
+    } else {
+        Err(Error::Stopped(format!(
+            "lab: the {what} came out as {v} Pa: the test never loaded the lattice; no lab result was written"
+        )))
+    }
+}
+
 /// Refuses a lab result that is not a number (a diverged or degenerate test), naming it.
 fn finite(what: &str, value: f64) -> Result<f64> {
     if value.is_finite() {
@@ -409,8 +422,8 @@ pub fn run(base: &Scene) -> Result<LabResult> {
         layer_nu,
         young: finite("Young's modulus E", young)?,
         nu: finite("Poisson's ratio ν", nu)?,
-        tensile: finite("tensile strength", max(&tension_curve.sigma_yy))?,
-        ucs: finite("UCS", max(&ucs_curve.sigma_yy))?,
+        tensile: strength("tensile strength", max(&tension_curve.sigma_yy))?,
+        ucs: strength("UCS", max(&ucs_curve.sigma_yy))?,
         yield_stress: yield_curve.first_compaction_sigma.unwrap_or(f64::NAN),
         ucs_curve,
         tension_curve,

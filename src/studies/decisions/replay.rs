@@ -111,6 +111,8 @@ fn refuse(setup: &Setup) -> Result<()> {
         Some("cap_check = \"quasi_static\" (its compactions come from host-side settling loops, not from a time step's cap check)")
     } else if sw.wall_elements && sw.cap_on_walls {
         Some("wall_stiffness = \"wall_elements\" with the cap on walls (the wall elements' forces the cap read are not kept in the state)")
+    } else if sw.shrink_one_end || sw.shrink_front_end {
+        Some("shrink = \"more_loaded_end\" or \"front_end\" (which end may shrink depends on both ends' states, which the counterfactual does not re-judge)")
     } else if !sw.cap {
         Some("a scene without the cap (nothing compacts)")
     } else {
@@ -213,7 +215,10 @@ fn best_r(setup: &Setup, model: &Model<f64>, st: &State<f64>, i: usize) -> (f64,
 /// `events` (the run's own).
 pub fn replay(setup: &Setup, rows: &[Row], events: &[Event]) -> Result<Replay> {
     refuse(setup)?;
-    setup.replay_servo(rows);
+    // A servo's walls follow the rows measured as the run goes; stress_strain.csv keeps only
+    // every `output.every`-th row, so the path is recorded afresh from the replay's own
+    // measurements, as the loading driver does.
+    setup.replay_servo(&[]);
     let last = rows.last().map_or(0, |r| r.compressive_step);
     let mut eng = CpuEngine::<f64>::new(setup, 1);
     let sw = setup.switches;
@@ -338,6 +343,7 @@ pub fn replay(setup: &Setup, rows: &[Row], events: &[Event]) -> Result<Replay> {
                 }
             }
         }
+        setup.record_servo(&crate::measure::measure(setup, &eng.state, cs));
         if cs % SYMMETRY_EVERY == 0 || cs == last {
             let counts: Vec<u32> = eng.state.flags.iter().map(|f| f.compactions).collect();
             out.symmetry.push(Symmetry {
