@@ -331,3 +331,28 @@ fn bad_flags_are_refused_with_the_flag_named() {
     assert!(ok, "{text}");
     assert!(text.contains("capped at 1"), "{text}");
 }
+
+/// Issue 32: the lock file was followed through a symbolic link (its PID overwrote the
+/// target's first bytes), and an output folder that is a link to nothing said only "File
+/// exists".
+#[cfg(unix)]
+#[test]
+fn the_lock_is_never_written_through_a_link_and_a_dangling_folder_link_is_named() {
+    let d = temp("links");
+    let target = d.join("target.txt");
+    std::fs::write(&target, "precious\n").unwrap();
+    let out = d.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    std::os::unix::fs::symlink(&target, out.join(".cbdem.lock")).unwrap();
+    let e = FolderLock::take(&out).map(|_| ()).unwrap_err().to_string();
+    assert!(e.contains("symbolic link"), "{e}");
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious\n");
+    let dangling = d.join("dangling");
+    std::os::unix::fs::symlink(d.join("nowhere"), &dangling).unwrap();
+    let e = FolderLock::take(&dangling)
+        .map(|_| ())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("does not exist"), "{e}");
+    let _ = std::fs::remove_dir_all(&d);
+}

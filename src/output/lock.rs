@@ -30,19 +30,36 @@ impl FolderLock {
                 path: dir.to_path_buf(),
             });
         }
+        // A symbolic link to nothing: creating the folder would fail with a bare "File exists".
+        if !dir.exists() && std::fs::symlink_metadata(dir).is_ok_and(|m| m.is_symlink()) {
+            return Err(Error::Output {
+                path: dir.to_path_buf(),
+                source: std::io::Error::other(
+                    "the output folder is a symbolic link to a folder that does not exist: create its target, or remove the link",
+                ),
+            });
+        }
         super::create_dir(dir)?;
         let path = dir.join(FILE);
         let out = |source| Error::Output {
             path: path.clone(),
             source,
         };
-        let mut file = std::fs::OpenOptions::new()
-            .read(true)
-            .write(true)
-            .create(true)
-            .truncate(false)
-            .open(&path)
-            .map_err(out)?;
+        // Never written through a link: the lock file's first bytes take the PID, and a link
+        // planted in its place would have them overwrite its target's (issue 32).
+        if std::fs::symlink_metadata(&path).is_ok_and(|m| m.is_symlink()) {
+            return Err(out(std::io::Error::other(
+                "the folder's lock file is a symbolic link; cbdem does not write through it (remove the link)",
+            )));
+        }
+        let mut options = std::fs::OpenOptions::new();
+        options.read(true).write(true).create(true).truncate(false);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::OpenOptionsExt;
+            options.custom_flags(libc::O_NOFOLLOW);
+        }
+        let mut file = options.open(&path).map_err(out)?;
         if !try_lock(&file).map_err(out)? {
             let mut text = String::new();
             let _ = file.read_to_string(&mut text);
