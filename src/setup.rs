@@ -174,6 +174,15 @@ impl Setup {
         }
     }
 
+    /// Whether element i's site lies within `diameters` element diameters of a wall the
+    /// scene has (strictly).
+    pub fn near_wall(&self, i: usize, diameters: f64) -> bool {
+        let lat = &self.lattice;
+        let [x, y] = lat.pos[i];
+        let dist = [x, lat.width - x, y, lat.height - y];
+        (0..4).any(|w| self.scene.wall_exists(w) && dist[w] < diameters * lat.d)
+    }
+
     /// Time steps of the whole run, or of its first `compressive_steps`.
     pub fn time_steps(&self, compressive_steps: u64) -> u64 {
         compressive_steps * self.scene.loading.substeps as u64

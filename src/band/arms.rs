@@ -111,13 +111,8 @@ pub struct Arms {
 pub fn first_compactions(setup: &Setup, events: &[Event]) -> Vec<usize> {
     let lat = &setup.lattice;
     let gaps = lat.wall_gaps();
-    let lim = 1.5 * lat.d * (1.0 - 1e-9);
-    let scene = &setup.scene;
-    let near_wall = |i: usize| {
-        let [x, y] = lat.pos[i];
-        let dist = [x, lat.width - x, y, lat.height - y];
-        (0..4).any(|w| scene.wall_exists(w) && dist[w] < lim)
-    };
+    // 1.5 diameters, less a hair so that an element exactly 1.5·d from a wall is not near it.
+    let near_wall = |i: usize| setup.near_wall(i, 1.5 * (1.0 - 1e-9));
     let mut seen = vec![false; lat.len()];
     let mut out = Vec::new();
     for e in events {

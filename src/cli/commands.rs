@@ -170,13 +170,13 @@ pub fn tip(a: TipArgs) -> Result<()> {
         // Written only where asked for: --plot alone uses them to pick its element.
         if decisions {
             print!("{}", report::describe(&s));
-            write_text(&dir.join("decisions.csv"), &report::decisions_csv(&s))?;
-            write_text(
+            output::write(&dir.join("decisions.csv"), &report::decisions_csv(&s))?;
+            output::write(
                 &dir.join("counterfactual_k.csv"),
                 &report::counterfactual_csv(&s),
             )?;
             let json = serde_json::to_string_pretty(&s).expect("the decisions serialise");
-            write_text(&dir.join("decisions.json"), &json)?;
+            output::write(&dir.join("decisions.json"), &json)?;
             println!(
                 "wrote decisions.csv, counterfactual_k.csv and decisions.json in {}",
                 dir.display()
@@ -258,16 +258,8 @@ fn tip_plot(
     cbdem::studies::tip_plot::tip_paths_png(&png, &title, &t)?;
     let json = dir.join("tip_paths.json");
     let text = serde_json::to_string(&t).expect("tip paths serialise");
-    write_text(&json, &text)?;
+    output::write(&json, &text)?;
     println!("wrote {} and {}", png.display(), json.display());
-    Ok(())
-}
-
-fn write_text(path: &std::path::Path, text: &str) -> Result<()> {
-    std::fs::write(path, text).map_err(|source| cbdem::Error::Output {
-        path: path.to_path_buf(),
-        source,
-    })?;
     Ok(())
 }
 

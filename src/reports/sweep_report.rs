@@ -48,20 +48,6 @@ pub fn facts(dir: &Path) -> Result<RunFacts> {
     })
 }
 
-/// "0.5", "inf", "0.5/1/2/1/0.5".
-pub fn k_label(setup: &Setup) -> String {
-    let c = &setup.scene.cap;
-    if c.k_strips.is_empty() {
-        format!("{}", c.k)
-    } else {
-        c.k_strips
-            .iter()
-            .map(|k| k.to_string())
-            .collect::<Vec<_>>()
-            .join("/")
-    }
-}
-
 fn deg(g: Option<f64>) -> String {
     g.map_or("—".into(), |g| format!("{g:.0}°"))
 }
@@ -123,7 +109,7 @@ pub fn row_cells(f: &RunFacts) -> Vec<String> {
             s.get("compressive_steps").and_then(|v| v.as_u64()),
             f.setup.scene.loading.compressive_steps,
         ),
-        k_label(&f.setup),
+        f.setup.scene.cap.k_label(),
         f.setup
             .scene
             .interelement

@@ -92,6 +92,21 @@ pub struct Cap {
     pub max_compactions: u32,
 }
 
+impl Cap {
+    /// "0.5", "inf", "0.5/1/2/1/0.5": the scene's k, or its strips' where it has them.
+    pub fn k_label(&self) -> String {
+        if self.k_strips.is_empty() {
+            format!("{}", self.k)
+        } else {
+            self.k_strips
+                .iter()
+                .map(|k| k.to_string())
+                .collect::<Vec<_>>()
+                .join("/")
+        }
+    }
+}
+
 /// The lattice's size (the lattice itself is [`crate::lattice::Lattice`]).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct LatticeSize {

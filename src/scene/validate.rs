@@ -550,8 +550,6 @@ fn resolve_servo(s: &ServoFile, sides: bool, readings: &Readings) -> Result<Serv
     // The walls' immediate stiffness is at most that of their contact springs, so each step
     // multiplies the stress error by 1 − gain·(stiffness seen / contact stiffness), within
     // [1 − gain, 1): a gain above 1 can overshoot and above 2 diverges.
-    // One check each, with the bounds that hold (a generic positive-number check first
-    // stated the wrong upper bound for both).
     check(
         servo.gain.is_finite() && servo.gain > 0.0 && servo.gain <= 1.0,
         "walls.servo.gain",

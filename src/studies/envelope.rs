@@ -230,16 +230,10 @@ pub fn run(base: &Scene, sigma3: &[f64], threads: usize) -> Result<Envelope> {
         curves.push(done.expect("every job ran")?);
     }
     let max = |v: &[f64]| v.iter().cloned().fold(0.0, f64::max);
-    let (ucs, tensile) = (max(&curves[0].0.sigma_yy), max(&curves[1].0.sigma_yy));
     // A test that never loaded (an overdamped scene) leaves a strength of 0: the line's N
     // would be inf and φ NaN, reported as a result.
-    for (what, v) in [("UCS", ucs), ("tensile strength", tensile)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(crate::error::Error::Stopped(format!(
-                "envelope: the lattice's {what} came out as {v} Pa, so there is no Mohr–Coulomb line to draw (a test that diverged or never loaded); no envelope was written"
-            )));
-        }
-    }
+    let ucs = lab::strength("UCS", max(&curves[0].0.sigma_yy))?;
+    let tensile = lab::strength("tensile strength", max(&curves[1].0.sigma_yy))?;
     let mohr_coulomb = MohrCoulomb::new(ucs, tensile);
     let points: Vec<Point> = curves[2..]
         .iter()

@@ -311,14 +311,14 @@ fn load_with(scene: Scene, max_steps: u64, until: Until, threads: usize) -> Resu
 }
 
 /// A strength: finite and above 0 (the peak is taken from 0, so a test that never loaded
-/// gives exactly 0).
-fn strength(what: &str, value: f64) -> Result<f64> {
+/// gives exactly 0). The envelope's Mohr–Coulomb line takes its two strengths through it too.
+pub(crate) fn strength(what: &str, value: f64) -> Result<f64> {
     let v = finite(what, value)?;
     if v > 0.0 {
         Ok(v)
     } else {
         Err(Error::Stopped(format!(
-            "lab: the {what} came out as {v} Pa: the test never loaded the lattice; no lab result was written"
+            "lab: the {what} came out as {v} Pa: the test never loaded the lattice; no result was written"
         )))
     }
 }
@@ -329,7 +329,7 @@ fn finite(what: &str, value: f64) -> Result<f64> {
         Ok(value)
     } else {
         Err(Error::Stopped(format!(
-            "lab: the {what} came out as {value}, not a measurement (a test that diverged or never loaded); no lab result was written"
+            "lab: the {what} came out as {value}, not a measurement (a test that diverged or never loaded); no result was written"
         )))
     }
 }

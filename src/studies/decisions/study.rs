@@ -173,11 +173,7 @@ fn bin(edges: &[f64], x: f64) -> usize {
 
 /// The region of element i's compaction at compressive step `cs`.
 fn region(setup: &Setup, i: usize, cs: u64, through_wall: bool, onset: Option<u64>) -> Region {
-    let lat = &setup.lattice;
-    let [x, y] = lat.pos[i];
-    let dist = [x, lat.width - x, y, lat.height - y];
-    let near = (0..4).any(|w| setup.scene.wall_exists(w) && dist[w] < WALL_ZONE * lat.d);
-    if through_wall || near {
+    if through_wall || setup.near_wall(i, WALL_ZONE) {
         Region::Wall
     } else if onset.is_some_and(|o| cs <= o) {
         Region::Onset
@@ -331,7 +327,7 @@ pub fn study(setup: &Setup, rows: &[Row], events: &[Event], replay: &Replay) -> 
     }
     Study {
         scene: setup.scene.name.clone(),
-        k_label: k_label(setup),
+        k_label: setup.scene.cap.k_label(),
         compactions,
         decisions,
         counterfactual,
@@ -366,19 +362,6 @@ pub fn orbit(setup: &Setup, i: usize) -> usize {
         .flatten()
         .min()
         .unwrap_or(i)
-}
-
-fn k_label(setup: &Setup) -> String {
-    let strips = &setup.scene.cap.k_strips;
-    if strips.is_empty() {
-        setup.scene.cap.k.to_string()
-    } else {
-        strips
-            .iter()
-            .map(|k| k.to_string())
-            .collect::<Vec<_>>()
-            .join("/")
-    }
 }
 
 /// The avalanche (from the central onset to the first pause of more than [`PAUSE`] compressive
