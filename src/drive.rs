@@ -292,20 +292,28 @@ impl Progress {
     ) -> Result<std::result::Result<(Row, Range<usize>), String>> {
         let before = self.events.len();
         engine.compressive_step(setup, cs, &mut self.events)?;
-        record_settled_fn(engine, &mut self.events[self.pending.clone()]);
-        let settled = std::mem::replace(&mut self.pending, before..self.events.len());
+        // A step a guard stops is not the run's: its events (breaks and compactions of a
+        // diverging state, an onset at 1e131 MPa) go with its row, and the previous step's
+        // events keep no settled Fn read from it.
+        let stopped = |events: &mut Vec<Event>, why: String| {
+            events.truncate(before);
+            Ok(Err(why))
+        };
         if plan.guards {
             if let Err(e) = engine.guard(setup, cs) {
-                return Ok(Err(e.to_string()));
+                return stopped(&mut self.events, e.to_string());
             }
         }
         let row = engine.measure(setup, cs);
         if plan.guards {
-            self.work += crate::guard::wall_work(setup, &row);
-            if let Some(why) = crate::guard::energy_runaway(setup, engine, &row, self.work, cs) {
-                return Ok(Err(why));
+            let work = self.work + crate::guard::wall_work(setup, &row);
+            if let Some(why) = crate::guard::energy_runaway(setup, engine, &row, work, cs) {
+                return stopped(&mut self.events, why);
             }
+            self.work = work;
         }
+        record_settled_fn(engine, &mut self.events[self.pending.clone()]);
+        let settled = std::mem::replace(&mut self.pending, before..self.events.len());
         self.rows.push(row);
         setup.record_servo(&row);
         Ok(Ok((row, settled)))

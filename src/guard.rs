@@ -55,7 +55,7 @@ pub fn energy_runaway(
     let kick = wall_kick(setup) * cs as f64;
     let per_compaction = 3.0 * setup.derived.kn * setup.derived.shrink * setup.derived.shrink;
     // Sources the walls do not account for, so that a scene with no wall moving is not a
-    // run-away at its first step (its limit was 10 × 0, issue 32): gravity can release at
+    // run-away at its first step (its limit was 10 × 0): gravity can release at
     // most m·g·d per element before the displacement guard stops the run, and a replica's
     // perturbation stores at most ½·Kn·(2·amplitude·d)² per bond.
     let n = setup.lattice.len() as f64;
@@ -64,13 +64,23 @@ pub fn energy_runaway(
         let x = 2.0 * p.amplitude * setup.lattice.d;
         0.5 * setup.derived.kn * x * x * setup.lattice.bonds.len() as f64
     });
+    // And the lattice's own rounding: its built positions hold f32's relative error over the
+    // lattice's extent at most, so a scene whose walls stand still still moves by that much
+    // (1.5e-28 J in the 9 × 12 f64 test); ½·Kn·(ε·extent)² a bond bounds it (2.4e-7 J for the
+    // small model, whose loading runs at 5e-10 J; a run-away grows past any of these in steps).
+    let extent = setup.lattice.width.max(setup.lattice.height);
+    let rounding = 0.5
+        * setup.derived.kn
+        * (f32::EPSILON as f64 * extent).powi(2)
+        * setup.lattice.bonds.len() as f64;
     let limit = 10.0
         * (work.abs()
             + floor
             + kick
             + row.compactions as f64 * per_compaction
             + gravity
-            + perturbation);
+            + perturbation
+            + rounding);
     if row.kinetic.is_finite() && row.kinetic <= limit {
         return None;
     }

@@ -23,6 +23,21 @@ pub fn extend(mut history: Vec<String>, backend: &str) -> Vec<String> {
     history
 }
 
+/// A resumed run's history as its checkpoint's writer left it, its last backend marked with
+/// the build that ran it where that is not this one (`--resume-any-version`): "cpu f64 under
+/// cbdem 0.1.0 (3f2a9c1d0b7e) → cpu f64", so summary.json and resolved.toml say which build
+/// ran which part.
+pub fn under_build(mut history: Vec<String>, written_by: &str) -> Vec<String> {
+    if written_by != build() {
+        if let Some(last) = history.last_mut() {
+            if !last.contains(" under ") {
+                last.push_str(&format!(" under {written_by}"));
+            }
+        }
+    }
+    history
+}
+
 /// The history as one label: "gpu f32 → cpu f32".
 pub fn label(history: &[String]) -> String {
     history.join(" → ")

@@ -82,10 +82,12 @@ pub struct RunOptions {
     pub vtk: bool,
     /// The adapter frames are drawn on where the engine has no GPU device of its own.
     pub adapter: Option<String>,
+    /// Claim the folder for a new run ([`output::folder::claim`], `Some(force)`) once every
+    /// check has passed, so that a refused run removes nothing; `None`: the caller did.
+    pub claim: Option<bool>,
 }
 
 impl RunOptions {
-    /// Frames every `frames_every` compressive steps in the default style; no checkpoints.
     /// The options a scene asks for itself: its frame cadence and its frames' colouring and
     /// bonds (`output.color_by`, `output.broken_bonds`), as a sweep runs it.
     pub fn of_scene(scene: &crate::scene::Scene) -> RunOptions {
@@ -99,6 +101,7 @@ impl RunOptions {
         }
     }
 
+    /// Frames every `frames_every` compressive steps in the default style; no checkpoints.
     pub fn frames(frames_every: u64) -> RunOptions {
         RunOptions {
             frames_every,
@@ -107,6 +110,7 @@ impl RunOptions {
             resume: None,
             vtk: false,
             adapter: None,
+            claim: None,
         }
     }
 }
@@ -214,6 +218,10 @@ pub fn run_to_folder(
     observer: &dyn Observer,
 ) -> Result<(RunOutput, FrameReport)> {
     let out_dir = lock.dir();
+    preflight(setup, engine, compressive_steps, out_dir, &opts)?;
+    if let Some(force) = opts.claim {
+        output::folder::claim(lock, force)?;
+    }
     let run = run_inner(setup, engine, compressive_steps, out_dir, opts, observer);
     if let Err(e) = &run {
         let backend = engine.describe();
@@ -240,6 +248,7 @@ fn run_inner(
         resume,
         vtk,
         adapter,
+        claim: _,
     } = opts;
     let opened = open(
         setup,
@@ -289,10 +298,44 @@ struct Opened {
     from: u64,
     vtk: bool,
     date: String,
+    checkpoint_every: CheckpointEvery,
 }
 
-/// The run's start in its folder: the checkpoint resumed, the disk checked, resolved.toml and
-/// a `running` summary written.
+/// Every check of the run before its folder is touched: the checkpoint's length and the
+/// engine's restore from it (an f64 checkpoint refuses an f32 engine), the disk's room. A run
+/// refused here leaves the folder as it found it, a resumed run's summary.json byte for byte.
+fn preflight(
+    setup: &Setup,
+    engine: &mut dyn Engine,
+    compressive_steps: u64,
+    out_dir: &Path,
+    opts: &RunOptions,
+) -> Result<()> {
+    let resume = opts.resume.as_ref();
+    if let Some(c) = resume {
+        if c.mark.total != compressive_steps {
+            return Err(Error::Checkpoint(format!(
+                "the checkpoint is of a run of {} compressive steps, not {compressive_steps}",
+                c.mark.total
+            )));
+        }
+        engine.restore(setup, c.mark.cs, c.mark.time_steps, &c.state)?;
+    }
+    let vtk = opts.frames_every > 0 && (opts.vtk || setup.scene.output.vtk);
+    output::disk::DiskEstimate::of(
+        setup,
+        resume.map_or(0, |c| c.mark.cs),
+        compressive_steps,
+        opts.frames_every,
+        opts.style.width,
+        vtk,
+        opts.checkpoint_every != CheckpointEvery::Never,
+    )
+    .check_run(out_dir, output::disk::free_space(out_dir), resume.is_some())
+}
+
+/// The run's start in its folder, checked ([`preflight`]): resolved.toml and a `running`
+/// summary written.
 #[expect(clippy::too_many_arguments, reason = "the run's options, taken apart")]
 fn open(
     setup: &Setup,
@@ -305,15 +348,6 @@ fn open(
     vtk: bool,
     checkpoint_every: CheckpointEvery,
 ) -> Result<Opened> {
-    if let Some(c) = resume {
-        if c.mark.total != compressive_steps {
-            return Err(Error::Checkpoint(format!(
-                "the checkpoint is of a run of {} compressive steps, not {compressive_steps}",
-                c.mark.total
-            )));
-        }
-        engine.restore(setup, c.mark.cs, c.mark.time_steps, &c.state)?;
-    }
     let vtk = frames_every > 0 && (vtk || setup.scene.output.vtk);
     // What the run does is what its folder records, so that the recorded scene runs it again:
     // a resume reads its output options back.
@@ -324,18 +358,10 @@ fn open(
     recorded.output.color_by = style.color_by;
     recorded.output.broken_bonds = style.bonds;
     let from = resume.map_or(0, |c| c.mark.cs);
-    output::disk::DiskEstimate::of(
-        setup,
-        from,
-        compressive_steps,
-        frames_every,
-        style.width,
-        vtk,
-        checkpoint_every != CheckpointEvery::Never,
-    )
-    .check(out_dir, output::disk::free_space(out_dir))?;
     let history = crate::provenance::extend(
-        resume.map_or_else(Vec::new, |c| c.history.clone()),
+        resume.map_or_else(Vec::new, |c| {
+            crate::provenance::under_build(c.history.clone(), &c.build)
+        }),
         &engine.describe(),
     );
     let backend = crate::provenance::label(&history);
@@ -346,6 +372,7 @@ fn open(
         compressive_steps,
         style,
         date: &date,
+        checkpoint_every,
     };
     resolved::write(out_dir, setup, &recorded, ran)?;
     output::summary::write_running(out_dir, &setup.scene.name, &backend)?;
@@ -356,6 +383,7 @@ fn open(
         from,
         vtk,
         date,
+        checkpoint_every,
     })
 }
 
@@ -608,6 +636,7 @@ fn write_outputs(
         compressive_steps: opened.recorded.loading.compressive_steps,
         style,
         date: &opened.date,
+        checkpoint_every: opened.checkpoint_every,
     };
     resolved::write(dir, setup, &opened.recorded, ran)?;
     output::write(

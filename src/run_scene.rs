@@ -116,6 +116,7 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
         _ => None,
     };
     let lock = take_lock(req, scene.as_ref())?;
+    let scene_steps = scene.as_ref().map(|s| s.loading.compressive_steps);
     let (setup, checkpoint, style) = match scene {
         None => {
             let (setup, c) = open_resume(&lock, req.resume_any_version)?;
@@ -128,6 +129,14 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
                 scene.output.frames_every = n;
             }
             scene.output.vtk |= req.vtk;
+            // The run is `--steps` long: the memory check counts its rows, not the scene's
+            // (a 2e8-step scene runs 10 under --steps 10). Longer is refused below.
+            if let Some(n) = req
+                .steps
+                .filter(|&n| n > 0 && n <= scene.loading.compressive_steps)
+            {
+                scene.loading.compressive_steps = n;
+            }
             let style = FrameStyle {
                 color_by: req.color_by.unwrap_or(scene.output.color_by),
                 bonds: !req.no_bonds && scene.output.broken_bonds,
@@ -138,7 +147,7 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
             (Setup::new(scene, req.allow_unstable)?, None, style)
         }
     };
-    let scene_steps = setup.scene.loading.compressive_steps;
+    let scene_steps = scene_steps.unwrap_or(setup.scene.loading.compressive_steps);
     let total = match &checkpoint {
         Some(c) => c.mark.total,
         None => req.steps.unwrap_or(scene_steps),
@@ -212,17 +221,24 @@ pub fn run(req: &Request, observer: &dyn Observer) -> Result<Finished> {
             allowed: "a run with frames: the VTK series is written at each frame, and this run has none (--frames-every 0 or output.frames_every = 0); give --frames-every N > 0 with --vtk".into(),
         });
     }
-    if checkpoint.is_none() {
-        crate::output::folder::claim(&lock, req.force)?;
-    }
+    // A resume keeps the cadence its run recorded unless told another.
+    let checkpoint_every = match &checkpoint {
+        Some(_) if req.checkpoint_every.is_none() => {
+            crate::output::resolved::checkpoint_every(lock.dir())?
+        }
+        _ => req.checkpoint_every,
+    };
     let opts = RunOptions {
         frames_every,
         style,
-        checkpoint_every: match req.checkpoint_every {
+        checkpoint_every: match checkpoint_every {
             None => CheckpointEvery::Seconds(120.0),
             Some(0) => CheckpointEvery::Never,
             Some(n) => CheckpointEvery::Steps(n),
         },
+        // A new run's folder is claimed once every check has passed: a refused run (a disk
+        // too small, say) removes nothing, even with --force.
+        claim: checkpoint.is_none().then_some(req.force),
         resume: checkpoint,
         vtk: setup.scene.output.vtk,
         adapter: req.adapter.clone(),

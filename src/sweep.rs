@@ -584,12 +584,10 @@ pub fn run_task(
         _ => (Setup::new(scene, false)?, None),
     };
     let mut engine = crate::backend::engine(&setup, &opts.backend, observer)?;
-    if resume.is_none() {
-        // Any earlier attempt is cleared only now that the run is sure to start: from here
-        // every way out leaves a status (run_to_folder).
-        crate::output::folder::claim(&lock, true)?;
-    }
     let opts = RunOptions {
+        // Any earlier attempt is cleared only once every check has passed (run_to_folder):
+        // from there every way out leaves a status.
+        claim: resume.is_none().then_some(true),
         resume,
         checkpoint_every: crate::drive::CheckpointEvery::Seconds(120.0),
         ..RunOptions::of_scene(&setup.scene)

@@ -87,12 +87,21 @@ pub fn expand(path: &Path, text: &str) -> Result<Expanded> {
             base_path.display()
         )));
     }
-    let base: toml::Table = base_text
-        .parse()
-        .map_err(|e: toml::de::Error| Error::Toml {
-            path: base_path.clone(),
-            message: e.to_string(),
-        })?;
+    // Named by line and column, not quoted: a base path that names some unrelated file (a
+    // key, a password file) must not have its text echoed to a terminal or a job log.
+    let base: toml::Table = base_text.parse().map_err(|e: toml::de::Error| {
+        let at = e.span().map_or(String::new(), |r| {
+            let before = base_text.get(..r.start).unwrap_or("");
+            let line = before.matches('\n').count() + 1;
+            let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+            format!(" at line {line}, column {column}")
+        });
+        bad(format!(
+            "its base {} is not a scene: not valid TOML{at} ({})",
+            base_path.display(),
+            e.message()
+        ))
+    })?;
     let base_name = base
         .get("name")
         .and_then(|v| v.as_str())

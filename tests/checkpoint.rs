@@ -33,6 +33,7 @@ fn main() {
         a_damaged_or_mismatched_checkpoint_is_refused,
         gpu_killed_and_resumed_matches_its_own_uninterrupted_run,
         an_f32_checkpoint_resumes_on_either_f32_backend,
+        a_refused_resume_changes_nothing_and_a_resume_keeps_its_cadence,
     ]);
 }
 
@@ -324,6 +325,97 @@ fn interrupted_with_sigint_and_resumed_matches_with_frames_and_movie() -> Outcom
             == std::fs::read(out.join("band.gif")).unwrap(),
         "band.gif differs"
     );
+    Ok(())
+}
+
+fn a_refused_resume_changes_nothing_and_a_resume_keeps_its_cadence() -> Outcome {
+    let dir = temp("refused-resume");
+    let (out, c, _) = run_stopped(&dir, "stopped", &[], libc::SIGINT);
+    assert_eq!(summary(&out)["status"], "interrupted");
+    let files = [
+        "summary.json",
+        "resolved.toml",
+        "stress_strain.csv",
+        "events.csv",
+    ];
+    let bytes = |d: &Path| -> Vec<Vec<u8>> {
+        let mut all: Vec<Vec<u8>> = files
+            .iter()
+            .map(|f| std::fs::read(d.join(f)).unwrap())
+            .collect();
+        all.push(std::fs::read(checkpoint::path(d)).unwrap());
+        all
+    };
+    let before = bytes(&out);
+    // An f64 checkpoint an f32 engine cannot take, and a disk too small: refused, and the
+    // folder as it was, its `interrupted` summary byte for byte (it became a `failed` stub).
+    let refused = |flags: &[&str], free: Option<&str>, why: &str| {
+        let mut args = vec!["run", "--resume", arg(&out), "--threads", "1"];
+        args.extend_from_slice(flags);
+        let mut cmd = cbdem(&args);
+        if let Some(f) = free {
+            cmd.env(cbdem::output::disk::FREE_VAR, f);
+        }
+        let o = cmd.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(why), "{flags:?}: {err}");
+        // A resume cannot take --frames-every: the advice does not name it.
+        assert!(!err.contains("--frames-every"), "{err}");
+        assert!(bytes(&out) == before, "{flags:?} changed the folder");
+    };
+    refused(&["--precision", "f32"], None, "f64");
+    refused(&[], Some("1000"), "free space");
+    // The run's --checkpoint-every 200 is recorded and kept: the resume checkpoints 200 steps
+    // after the interrupted run's last (it fell back to about every 2 minutes, none in this
+    // run's seconds).
+    assert_eq!(
+        cbdem::output::resolved::checkpoint_every(&out).unwrap(),
+        Some(200)
+    );
+    let mut child = cbdem(&["run", "--resume", arg(&out), "--threads", "1", "--quiet"])
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let next = loop {
+        if let Ok(k) = checkpoint::load(&out) {
+            if k.mark.cs > c.mark.cs {
+                break k.mark.cs;
+            }
+        }
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the resume ended without checkpointing 200 steps on"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(child.id() as i32, libc::SIGKILL) };
+    child.wait().unwrap();
+    assert_eq!(next, c.mark.cs + 200, "the resume's first checkpoint");
+    // The checkpoint as another build would have written it, resumed with
+    // --resume-any-version: the folder names both builds, not only the current one.
+    let ours = cbdem::provenance::build();
+    let other = ours.replacen("cbdem ", "cbdem~", 1);
+    let mut b = std::fs::read(checkpoint::path(&out)).unwrap();
+    let at = b
+        .windows(ours.len())
+        .position(|w| w == ours.as_bytes())
+        .unwrap();
+    b[at..at + ours.len()].copy_from_slice(other.as_bytes());
+    let body = b.len() - 8;
+    let sum = b[..body].iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &x| {
+        (h ^ x as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    });
+    b[body..].copy_from_slice(&sum.to_le_bytes());
+    std::fs::write(checkpoint::path(&out), &b).unwrap();
+    assert_eq!(checkpoint::load(&out).unwrap().build, other);
+    resume(&out, &["--resume-any-version"]);
+    let s = summary(&out);
+    let under = format!("cpu f64 ×1 thread under {other} → cpu f64 ×1 thread");
+    assert_eq!(s["status"], "complete");
+    assert_eq!(s["backend"], under.as_str());
+    let resolved = std::fs::read_to_string(out.join("resolved.toml")).unwrap();
+    assert!(resolved.contains(&under), "{resolved}");
     Ok(())
 }
 

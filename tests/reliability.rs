@@ -42,6 +42,8 @@ fn main() {
         a_run_that_cannot_fit_on_disk_is_refused_with_the_numbers,
         a_scene_near_the_memory_limit_is_checked_once_before_the_run,
         an_unstable_run_is_reported_not_analysed,
+        a_guard_stopped_run_keeps_none_of_its_diverged_step,
+        the_memory_check_counts_the_steps_that_run,
         unbounded_requests_are_refused,
         small_input_mistakes_are_refused_by_name,
     ]);
@@ -803,11 +805,24 @@ fn a_run_that_cannot_fit_on_disk_is_refused_with_the_numbers() -> Outcome {
     ] {
         assert!(said.contains(part), "no {part:?} in: {said}");
     }
-    // Refused before the first step; the folder says why.
-    let s = summary(&out);
-    assert_eq!(s["status"], "failed");
-    assert!(s["error"].as_str().unwrap().contains("would write"), "{s}");
+    // Refused before the folder is touched: no `failed` summary.json is left to block the
+    // corrected command (it ran only with --force before).
+    assert!(!out.join("summary.json").exists() && !out.join("resolved.toml").exists());
     assert!(!out.join("stress_strain.csv").exists() && !out.join("frames").exists());
+    let again = cbdem(&[
+        "run",
+        arg(&s),
+        "--out",
+        arg(&out),
+        "--steps",
+        "20",
+        "--quiet",
+    ])
+    .env(cbdem::output::disk::FREE_VAR, "50000000")
+    .output()
+    .unwrap();
+    assert!(again.status.success(), "{}", text(&again));
+    assert_eq!(summary(&out)["status"], "complete");
     // The paper's large model with a frame every step and VTK: tens of GB, refused here.
     let setup = cbdem::setup::Setup::new(
         cbdem::scene::Scene::load(Path::new("scenarios/paper/large_k2.toml")).unwrap(),
@@ -932,6 +947,87 @@ fn an_unstable_run_is_reported_not_analysed() -> Outcome {
         "no band of an unstable run: {}",
         s["band"]
     );
+    Ok(())
+}
+
+/// A run a guard stops keeps its rows and events up to the step before the divergence: the
+/// diverged step's breaks (375 of them, an onset at 1e131 MPa) were kept before.
+fn a_guard_stopped_run_keeps_none_of_its_diverged_step() -> Outcome {
+    let dir = temp("diverged");
+    let s = scene_edited(&dir, "div", 300, |t| {
+        with_kw_factor(t).replace("[loading]\n", "[loading]\ndt = 1e-5\n")
+    });
+    let out = dir.join("out");
+    let o = cbdem(&[
+        "run",
+        arg(&s),
+        "--out",
+        arg(&out),
+        "--allow-unstable",
+        "--quiet",
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        !o.status.success() && text(&o).contains("run-away"),
+        "{}",
+        text(&o)
+    );
+    let s = summary(&out);
+    assert_eq!(s["status"], "stopped");
+    let events = std::fs::read_to_string(out.join("events.csv")).unwrap();
+    assert_eq!(events.lines().count(), 1, "only the header: {events}");
+    assert!(
+        s["onset_sigma_yy"].is_null() && s["breaks_tension"] == 0,
+        "{s}"
+    );
+    // Walls that stand still put no work in: the lattice's rounding alone moves it (1.5e-28 J),
+    // which was a run-away at step 1 against a limit of 10 × 0 J.
+    let still = scene_edited(&dir, "still", 300, |t| {
+        t.replace("step_y = 4.08e-8", "step_y = 0")
+            .replace("step_x = 1.226e-8", "step_x = 0")
+    });
+    for precision in ["f64", "f32"] {
+        let out = dir.join(format!("still_{precision}"));
+        let o = cbdem(&[
+            "run",
+            arg(&still),
+            "--out",
+            arg(&out),
+            "--quiet",
+            "--precision",
+            precision,
+        ])
+        .output()
+        .unwrap();
+        assert!(o.status.success(), "{precision}: {}", text(&o));
+    }
+    Ok(())
+}
+
+/// The memory check counts the rows of the run `--steps` asks for, not the scene's: a
+/// 2e8-step scene (28.8 GB of rows) runs 10 steps under a 1 GB limit.
+fn the_memory_check_counts_the_steps_that_run() -> Outcome {
+    let dir = temp("memory-steps");
+    let s = scene(&dir, "long", 200_000_000, "");
+    let limit = [(cbdem::setup::MEMORY_LIMIT_VAR, "1000000000")];
+    let run = |steps: Option<&str>, out: &str| {
+        let out = dir.join(out);
+        let mut args = vec!["run", arg(&s), "--out", arg(&out), "--quiet"];
+        args.extend(steps.map(|n| ["--steps", n]).into_iter().flatten());
+        let mut c = cbdem(&args);
+        c.envs(limit);
+        (c.output().unwrap(), out)
+    };
+    let (refused, _) = run(None, "whole");
+    assert!(
+        !refused.status.success() && text(&refused).contains("loading.compressive_steps"),
+        "{}",
+        text(&refused)
+    );
+    let (ran, out) = run(Some("10"), "short");
+    assert!(ran.status.success(), "{}", text(&ran));
+    assert_eq!(summary(&out)["compressive_steps"], 10);
     Ok(())
 }
 

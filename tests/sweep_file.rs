@@ -307,6 +307,16 @@ fn malformed_sweeps_maps_and_options_are_refused_by_name() {
         }
     };
     let axes = "[sweep]\nbase = \"base.toml\"\n[sweep.axes]\n";
+    // A base naming some unrelated file is refused by line and column, its text not echoed.
+    std::fs::write(dir.join("key.txt"), "ssh-ed25519 AAAAC3Nza secret\n").unwrap();
+    refused(
+        "u.toml",
+        "[sweep]\nbase = \"key.txt\"\n[sweep.axes]\n\"cap.k\" = [1, 2]\n",
+        &["check", "u.toml"],
+        &["key.txt is not a scene", "line 1, column"],
+    );
+    let o = cbdem(&dir, &["check", "u.toml"]);
+    assert!(!text(&o).contains("AAAAC3Nza"), "{}", text(&o));
     refused(
         "n.toml",
         &format!("{axes}\"name\" = [\"a\", \"b\"]\n"),

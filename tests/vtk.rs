@@ -429,6 +429,7 @@ fn folder(name: &str, legacy: bool) -> PathBuf {
         compressive_steps: STEPS,
         style: Default::default(),
         date: "2026-01-01T00:00:00Z",
+        checkpoint_every: cbdem::drive::CheckpointEvery::Never,
     };
     cbdem::output::resolved::write(&dir, &r.setup, &r.setup.scene, ran).unwrap();
     cbdem::output::summary::write_running(&dir, &r.setup.scene.name, "cpu").unwrap();

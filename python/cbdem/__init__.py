@@ -122,7 +122,12 @@ class Run:
         """The band of the final state: summary.json's ``band`` (arms, limbs, central_onset, …),
         or measured again from the folder's files where the summary holds none, with
         ``onset`` (the central onset), ``arm_gamma_deg`` and ``limb_gamma_deg`` at the top."""
-        band = self.summary.get("band") or _native.analyze_band(self.dir)
+        summary = self.summary
+        if summary.get("status") == "unstable":
+            # Its dt is above the stability limit (allow_unstable): the final state is not a band,
+            # and cbdem run does not analyse it either.
+            raise ValueError(f"{self.dir}: an unstable run (dt above the stability limit) has no band to analyse")
+        band = summary.get("band") or _native.analyze_band(self.dir)
         return _band(band)
 
     @property
@@ -197,6 +202,13 @@ def run(
     )
     if stopped is not None:
         warnings.warn(f"{dir}: the run stopped early ({status}): {stopped}", RuntimeWarning, stacklevel=2)
+    elif status == "unstable":
+        warnings.warn(
+            f"{dir}: the run is unstable: its dt is above the stability limit (allow_unstable), so its"
+            " results are not physics and its band is not analysed",
+            RuntimeWarning,
+            stacklevel=2,
+        )
     return Run(dir)
 
 

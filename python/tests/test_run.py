@@ -150,3 +150,15 @@ def test_ctrl_c_stops_the_run_with_its_outputs_and_raises(tmp_path):
     # The next run is not stopped by the last one's Ctrl-C.
     again = cbdem.run(SCENE, out=tmp_path / "again", steps=40, progress=False, frames_every=0)
     assert again.summary["status"] == "complete"
+
+
+def test_an_unstable_run_warns_and_has_no_band(tmp_path):
+    # Walls 1000 × Kn stiff put dt above the stability limit: refused, or run with a warning.
+    scene = cbdem.Scene.load(SCENE).with_({"walls.kw_factor": 1000, "loading.compressive_steps": 40})
+    with pytest.raises(ValueError, match="stability limit"):
+        cbdem.run(scene, out=tmp_path / "refused", frames_every=0, progress=False)
+    with pytest.warns(RuntimeWarning, match="unstable"):
+        run = cbdem.run(scene, out=tmp_path / "wild", frames_every=0, progress=False, allow_unstable=True)
+    assert run.status == "unstable"
+    with pytest.raises(ValueError, match="no band"):
+        run.band

@@ -101,6 +101,12 @@ impl DiskEstimate {
     /// Refuses the run where the estimate exceeds `free` bytes at `dir` (`None`: unknown,
     /// accepted).
     pub fn check(&self, dir: &Path, free: Option<u64>) -> Result<()> {
+        self.check_run(dir, free, false)
+    }
+
+    /// [`DiskEstimate::check`] for a new run or, `resuming`, a resumed one, whose frames and
+    /// VTK are its run's: the advice names only what a resume can change.
+    pub fn check_run(&self, dir: &Path, free: Option<u64>, resuming: bool) -> Result<()> {
         let Some(free) = free else { return Ok(()) };
         if self.total() <= free {
             return Ok(());
@@ -117,7 +123,9 @@ impl DiskEstimate {
             .filter(|(_, b)| *b > 0)
             .map(|(k, b)| format!("{k} {}", Bytes(*b)))
             .collect();
-        let advice = if self.frames > 0 {
+        let advice = if resuming {
+            "free space (a resume keeps its run's frames and VTK; --checkpoint-every 0 leaves out the checkpoints)"
+        } else if self.frames > 0 {
             "raise --frames-every (or output.frames_every), leave out --vtk, or free space"
         } else {
             "free space, or write elsewhere with --out"

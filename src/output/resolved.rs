@@ -17,6 +17,7 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::drive::CheckpointEvery;
 use crate::error::{Error, Result};
 use crate::params::Derived;
 use crate::scene::Scene;
@@ -36,6 +37,8 @@ pub struct Ran<'a> {
     pub style: FrameStyle,
     /// When the run started ([`crate::provenance::now_utc`]).
     pub date: &'a str,
+    /// How often it writes its checkpoint: what a resume keeps unless told otherwise.
+    pub checkpoint_every: CheckpointEvery,
 }
 
 #[derive(Serialize)]
@@ -53,6 +56,9 @@ struct Provenance<'a> {
     backend: &'a str,
     compressive_steps: u64,
     time_steps: u64,
+    /// Compressive steps between checkpoints (0: none); absent: about every 2 minutes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    checkpoint_every: Option<u64>,
     frames: FrameStyle,
     derived: &'a Derived,
     switches: &'a Switches,
@@ -71,6 +77,11 @@ pub fn toml(setup: &Setup, scene: &Scene, ran: Ran<'_>) -> String {
             backend: ran.backend,
             compressive_steps: ran.compressive_steps,
             time_steps: setup.time_steps(ran.compressive_steps),
+            checkpoint_every: match ran.checkpoint_every {
+                CheckpointEvery::Never => Some(0),
+                CheckpointEvery::Steps(n) => Some(n),
+                CheckpointEvery::Seconds(_) => None,
+            },
             frames: ran.style,
             derived: &setup.derived,
             switches: &setup.switches,
@@ -116,6 +127,28 @@ pub fn frame_style(dir: &Path) -> Result<FrameStyle> {
             what: super::RUN_FILE,
             path,
             message: format!("{name}: {e}"),
+        }),
+    }
+}
+
+/// The `--checkpoint-every` a run folder's run recorded (`[provenance] checkpoint_every`):
+/// `Some(n)` steps (0: none), `None` for the default of about every 2 minutes, also for a
+/// folder from before it was recorded.
+pub fn checkpoint_every(dir: &Path) -> Result<Option<u64>> {
+    let path = dir.join(FILE);
+    let table = table(&path, &super::read(&path)?)?;
+    match table
+        .get("provenance")
+        .and_then(|p| p.get("checkpoint_every"))
+    {
+        None => Ok(None),
+        Some(toml::Value::Integer(n)) if *n >= 0 => Ok(Some(*n as u64)),
+        Some(v) => Err(Error::Malformed {
+            what: super::RUN_FILE,
+            path,
+            message: format!(
+                "[provenance] checkpoint_every = {v}: not a count of compressive steps"
+            ),
         }),
     }
 }

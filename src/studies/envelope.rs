@@ -53,10 +53,22 @@ pub struct Point {
     /// At the running peak of σyy before its first stress drop ([`lab::first_drop`]): a
     /// compaction avalanche, or the lattice's failure where no element compacts first.
     pub first_drop: Option<Yield>,
+    /// The largest side-wall stress |σxx| the test reached (Pa): below the target, the servo
+    /// never confined the sample as asked ([`Point::short_of_target`]).
+    pub sigma3_reached: f64,
     /// Compressive steps run.
     pub steps: usize,
     /// Wall time of this test alone (s).
     pub wall_s: f64,
+}
+
+impl Point {
+    /// Whether the side walls never came within the servo's tolerance
+    /// ([`crate::servo::CONFINED`]) of the target: the test's yield points are not at σ3.
+    pub fn short_of_target(&self) -> bool {
+        self.sigma3_target > 0.0
+            && self.sigma3_reached < (1.0 - crate::servo::CONFINED) * self.sigma3_target
+    }
 }
 
 /// An elliptical cap `(p − p0)²/a² + q²/b² = 1`, centred on the p axis, fitted to yield
@@ -243,6 +255,7 @@ pub fn run(base: &Scene, sigma3: &[f64], threads: usize) -> Result<Envelope> {
             first_compaction: c.first_compaction.map(|k| Yield::at(c, k)),
             first_interior_compaction: c.first_interior_compaction.map(|k| Yield::at(c, k)),
             first_drop: c.first_drop.map(|k| Yield::at(c, k)),
+            sigma3_reached: c.sigma_xx.iter().cloned().fold(0.0, f64::max),
             steps: c.sigma_yy.len(),
             wall_s: *wall_s,
         })
@@ -396,6 +409,14 @@ pub fn table(e: &Envelope) -> String {
             l.rms * 1e-6
         );
     }
+    for pt in e.points.iter().filter(|p| p.short_of_target()) {
+        s += &format!(
+            "\nσ3 = {:.1} MPa was never reached: the side walls held at most {:.2} MPa in {} compressive steps, so this test's yield points are not at its σ3 (give the servo more room: servo.max_move, servo.gain or servo.confine_steps).\n",
+            pt.sigma3_target * 1e-6,
+            pt.sigma3_reached * 1e-6,
+            pt.steps
+        );
+    }
     let mc = &e.mohr_coulomb;
     s += &format!(
         "\nMohr–Coulomb line of the lattice's UCS {:.1} MPa and Tu {:.2} MPa: N = {:.1}, φ = {:.1}°.\n",
@@ -469,6 +490,24 @@ mod tests {
             "{l:?}"
         );
         assert!(l.rms < 1e-6);
+    }
+
+    #[test]
+    fn a_test_whose_walls_never_reach_sigma3_is_short_of_it() {
+        let at = |target: f64, reached: f64| Point {
+            sigma3_target: target,
+            first_compaction: None,
+            first_interior_compaction: None,
+            first_drop: None,
+            sigma3_reached: reached,
+            steps: 100,
+            wall_s: 0.0,
+        };
+        // Within the servo's 1 %: reached; below it, or any short of a positive target: not.
+        assert!(!at(10e6, 9.95e6).short_of_target());
+        assert!(at(10e6, 9.85e6).short_of_target());
+        assert!(at(10e6, 0.0).short_of_target());
+        assert!(!at(0.0, 0.0).short_of_target());
     }
 
     #[test]
