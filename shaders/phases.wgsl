@@ -1,4 +1,4 @@
-// The two phases of a time step (src/step.rs): what one invocation does for a bond, then for
+// The two phases of a time step, in the order of the pass table (src/engine/passes.rs): what one invocation does for a bond, then for
 // an element. Bond and element indices are those of the bound buffers: a scene's own, or in an
 // ensemble the packed ones (every member's statics carry offset indices, see src/gpu/ensemble).
 

@@ -15,7 +15,7 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
-    cbdem::interrupt::install();
+    cbdem::base::interrupt::install();
     let code = match real_main() {
         Ok(()) => 0,
         Err(e) => {

@@ -2,8 +2,8 @@
 
 use std::process::Command;
 
+use cbdem::model::setup::Setup;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 use cbdem::Error;
 
 const BASE: &str = "[lattice]\nrows = 13\ncolumns = 48\n[loading]\ncompressive_steps = 10\n";

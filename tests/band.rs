@@ -1,7 +1,7 @@
 //! The band-angle estimator on synthetic compacted sets of known geometry (lattice sites near polylines).
 
 use cbdem::band::segments::{segments, Band};
-use cbdem::lattice::Lattice;
+use cbdem::model::lattice::Lattice;
 
 const D: f64 = 1.0;
 

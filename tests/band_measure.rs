@@ -5,10 +5,10 @@
 use cbdem::band::limbs::{limbs, Limb, Limbs};
 use cbdem::band::run_band::{analyze, band_elements, BandReport};
 use cbdem::engine::{Event, EventKind};
-use cbdem::measure::Row;
+use cbdem::model::measure::Row;
+use cbdem::model::setup::Setup;
+use cbdem::model::snapshot::Snapshot;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::snapshot::Snapshot;
 
 /// The small model: 13 rows × 48 columns, the paper's four central seeds.
 fn small() -> Setup {
@@ -686,7 +686,7 @@ fn the_central_onset_comes_after_the_wall_drops_and_is_told_apart_from_them() {
     assert_eq!(o.sigma_yy, Some(28e6));
     assert_eq!(o.compressive_step, Some(22));
     assert_eq!(o.step, Some(22 * sub - 5));
-    let eps = cbdem::measure::strains(&s, s.wall_disp(22)).0;
+    let eps = cbdem::model::measure::strains(&s, s.wall_disp(22)).0;
     assert!(eps > 0.0);
     assert_eq!(o.eps_yy, Some(eps));
     assert!(o.boundary_first);

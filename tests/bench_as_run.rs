@@ -26,7 +26,7 @@ fn as_run_times_every_variant_and_reports_a_row_each() {
         .lines()
         .filter(|l| l.starts_with("| `cbdem run"))
         .collect();
-    let variants = cbdem::bench_as_run::variants().len();
+    let variants = cbdem::bench::as_run::variants().len();
     assert_eq!(rows.len(), 2 * variants, "idle and busy rows: {out}");
     assert!(rows.iter().all(|r| r.contains("| 2 |")), "two rounds each");
     assert_eq!(

@@ -13,14 +13,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use cbdem::checkpoint::{self, Checkpoint, Parts};
 use cbdem::cpu::engine::CpuEngine;
-use cbdem::drive::{drive, CheckpointEvery, Checkpointed, Hooks, Loaded, Plan, Resume};
+use cbdem::engine::checkpoint::{self, Checkpoint, Parts};
+use cbdem::engine::drive::{drive, CheckpointEvery, Checkpointed, Hooks, Loaded, Plan, Resume};
 use cbdem::engine::{Engine, Event, EventKind};
-use cbdem::measure::Row;
+use cbdem::model::measure::Row;
+use cbdem::model::setup::Setup;
 use cbdem::output::{events, stress_strain};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 use common::{adapter, gpu, Outcome};
 
 fn main() {
@@ -394,7 +394,7 @@ fn a_refused_resume_changes_nothing_and_a_resume_keeps_its_cadence() -> Outcome 
     assert_eq!(next, c.mark.cs + 200, "the resume's first checkpoint");
     // The checkpoint as another build would have written it, resumed with
     // --resume-any-version: the folder names both builds, not only the current one.
-    let ours = cbdem::provenance::build();
+    let ours = cbdem::base::provenance::build();
     let other = ours.replacen("cbdem ", "cbdem~", 1);
     let mut b = std::fs::read(checkpoint::path(&out)).unwrap();
     let at = b
@@ -530,7 +530,7 @@ fn bits(rows: &[Row], events: &[Event]) -> Vec<u64> {
 fn a_checkpoint_with_events_awaiting_their_settled_fn_resumes_bit_identically() -> Outcome {
     let setup = setup();
     let plain =
-        cbdem::run_folder::run(&setup, &mut CpuEngine::<f64>::new(&setup, 1), TOTAL).unwrap();
+        cbdem::run::folder::run(&setup, &mut CpuEngine::<f64>::new(&setup, 1), TOTAL).unwrap();
     // A checkpoint after every compressive step; kept: the first whose step compacted an
     // element through a bond, so the settled Fn of that event is still to be read.
     let (whole, kept) = run_keeping(
@@ -593,7 +593,7 @@ fn a_damaged_or_mismatched_checkpoint_is_refused() -> Outcome {
         engine.compressive_step(&setup, cs, &mut events).unwrap();
     }
     let rows: Vec<Row> = (1..=short)
-        .map(|cs| cbdem::measure::measure(&setup, &engine.state, cs))
+        .map(|cs| cbdem::model::measure::measure(&setup, &engine.state, cs))
         .collect();
     let (state, time_steps) = engine.saved_state().unwrap().unwrap();
     assert_eq!(time_steps, setup.time_steps(short));
@@ -620,7 +620,7 @@ fn a_damaged_or_mismatched_checkpoint_is_refused() -> Outcome {
     let c = checkpoint::from_bytes(&bytes).unwrap();
     assert!(c.state == state && c.mark == mark && c.rows == rows);
     assert_eq!(c.history, ["gpu f32", "cpu f64"]);
-    assert_eq!(c.build, cbdem::provenance::build());
+    assert_eq!(c.build, cbdem::base::provenance::build());
     // Another build's checkpoint is refused unless the user says otherwise.
     let other = checkpoint::Checkpoint {
         build: "cbdem 0.0.9 (0123456789ab)".into(),

@@ -12,14 +12,14 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::OnceLock;
 
-use cbdem::measure::Row;
+use cbdem::base::style::Renderer;
+use cbdem::model::measure::Row;
+use cbdem::model::setup::Setup;
+use cbdem::model::snapshot::Snapshot;
+use cbdem::model::state::State;
 use cbdem::render::frame::{state_color, Layout};
 use cbdem::render::{ColorBy, FrameStyle, Frames};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::snapshot::Snapshot;
-use cbdem::state::State;
-use cbdem::style::Renderer;
 use common::{adapter, Outcome};
 
 fn main() {
@@ -47,7 +47,7 @@ fn lattice(rows: usize, columns: usize) -> (Setup, Snapshot) {
         st.flags[i].compactions = 1;
     }
     st.flags[30].compactions = 2;
-    st.bond_status[4] = cbdem::state::status::BROKEN_TENSION;
+    st.bond_status[4] = cbdem::model::state::status::BROKEN_TENSION;
     let row = Row {
         compressive_step: 3,
         eps_yy: 1e-3,

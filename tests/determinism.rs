@@ -1,10 +1,10 @@
 //! Determinism across thread counts, and mirror symmetry before the first compaction (docs/model.md §8).
 
+use cbdem::base::real::Real;
 use cbdem::cpu::engine::CpuEngine;
 use cbdem::engine::Engine;
-use cbdem::real::Real;
+use cbdem::model::setup::Setup;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 
 fn small() -> Setup {
     let text = std::fs::read_to_string(concat!(
@@ -100,7 +100,7 @@ fn sigma_yy_f64(setup: &Setup, factor: u32, steps: u64) -> Vec<f64> {
     scene.loading.substeps *= factor;
     let fine = Setup::new(scene, false).unwrap();
     let mut e = CpuEngine::<f64>::new(&fine, 2);
-    cbdem::run_folder::run(&fine, &mut e, steps)
+    cbdem::run::folder::run(&fine, &mut e, steps)
         .unwrap()
         .rows
         .iter()
@@ -129,7 +129,7 @@ fn the_error_check_separates_precision_from_time_step() {
         } else {
             Box::new(CpuEngine::<f64>::new(&setup, 2))
         };
-        cbdem::run_folder::run(&setup, e.as_mut(), 300)
+        cbdem::run::folder::run(&setup, e.as_mut(), 300)
             .unwrap()
             .rows
     };

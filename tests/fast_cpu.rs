@@ -4,20 +4,20 @@
 //! select the other compiled variants.
 
 use cbdem::backend::{self, Backend, Precision};
+use cbdem::base::observe::Silent;
+use cbdem::base::real::Real;
 use cbdem::cpu::engine::CpuEngine;
 use cbdem::engine::{Engine, Event};
 use cbdem::fast::features::Variant;
 use cbdem::fast::layout::Layout;
 use cbdem::fast::FastEngine;
-use cbdem::measure::Row;
-use cbdem::observe::Silent;
-use cbdem::readings::{
+use cbdem::model::measure::Row;
+use cbdem::model::setup::Setup;
+use cbdem::model::state::State;
+use cbdem::scene::readings::{
     CapCheck, RepeatCompaction, Shrink, TensionShearLimit, Trigger, WallStiffness,
 };
-use cbdem::real::Real;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::state::State;
 
 /// 40 compressive steps of 50 time steps.
 const STEPS: u64 = 40;
@@ -302,7 +302,8 @@ fn a_checkpoint_moves_between_the_paths() {
     );
     assert!(!e1.is_empty());
     // f64 state does not resume on f32.
-    let f64_state = cbdem::checkpoint::AnyState::of(&CpuEngine::<f64>::new(&setup, 1).state);
+    let f64_state =
+        cbdem::engine::checkpoint::AnyState::of(&CpuEngine::<f64>::new(&setup, 1).state);
     assert!(fast.restore(&setup, 20, steps, &f64_state).is_err());
 }
 

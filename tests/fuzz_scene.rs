@@ -3,9 +3,9 @@
 
 use proptest::prelude::*;
 
-use cbdem::error::Error;
+use cbdem::base::error::Error;
+use cbdem::model::setup::Setup;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 
 const KEYS: &[(&str, &[&str])] = &[
     (
@@ -235,8 +235,8 @@ fn check(text: &str, fuzzed: Option<(&str, &str, &str)>) {
                 // estimate that guards it must be finite and monotone in the lattice, and a
                 // scene it says will not fit must be refused before any allocation, naming
                 // the lattice fields.
-                let est = cbdem::setup::MemoryEstimate::of(&scene);
-                let (n, b) = cbdem::setup::MemoryEstimate::counts(
+                let est = cbdem::model::setup::MemoryEstimate::of(&scene);
+                let (n, b) = cbdem::model::setup::MemoryEstimate::counts(
                     scene.lattice.rows as u64,
                     scene.lattice.columns as u64,
                 );

@@ -7,14 +7,14 @@
 mod common;
 
 use cbdem::backend::Backend;
+use cbdem::base::observe::Silent;
 use cbdem::cpu::engine::CpuEngine;
 use cbdem::engine::{Engine, EventKind};
 use cbdem::gpu::GpuEngine;
-use cbdem::observe::Silent;
-use cbdem::run_folder::{run, RunOutput};
+use cbdem::model::setup::Setup;
+use cbdem::model::state::State;
+use cbdem::run::folder::{run, RunOutput};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::state::State;
 use common::{adapter, gpu, Outcome};
 
 fn main() {
@@ -316,12 +316,12 @@ fn gpu_sweeps_packed_or_not_equal_each_scene_run_alone() -> Outcome {
     let mut swept = Vec::new();
     for ensemble in [true, false] {
         let out = dir.join(if ensemble { "ensemble" } else { "engines" });
-        let opts = cbdem::sweep::SweepOptions {
+        let opts = cbdem::run::sweep::SweepOptions {
             jobs: 2,
             ensemble,
-            ..cbdem::sweep::SweepOptions::new(&out, gpu.clone())
+            ..cbdem::run::sweep::SweepOptions::new(&out, gpu.clone())
         };
-        let outcomes = cbdem::sweep::run_all(&files, &opts, &Silent).unwrap();
+        let outcomes = cbdem::run::sweep::run_all(&files, &opts, &Silent).unwrap();
         for o in &outcomes {
             o.result.as_ref().expect("the scene ran");
         }
@@ -333,9 +333,9 @@ fn gpu_sweeps_packed_or_not_equal_each_scene_run_alone() -> Outcome {
         let mut engine = cbdem::backend::engine(&setup, &gpu, &Silent).unwrap();
         let alone = dir.join("alone").join(&setup.scene.name);
         let steps = setup.scene.loading.compressive_steps;
-        let opts = cbdem::run_folder::RunOptions::frames(0);
+        let opts = cbdem::run::folder::RunOptions::frames(0);
         let lock = cbdem::output::lock::FolderLock::take(&alone).unwrap();
-        cbdem::run_folder::run_to_folder(&setup, engine.as_mut(), steps, &lock, opts, &Silent)
+        cbdem::run::folder::run_to_folder(&setup, engine.as_mut(), steps, &lock, opts, &Silent)
             .unwrap();
         for (out, outcomes) in &swept {
             let summary = outcomes[k].result.as_ref().unwrap();
@@ -612,7 +612,7 @@ fn the_paper_scene_set_as_one_ensemble_equals_its_runs_alone() -> Outcome {
     use std::sync::Arc;
     adapter()?;
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper");
-    let files = cbdem::sweep::scene_files(&[dir.into()]).unwrap();
+    let files = cbdem::run::sweep::scene_files(&[dir.into()]).unwrap();
     assert_eq!(files.len(), 14, "the paper's scene set");
     let n = 40;
     let gpu_ctx = Arc::new(cbdem::gpu::GpuContext::new(None).unwrap());

@@ -11,11 +11,11 @@
 #[macro_use]
 mod common;
 
+use cbdem::backend::quasi_static::GpuQuasiStatic;
 use cbdem::backend::{self as pipeline, Backend, Precision};
 use cbdem::engine::{Engine, Event, EventKind};
-use cbdem::quasi_static::GpuQuasiStatic;
+use cbdem::model::setup::Setup;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 use common::{gpu, Outcome};
 
 fn main() {
@@ -88,7 +88,7 @@ fn agree_walls(extra: &str, seeds: &str, walls: &str) -> Outcome {
                 precision,
                 threads: 2,
             },
-            &cbdem::observe::Silent,
+            &cbdem::base::observe::Silent,
         )
         .unwrap()
     };

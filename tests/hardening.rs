@@ -7,13 +7,13 @@ use std::path::PathBuf;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use cbdem::device::{self as context, pick_adapter, GpuContext};
-use cbdem::error::Error;
-use cbdem::lattice::Lattice;
+use cbdem::base::device::{self as context, pick_adapter, GpuContext};
+use cbdem::base::error::Error;
+use cbdem::model::lattice::Lattice;
+use cbdem::model::setup::{self, MemoryEstimate, Setup};
+use cbdem::model::snapshot::Snapshot;
 use cbdem::reports::sweep_report;
 use cbdem::scene::Scene;
-use cbdem::setup::{self, MemoryEstimate, Setup};
-use cbdem::snapshot::Snapshot;
 use cbdem::studies::{convergence, lab};
 
 const GB: u64 = 1_000_000_000;
@@ -97,12 +97,12 @@ fn the_estimate_follows_the_state_structs_and_the_rows() {
     // At least the copies of the state the run keeps, and one row per compressive step.
     let state = setup::STATE_COPIES
         * (elements
-            * (std::mem::size_of::<cbdem::state::Kin<f64>>()
-                + std::mem::size_of::<cbdem::state::StepContacts<f64>>()
-                + std::mem::size_of::<cbdem::state::ElemFlags>()) as u64
-            + bonds * (std::mem::size_of::<cbdem::state::BondForce<f64>>() + 4) as u64);
+            * (std::mem::size_of::<cbdem::model::state::Kin<f64>>()
+                + std::mem::size_of::<cbdem::model::state::StepContacts<f64>>()
+                + std::mem::size_of::<cbdem::model::state::ElemFlags>()) as u64
+            + bonds * (std::mem::size_of::<cbdem::model::state::BondForce<f64>>() + 4) as u64);
     assert!(small.lattice_bytes > state, "{small:?}");
-    assert!(small.rows_bytes >= 10 * std::mem::size_of::<cbdem::measure::Row>() as u64);
+    assert!(small.rows_bytes >= 10 * std::mem::size_of::<cbdem::model::measure::Row>() as u64);
     // The documented maximum of 5e7 elements needs tens of GB.
     let max = MemoryEstimate::of(&scene(5000, 10_000, 10));
     println!("5e7 elements: {:.1} GB", max.total() as f64 / 1e9);
@@ -136,7 +136,7 @@ fn a_lattice_beyond_the_memory_available_is_refused_with_both_numbers() {
         assert!(msg.contains(part), "no {part:?} in: {msg}");
     }
     assert!(
-        msg.contains(&format!("{}", cbdem::error::Bytes(est.total()))),
+        msg.contains(&format!("{}", cbdem::base::error::Bytes(est.total()))),
         "{msg}"
     );
     // Read from the machine, the refusal names where the number came from.
@@ -250,7 +250,8 @@ fn conv_run(label: &str, wall_s: f64, err: f64) -> convergence::ConvRun {
 
 #[test]
 fn convergence_refuses_zero_steps_by_flag() {
-    let e = convergence::study(&scene(13, 48, 10), 0, false, &cbdem::observe::Silent).unwrap_err();
+    let e = convergence::study(&scene(13, 48, 10), 0, false, &cbdem::base::observe::Silent)
+        .unwrap_err();
     assert!(matches!(e, Error::Flag { .. }), "{e}");
     assert!(e.to_string().contains("`--steps` = 0"), "{e}");
     let dir = folder("conv-steps");

@@ -2,7 +2,7 @@
 //! WGSL: a difference names the kernel (and the array and item), where the whole-run
 //! comparisons of tests/fast_cpu.rs and tests/gpu.rs only say that a run differs.
 //!
-//! The kernels are those of the pass table (`cbdem::cpu::step::PASSES`). The fast path fuses
+//! The kernels are those of the pass table (`cbdem::engine::passes::PASSES`). The fast path fuses
 //! some of them into one loop (`cbdem::fast::order`), so against it a loop is compared with the
 //! twin's kernels of that loop in turn; the WGSL runs each kernel alone (`cbdem::gpu::probe`).
 //! Both are compared bit for bit: the fast path in f64 and f32, the WGSL in f32. Every case
@@ -16,20 +16,20 @@ mod common;
 
 use std::sync::{Arc, OnceLock};
 
-use cbdem::checkpoint::AnyState;
+use cbdem::base::real::Real;
 use cbdem::cpu;
 use cbdem::cpu::engine::CpuEngine;
-use cbdem::cpu::step::Kernel::{self, *};
-use cbdem::drive::{drive, NoHooks, Plan};
+use cbdem::engine::checkpoint::AnyState;
+use cbdem::engine::drive::{drive, NoHooks, Plan};
+use cbdem::engine::passes::Kernel::{self, *};
 use cbdem::engine::{step_ctx, Engine};
 use cbdem::fast::order::{BOND_LOOPS, ELEMENT_LOOPS};
 use cbdem::fast::state::FastModel;
 use cbdem::gpu::probe::Probe;
 use cbdem::gpu::GpuContext;
-use cbdem::real::Real;
+use cbdem::model::setup::Setup;
+use cbdem::model::state::{Model, State, StepCtx};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::state::{Model, State, StepCtx};
 use common::Outcome;
 
 fn main() {
@@ -232,7 +232,7 @@ fn start<T: Real>(
     match kernel {
         FrontEnd => {
             let (mut st, _) = twin(&[YieldCheck, Shrink], s, m, &st, c);
-            let marks = cbdem::state::status::FRONT_I | cbdem::state::status::FRONT_J;
+            let marks = cbdem::model::state::status::FRONT_I | cbdem::model::state::status::FRONT_J;
             st.bond_status.iter_mut().for_each(|x| *x &= !marks);
             st
         }

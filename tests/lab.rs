@@ -43,7 +43,7 @@ fn lab_tests_recover_the_hexagonal_layer_moduli_and_the_measured_strengths() {
     // at a time, so each is pinned to its measured value within 10 such increments.
     // Tension: measured 4.9956 MPa, the curve rising 27.6 kPa a step at its peak; 0.90 of
     // √3·Fb/d² (every inclined bond at Fb in a uniform layer: the edges carry more).
-    let setup = cbdem::setup::Setup::new(scene.clone(), false).unwrap();
+    let setup = cbdem::model::setup::Setup::new(scene.clone(), false).unwrap();
     let d2 = scene.material.d.powi(2);
     println!(
         "Tu {:.4} MPa = {:.3} of √3·Fb/d²; yield {:.4} MPa = {:.3} of Ff/d²; UCS {:.4} MPa",

@@ -1,35 +1,38 @@
-//! The module map at the top of src/lib.rs lists every module of the library, once each.
+//! The layers as folders: src/lib.rs's module map lists every top-level module once, in layer
+//! order, and each module uses only the modules before it; the folders whose mod.rs lists
+//! their modules the same way (base, model, engine, run) keep that order inside too.
 
 use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
 
-#[test]
-fn the_module_map_lists_every_module_once() {
-    let lib = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/lib.rs")).unwrap();
-    let declared: BTreeSet<&str> = lib
-        .lines()
-        .filter_map(|l| l.strip_prefix("pub mod "))
-        .map(|l| l.trim_end_matches(';'))
-        .collect();
-    let mapped: Vec<&str> = lib
+const SRC: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/src");
+
+/// The modules a map lists (`//! - [`name`]: …` lines), in its order, and the modules the
+/// file declares (`pub mod name;`).
+fn map_of(file: &Path) -> (Vec<String>, BTreeSet<String>) {
+    let text = std::fs::read_to_string(file).unwrap();
+    let mapped = text
         .lines()
         .filter_map(|l| l.strip_prefix("//! - [`"))
         .filter_map(|l| l.split('`').next())
+        .map(str::to_string)
         .collect();
-    let mapped_set: BTreeSet<&str> = mapped.iter().copied().collect();
-    assert_eq!(mapped.len(), mapped_set.len(), "a module is mapped twice");
-    assert_eq!(declared, mapped_set, "declared modules vs the map");
+    let declared = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("pub mod "))
+        .map(|l| l.trim_end_matches(';').to_string())
+        .collect();
+    (mapped, declared)
 }
 
-/// The `.rs` files of top-level module `module`: `src/<module>.rs` and everything under
-/// `src/<module>/`.
-fn files_of(module: &str) -> Vec<std::path::PathBuf> {
-    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+/// The `.rs` files of module `name` in `dir`: `dir/name.rs` and everything under `dir/name/`.
+fn files_of(dir: &Path, name: &str) -> Vec<PathBuf> {
     let mut out = vec![];
-    let file = src.join(format!("{module}.rs"));
+    let file = dir.join(format!("{name}.rs"));
     if file.exists() {
         out.push(file);
     }
-    let mut dirs = vec![src.join(module)];
+    let mut dirs = vec![dir.join(name)];
     while let Some(d) = dirs.pop() {
         let Ok(entries) = std::fs::read_dir(&d) else {
             continue;
@@ -46,8 +49,8 @@ fn files_of(module: &str) -> Vec<std::path::PathBuf> {
     out
 }
 
-/// The top-level names a path that follows `crate::` starts with: `x::…` gives x, and a
-/// brace group `{a::b, c, d::{e, f}}` gives a, c and d.
+/// The names a path that follows a prefix starts with: `x::…` gives x, and a brace group
+/// `{a::b, c, d::{e, f}}` gives a, c and d.
 fn heads(rest: &str) -> Vec<String> {
     let word = |s: &str| -> String {
         s.chars()
@@ -74,158 +77,128 @@ fn heads(rest: &str) -> Vec<String> {
     names
 }
 
-/// The top-level modules `crate::X` that the code (not the comments) of top-level module
-/// `module` uses, its own excepted.
-fn uses(module: &str) -> BTreeSet<String> {
+/// The code of a file with its comment lines left out, joined (imports span lines).
+fn code(path: &Path) -> String {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The sibling modules that module `name` of folder `dir` uses: through `prefix`
+/// (`crate::` at the top, `crate::model::` in src/model) and, in a file directly in `dir`
+/// that is not its mod.rs, through `super::`.
+fn uses(dir: &Path, prefix: &str, name: &str, siblings: &[String]) -> BTreeSet<String> {
     let mut out = BTreeSet::new();
-    for path in files_of(module) {
-        let text = std::fs::read_to_string(&path).unwrap();
-        // Imports span lines: join the code lines, leaving the comments out.
-        let code: String = text
-            .lines()
-            .filter(|l| !l.trim_start().starts_with("//"))
-            .collect::<Vec<_>>()
-            .join(" ");
-        for (k, _) in code.match_indices("crate::") {
-            out.extend(heads(&code[k + 7..]).into_iter().filter(|n| !n.is_empty()));
+    for path in files_of(dir, name) {
+        let code = code(&path);
+        let mut prefixes = vec![prefix];
+        if path.parent() == Some(dir) {
+            prefixes.push("super::");
+        }
+        for p in prefixes {
+            for (k, _) in code.match_indices(p) {
+                out.extend(heads(&code[k + p.len()..]));
+            }
         }
     }
-    out.remove(module);
+    out.retain(|n| n != name && siblings.contains(n));
     out
 }
 
-/// The library's top-level modules, from src/lib.rs.
-fn modules() -> Vec<String> {
-    let lib = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/src/lib.rs")).unwrap();
-    lib.lines()
-        .filter_map(|l| l.strip_prefix("pub mod "))
-        .map(|l| l.trim_end_matches(';').to_string())
-        .collect()
-}
-
-/// A cycle among `left` (each module with the modules it uses), found by walking from any
-/// module along uses that stay in `left` until one repeats.
-fn a_cycle(left: &[(String, BTreeSet<String>)]) -> Vec<String> {
-    let names: BTreeSet<&str> = left.iter().map(|(m, _)| m.as_str()).collect();
-    let next = |m: &str| -> String {
-        let (_, u) = left.iter().find(|(x, _)| x == m).unwrap();
-        u.iter()
-            .find(|x| names.contains(x.as_str()))
-            .unwrap()
-            .clone()
-    };
-    let mut path = vec![left[0].0.clone()];
-    loop {
-        let n = next(path.last().unwrap());
-        if let Some(k) = path.iter().position(|x| *x == n) {
-            let mut cycle = path[k..].to_vec();
-            cycle.push(n);
-            return cycle;
-        }
-        path.push(n);
-    }
-}
-
-/// The whole module graph (the library's top-level modules and what each uses) has no cycle:
-/// the modules can be ordered so that each uses only those before it. Before issue 20 nearly
-/// every module sat in one of two circles of nine (the engines' and the run folder's).
-#[test]
-fn the_module_graph_has_no_cycle() {
-    let all = modules();
-    assert!(all.len() > 30, "src/lib.rs lists {} modules", all.len());
-    let mut left: Vec<(String, BTreeSet<String>)> = all
-        .iter()
-        .map(|m| {
-            let u = uses(m);
-            for x in &u {
-                assert!(
-                    all.contains(x),
-                    "{m} uses crate::{x}, which src/lib.rs does not declare"
-                );
-            }
-            (m.clone(), u)
-        })
-        .collect();
-    // Repeatedly remove a module that uses none of those left.
-    while !left.is_empty() {
-        let names: BTreeSet<String> = left.iter().map(|(m, _)| m.clone()).collect();
-        let Some(k) = left
-            .iter()
-            .position(|(_, u)| u.iter().all(|x| !names.contains(x)))
-        else {
-            panic!(
-                "the modules use one another in a circle: {}",
-                a_cycle(&left).join(" → ")
+/// The map of `file` lists what it declares, once each, and each module of `dir` uses only
+/// the modules the map lists before it. Returns the map.
+fn check_layers(file: &Path, dir: &Path, prefix: &str) -> Vec<String> {
+    let (mapped, declared) = map_of(file);
+    let set: BTreeSet<String> = mapped.iter().cloned().collect();
+    assert_eq!(
+        mapped.len(),
+        set.len(),
+        "{}: a module is mapped twice",
+        file.display()
+    );
+    assert_eq!(
+        declared,
+        set,
+        "{}: declared modules vs the map",
+        file.display()
+    );
+    for (k, m) in mapped.iter().enumerate() {
+        let below = &mapped[..k];
+        for u in uses(dir, prefix, m, &mapped) {
+            assert!(
+                below.contains(&u),
+                "{}: {m} uses {prefix}{u}, which the map lists after it (the layers run the other way)",
+                file.display()
             );
-        };
-        left.remove(k);
+        }
     }
+    mapped
+}
+
+#[test]
+fn the_top_level_modules_are_at_most_fifteen_layers_each_using_only_those_below() {
+    let src = Path::new(SRC);
+    let layers = check_layers(&src.join("lib.rs"), src, "crate::");
+    assert!(
+        layers.len() <= 15,
+        "src/lib.rs has {} top-level modules",
+        layers.len()
+    );
+    // Every .rs file directly in src/ is lib.rs or main.rs: the rest live in their layers.
+    let loose: Vec<String> = std::fs::read_dir(src)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".rs") && n != "lib.rs" && n != "main.rs")
+        .filter(|n| !layers.contains(&n.trim_end_matches(".rs").to_string()))
+        .collect();
+    assert!(loose.is_empty(), "files outside any layer: {loose:?}");
+}
+
+#[test]
+fn the_folders_keep_their_layers_in_order_inside() {
+    for folder in ["base", "model", "engine", "run"] {
+        let dir = Path::new(SRC).join(folder);
+        let mapped = check_layers(&dir.join("mod.rs"), &dir, &format!("crate::{folder}::"));
+        assert!(mapped.len() >= 4, "{folder}: {mapped:?}");
+    }
+}
+
+#[test]
+fn a_dependency_against_the_order_is_caught() {
+    // The checker itself: a use that runs up the list is found, through both paths.
+    let code = "use crate::{model::setup::Setup, run::folder}; use super::{sweep, x::y};";
+    let mut found = BTreeSet::new();
+    for p in ["crate::", "super::"] {
+        for (k, _) in code.match_indices(p) {
+            found.extend(heads(&code[k + p.len()..]));
+        }
+    }
+    let want: BTreeSet<String> = ["model", "run", "sweep", "x"].map(String::from).into();
+    assert_eq!(found, want);
 }
 
 /// The band measures are pure functions of events and geometry: they run no engine, write no
-/// file and draw nothing, and the layers beneath the studies and the reports never reach up
-/// into them.
+/// file and draw nothing.
 #[test]
-fn the_measures_run_nothing_and_nothing_below_reaches_the_studies_or_reports() {
-    let band = uses("band");
-    for higher in [
-        "backend", "drive", "engine", "gpu", "fast", "files", "output", "render", "studies",
-        "reports",
-    ] {
-        assert!(
-            !band.contains(higher),
-            "band (the measures) uses crate::{higher}"
-        );
-    }
-    for lower in [
-        "records", "band", "output", "render", "snapshot", "vtk", "engine", "drive",
-    ] {
-        let u = uses(lower);
-        for top in ["studies", "reports", "run_folder", "sweep"] {
-            assert!(!u.contains(top), "{lower} reaches up into crate::{top}");
+fn the_measures_run_nothing_and_write_nothing() {
+    let src = Path::new(SRC);
+    for path in files_of(src, "band") {
+        let code = code(&path);
+        for higher in [
+            "crate::backend",
+            "crate::engine",
+            "crate::gpu",
+            "crate::fast",
+            "crate::base::files",
+            "crate::output",
+            "crate::render",
+            "std::fs",
+        ] {
+            assert!(!code.contains(higher), "{} uses {higher}", path.display());
         }
-    }
-}
-
-/// The records and the set-up sit at the bottom: among the modules a run's records pass
-/// through (events, rows and states; the memory estimate; the set-up; the measurements; the
-/// checkpoint; the engine trait) the imports form no cycle. They once made a circle of four
-/// (checkpoint ↔ engine ↔ measure ↔ setup).
-#[test]
-fn the_records_sit_at_the_bottom_with_no_cycle_above_them() {
-    let core = [
-        "records",
-        "memory",
-        "setup",
-        "measure",
-        "checkpoint",
-        "engine",
-    ];
-    let edges: Vec<(&str, BTreeSet<String>)> = core
-        .iter()
-        .map(|&m| {
-            let inside = uses(m)
-                .into_iter()
-                .filter(|u| core.contains(&u.as_str()))
-                .collect();
-            (m, inside)
-        })
-        .collect();
-    assert!(
-        edges[0].1.is_empty(),
-        "records uses {:?}: it must stay at the bottom",
-        edges[0].1
-    );
-    // A topological order exists: repeatedly remove a module that uses none of those left.
-    let mut left: Vec<(&str, BTreeSet<String>)> = edges.clone();
-    while !left.is_empty() {
-        let names: BTreeSet<String> = left.iter().map(|(m, _)| m.to_string()).collect();
-        let Some(k) = left
-            .iter()
-            .position(|(_, u)| u.iter().all(|x| !names.contains(x)))
-        else {
-            panic!("a cycle among {left:?}");
-        };
-        left.remove(k);
     }
 }

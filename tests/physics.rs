@@ -2,9 +2,9 @@
 
 use cbdem::cpu;
 use cbdem::cpu::step::time_step;
+use cbdem::model::setup::Setup;
+use cbdem::model::state::{status, Model, State, StepCtx};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::state::{status, Model, State, StepCtx};
 
 /// Two elements side by side, walls moved far away, no damping unless given.
 fn pair(extra: &str) -> (Setup, Model<f64>, State<f64>) {
@@ -31,7 +31,7 @@ fn ctx() -> StepCtx<f64> {
 /// Times at which the relative x displacement crosses zero upwards (linear interpolation).
 fn upward_crossings(
     model: &Model<f64>,
-    sw: &cbdem::switches::Switches,
+    sw: &cbdem::model::switches::Switches,
     st: &mut State<f64>,
     steps: usize,
 ) -> Vec<f64> {
@@ -135,7 +135,7 @@ fn tension_breaks_exactly_past_xb() {
 
 /// Shear displacement s (relative, along y) that puts a bond compressed by c
 /// exactly on the Coulomb line Ks·Xs = Fs0 + μp·Kn·Xn, from the bond's own geometry.
-fn shear_threshold(d: &cbdem::params::Derived, l0: f64, c: f64) -> f64 {
+fn shear_threshold(d: &cbdem::model::params::Derived, l0: f64, c: f64) -> f64 {
     let g = |s: f64| {
         let len = ((l0 - c).powi(2) + s * s).sqrt();
         let xn = l0 - len;
@@ -273,7 +273,7 @@ fn compaction_shrinks_by_eps_r0_at_most_max_times_once_per_step() {
     for _ in 0..6 {
         // Hold the elements still so that only the radii change the overlap.
         for k in &mut st.kin {
-            *k = cbdem::state::Kin {
+            *k = cbdem::model::state::Kin {
                 u: k.u,
                 ..Default::default()
             };
@@ -390,7 +390,7 @@ fn a_seed_compacts_before_a_regular_element_under_the_same_load() {
                 [walls]\nstep_y = 4.08e-7\nstep_x = 1.226e-7\n[loading]\ncompressive_steps = 400\n";
     let setup = Setup::new(Scene::parse(text, "seeded").unwrap(), false).unwrap();
     let mut engine = cbdem::cpu::engine::CpuEngine::<f64>::new(&setup, 1);
-    let out = cbdem::run_folder::run(&setup, &mut engine, 400).unwrap();
+    let out = cbdem::run::folder::run(&setup, &mut engine, 400).unwrap();
     let compactions: Vec<_> = out
         .events
         .iter()

@@ -2,12 +2,12 @@
 //! cap, and compactions come one contact (and its mirror twin) at a time (the GPU's agreement
 //! with the CPU f32 twin is in tests/gpu_readings.rs).
 
+use cbdem::backend::quasi_static::QuasiStatic;
 use cbdem::backend::{self as pipeline, Backend, Precision};
 use cbdem::cpu::engine::CpuEngine;
 use cbdem::engine::{Engine, EventKind};
-use cbdem::quasi_static::QuasiStatic;
+use cbdem::model::setup::Setup;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 
 /// The small model loaded 20× faster per compressive step (900 steps reach the paper's strain).
 fn fast(extra: &str) -> Setup {
@@ -20,7 +20,7 @@ fn fast(extra: &str) -> Setup {
 }
 
 /// Largest cap ratio over the contacts of elements that can still compact.
-fn max_ratio(setup: &Setup, st: &cbdem::state::State<f64>) -> f64 {
+fn max_ratio(setup: &Setup, st: &cbdem::model::state::State<f64>) -> f64 {
     let model = setup.model::<f64>();
     let inv_k = model.params.inv_k;
     let mut best = 0.0f64;
@@ -120,7 +120,7 @@ fn the_cpu_backends_run_the_quasi_static_host_loop() {
             precision,
             threads: 1,
         };
-        let mut engine = pipeline::engine(&setup, &backend, &cbdem::observe::Silent).unwrap();
+        let mut engine = pipeline::engine(&setup, &backend, &cbdem::base::observe::Silent).unwrap();
         let (compactions, worst) = compactions_and_worst_ratio(&setup, engine.as_mut());
         // The bare engine of the same precision: under this reading its own cap check is off,
         // so every compaction is the host loop's, and without it contacts pass their caps.

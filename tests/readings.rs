@@ -2,9 +2,9 @@
 //! sentence says, and each bad combination is refused with the field named.
 
 use cbdem::cpu;
+use cbdem::model::setup::Setup;
+use cbdem::model::state::{status, Model, State, StepCtx};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::state::{status, Model, State, StepCtx};
 
 fn setup(extra: &str) -> Setup {
     let text =
@@ -255,7 +255,7 @@ fn stiff_walls_within_the_stability_limit_are_not_taken_for_a_run_away() {
     // run at compressive step 1).
     let s = setup("[seeds]\nshape = \"diamond\"\n[walls]\nkw_factor = 100");
     let mut engine = cbdem::cpu::engine::CpuEngine::<f64>::new(&s, 1);
-    let out = cbdem::run_folder::run(&s, &mut engine, 10).unwrap();
+    let out = cbdem::run::folder::run(&s, &mut engine, 10).unwrap();
     assert_eq!(out.stopped, None);
     assert_eq!(out.rows.len(), 10);
     assert!(out

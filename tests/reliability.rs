@@ -249,7 +249,7 @@ fn interrupted_run(s: &Path, out: &Path, after: u64, flags: &[&str]) {
     let o = child.wait_with_output().unwrap();
     assert!(!o.status.success(), "{}", text(&o));
     assert_eq!(status(out).as_deref(), Some("interrupted"), "{}", text(&o));
-    assert!(out.join(cbdem::checkpoint::FILE).exists());
+    assert!(out.join(cbdem::engine::checkpoint::FILE).exists());
 }
 
 fn copy_dir(from: &Path, to: &Path) {
@@ -358,7 +358,7 @@ fn resubmitted_task_race(gpu: bool) {
             text(&o)
         );
         assert!(run.join("snapshots").join("000005.json").exists());
-        assert!(run.join(cbdem::checkpoint::FILE).exists());
+        assert!(run.join(cbdem::engine::checkpoint::FILE).exists());
         assert!(rows(&run) >= 5, "repeat {k}");
     }
 }
@@ -558,7 +558,10 @@ fn sighup_interrupts_like_sigterm() -> Outcome {
     let o = child.wait_with_output().unwrap();
     assert!(!o.status.success());
     assert_eq!(status(&out).as_deref(), Some("interrupted"), "{}", text(&o));
-    assert!(out.join(cbdem::checkpoint::FILE).exists(), "resumable");
+    assert!(
+        out.join(cbdem::engine::checkpoint::FILE).exists(),
+        "resumable"
+    );
     Ok(())
 }
 
@@ -661,8 +664,8 @@ fn a_gpu_checkpoint_resumed_on_the_cpu_is_labelled_with_both() -> Outcome {
     let s = scene(&dir, "hist", 200, "");
     let out = dir.join("out");
     interrupted_run(&s, &out, 30, &["--backend", "gpu"]);
-    let ck = cbdem::checkpoint::load(&out).unwrap();
-    assert_eq!(ck.build, cbdem::provenance::build());
+    let ck = cbdem::engine::checkpoint::load(&out).unwrap();
+    assert_eq!(ck.build, cbdem::base::provenance::build());
     assert_eq!(ck.history.len(), 1);
     assert!(ck.history[0].starts_with("gpu"), "{:?}", ck.history);
     let o = cbdem(&[
@@ -684,7 +687,7 @@ fn a_gpu_checkpoint_resumed_on_the_cpu_is_labelled_with_both() -> Outcome {
         backend.starts_with("gpu") && backend.contains(" → cpu f32"),
         "{backend}"
     );
-    assert_eq!(s["build"], cbdem::provenance::build());
+    assert_eq!(s["build"], cbdem::base::provenance::build());
     Ok(())
 }
 
@@ -765,7 +768,7 @@ fn a_full_disk_ends_failed_and_resumes() -> Outcome {
         "{s}"
     );
     assert!(temporaries(&out).is_empty(), "{:?}", temporaries(&out));
-    let ck = cbdem::checkpoint::load(&out).expect("the last checkpoint is whole");
+    let ck = cbdem::engine::checkpoint::load(&out).expect("the last checkpoint is whole");
     assert!(ck.mark.cs >= 10, "{}", ck.mark.cs);
     // Room again: the run resumes from its last checkpoint to the end.
     disk.resize("64m");
@@ -824,7 +827,7 @@ fn a_run_that_cannot_fit_on_disk_is_refused_with_the_numbers() -> Outcome {
     assert!(again.status.success(), "{}", text(&again));
     assert_eq!(summary(&out)["status"], "complete");
     // The paper's large model with a frame every step and VTK: tens of GB, refused here.
-    let setup = cbdem::setup::Setup::new(
+    let setup = cbdem::model::setup::Setup::new(
         cbdem::scene::Scene::load(Path::new("scenarios/paper/large_k2.toml")).unwrap(),
         false,
     )
@@ -833,7 +836,7 @@ fn a_run_that_cannot_fit_on_disk_is_refused_with_the_numbers() -> Outcome {
     let est = cbdem::output::disk::DiskEstimate::of(&setup, 0, total, 1, 1600, true, true);
     println!(
         "large_k2, a frame every step with VTK: {}",
-        cbdem::error::Bytes(est.total())
+        cbdem::base::error::Bytes(est.total())
     );
     assert!(
         est.total() > 20_000_000_000 && est.total() < 200_000_000_000,
@@ -853,7 +856,8 @@ fn a_scene_near_the_memory_limit_is_checked_once_before_the_run() -> Outcome {
         "name = \"big\"\n[lattice]\nrows = 300\ncolumns = 900\n[loading]\ncompressive_steps = 1\n[output]\nframes_every = 0\n",
     )
     .unwrap();
-    let est = cbdem::setup::MemoryEstimate::of(&cbdem::scene::Scene::load(&s).unwrap()).total();
+    let est =
+        cbdem::model::setup::MemoryEstimate::of(&cbdem::scene::Scene::load(&s).unwrap()).total();
     // The process holds about 30 MB when it checks (measured: 27.6 MB for `cbdem check`).
     let limit = (est + 60_000_000).to_string();
     let out = dir.join("out");
@@ -866,14 +870,14 @@ fn a_scene_near_the_memory_limit_is_checked_once_before_the_run() -> Outcome {
         "--threads",
         "1",
     ])
-    .env(cbdem::setup::MEMORY_LIMIT_VAR, &limit)
+    .env(cbdem::model::setup::MEMORY_LIMIT_VAR, &limit)
     .output()
     .unwrap();
     assert!(o.status.success(), "{}", text(&o));
     assert_eq!(status(&out).as_deref(), Some("complete"));
     // The same limit below the estimate refuses it at setup, naming the cgroup.
     let o = cbdem(&["check", arg(&s)])
-        .env(cbdem::setup::MEMORY_LIMIT_VAR, (est / 2).to_string())
+        .env(cbdem::model::setup::MEMORY_LIMIT_VAR, (est / 2).to_string())
         .output()
         .unwrap();
     let said = text(&o);
@@ -902,7 +906,7 @@ fn a_scene_near_the_memory_limit_is_checked_once_before_the_run() -> Outcome {
         "--jobs",
         "2",
     ])
-    .env(cbdem::setup::MEMORY_LIMIT_VAR, &limit)
+    .env(cbdem::model::setup::MEMORY_LIMIT_VAR, &limit)
     .output()
     .unwrap();
     let said = text(&o);
@@ -1010,7 +1014,7 @@ fn a_guard_stopped_run_keeps_none_of_its_diverged_step() -> Outcome {
 fn the_memory_check_counts_the_steps_that_run() -> Outcome {
     let dir = temp("memory-steps");
     let s = scene(&dir, "long", 200_000_000, "");
-    let limit = [(cbdem::setup::MEMORY_LIMIT_VAR, "1000000000")];
+    let limit = [(cbdem::model::setup::MEMORY_LIMIT_VAR, "1000000000")];
     let run = |steps: Option<&str>, out: &str| {
         let out = dir.join(out);
         let mut args = vec!["run", arg(&s), "--out", arg(&out), "--quiet"];

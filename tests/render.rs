@@ -6,13 +6,13 @@
 #[macro_use]
 mod common;
 
-use cbdem::measure::Row;
+use cbdem::model::measure::Row;
+use cbdem::model::setup::Setup;
+use cbdem::model::snapshot::Snapshot;
+use cbdem::model::state::State;
 use cbdem::render::frame::{state_color, Layout, INTACT_COLOR, ONCE, SEED, TWICE};
 use cbdem::render::{ColorBy, FrameStyle, Frames};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::snapshot::Snapshot;
-use cbdem::state::State;
 use common::{adapter, NoAdapter, Outcome};
 
 fn main() {
@@ -33,7 +33,7 @@ fn tiny() -> (Setup, Snapshot) {
     st.flags[1].compactions = 1;
     st.flags[2].compactions = 2;
     st.flags[3].compactions = 2; // > max is drawn as "twice"
-    st.bond_status[0] = cbdem::state::status::BROKEN_TENSION;
+    st.bond_status[0] = cbdem::model::state::status::BROKEN_TENSION;
     let row = Row {
         compressive_step: 7,
         eps_yy: 1e-3,
@@ -55,7 +55,7 @@ fn frames(dir: &std::path::Path, extent: [f64; 2], style: FrameStyle) -> Result<
     adapter()?;
     // On the GPU even where it is a software one (which `auto` leaves for the CPU).
     let style = FrameStyle {
-        renderer: cbdem::style::Renderer::Gpu,
+        renderer: cbdem::base::style::Renderer::Gpu,
         ..style
     };
     Ok(Frames::new(dir, extent, style, true)
@@ -209,7 +209,7 @@ fn frames_on_the_gpu_engine_s_device_are_the_frames_of_their_own() -> Outcome {
         color_by: ColorBy::State,
         bonds: true,
         // Both on the GPU, even where it is a software one (which `auto` leaves for the CPU).
-        renderer: cbdem::style::Renderer::Gpu,
+        renderer: cbdem::base::style::Renderer::Gpu,
         ..FrameStyle::default()
     };
     let own_dir = std::env::temp_dir().join(format!("cbdem-render-own-{}", std::process::id()));
@@ -263,7 +263,7 @@ fn a_frame_past_the_adapters_texture_limit_is_refused_by_name() -> Outcome {
     );
     assert!(cbdem::render::discs::DiscRenderer::on(gpu, 1600, 1000).is_ok());
     let (r, why) = cbdem::render::rasteriser::Rasteriser::choose(
-        cbdem::style::Renderer::Auto,
+        cbdem::base::style::Renderer::Auto,
         1600,
         max + 1,
         cbdem::render::discs::DiscRenderer::new,

@@ -11,13 +11,13 @@ use std::path::{Path, PathBuf};
 
 use cbdem::backend::{self as pipeline, Backend, Precision};
 use cbdem::band::run_band::analyze;
+use cbdem::model::setup::Setup;
 use cbdem::output::snapshots::last as last_snapshot;
 use cbdem::output::{events::read as read_events, stress_strain::read as read_rows};
 use cbdem::render::FrameStyle;
 use cbdem::reports::report_html::{escape, href};
 use cbdem::reports::sweep_report::{self, COLUMNS};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 use quick_xml::events::Event;
 
 fn temp(name: &str) -> PathBuf {
@@ -46,22 +46,22 @@ fn run(out: &Path, name: &str, k: f64) -> bool {
     };
     let dir = out.join(name);
     std::fs::create_dir_all(&dir).unwrap();
-    let mut engine = pipeline::engine(&setup, &backend, &cbdem::observe::Silent).unwrap();
+    let mut engine = pipeline::engine(&setup, &backend, &cbdem::base::observe::Silent).unwrap();
     let style = FrameStyle {
         width: 400,
         ..FrameStyle::default()
     };
-    cbdem::run_folder::run_to_folder(
+    cbdem::run::folder::run_to_folder(
         &setup,
         engine.as_mut(),
         20,
         &cbdem::output::lock::FolderLock::take(&dir).unwrap(),
-        cbdem::run_folder::RunOptions {
+        cbdem::run::folder::RunOptions {
             frames_every: 10,
             style,
-            ..cbdem::run_folder::RunOptions::frames(0)
+            ..cbdem::run::folder::RunOptions::frames(0)
         },
-        &cbdem::observe::Silent,
+        &cbdem::base::observe::Silent,
     )
     .unwrap();
     let (_, snap) = last_snapshot(&dir).unwrap();

@@ -69,8 +69,8 @@ fn assert_utc_now(date: &str) {
         .duration_since(std::time::UNIX_EPOCH)
         .unwrap()
         .as_secs() as i64;
-    let today = cbdem::provenance::iso8601_utc(now);
-    let yesterday = cbdem::provenance::iso8601_utc(now - 86_400);
+    let today = cbdem::base::provenance::iso8601_utc(now);
+    let yesterday = cbdem::base::provenance::iso8601_utc(now - 86_400);
     assert!(
         date[..10] == today[..10] || date[..10] == yesterday[..10],
         "{date} is not today ({today})"

@@ -4,10 +4,10 @@
 use std::path::PathBuf;
 
 use cbdem::backend::{self as pipeline, Backend, Precision};
+use cbdem::model::setup::Setup;
 use cbdem::output::lock::FolderLock;
 use cbdem::render::FrameStyle;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 
 fn temp(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("cbdem-run-folder-{name}-{}", std::process::id()));
@@ -49,20 +49,20 @@ fn a_run_marks_itself_complete() {
         precision: Precision::F64,
         threads: 1,
     };
-    let mut engine = pipeline::engine(&setup, &backend, &cbdem::observe::Silent).unwrap();
+    let mut engine = pipeline::engine(&setup, &backend, &cbdem::base::observe::Silent).unwrap();
     // A temporary a killed writer left, which the run's end removes.
     std::fs::write(dir.join(".summary.json.999.0.tmp"), "half").unwrap();
-    cbdem::run_folder::run_to_folder(
+    cbdem::run::folder::run_to_folder(
         &setup,
         engine.as_mut(),
         5,
         &FolderLock::take(&dir).unwrap(),
-        cbdem::run_folder::RunOptions {
+        cbdem::run::folder::RunOptions {
             frames_every: 0,
             style: FrameStyle::default(),
-            ..cbdem::run_folder::RunOptions::frames(0)
+            ..cbdem::run::folder::RunOptions::frames(0)
         },
-        &cbdem::observe::Silent,
+        &cbdem::base::observe::Silent,
     )
     .unwrap();
     let s: serde_json::Value =
@@ -128,11 +128,11 @@ fn two_sweep_scenes_with_one_name_are_refused_naming_both_files() {
         precision: Precision::F64,
         threads: 1,
     };
-    let opts = cbdem::sweep::SweepOptions {
+    let opts = cbdem::run::sweep::SweepOptions {
         jobs: 1,
-        ..cbdem::sweep::SweepOptions::new(dir.join("out"), backend)
+        ..cbdem::run::sweep::SweepOptions::new(dir.join("out"), backend)
     };
-    let e = match cbdem::sweep::run_all(&[a, b], &opts, &cbdem::observe::Silent) {
+    let e = match cbdem::run::sweep::run_all(&[a, b], &opts, &cbdem::base::observe::Silent) {
         Ok(_) => panic!("a sweep with two scenes named \"same\" ran"),
         Err(e) => e.to_string(),
     };
@@ -145,14 +145,14 @@ fn two_sweep_scenes_with_one_name_are_refused_naming_both_files() {
 #[test]
 fn replicas_are_named_and_perturbed_each_their_own_way() {
     let scene = Scene::parse(TINY, "tiny").unwrap();
-    let r = cbdem::sweep::replicate(scene.clone(), 3).unwrap();
+    let r = cbdem::run::sweep::replicate(scene.clone(), 3).unwrap();
     let names: Vec<&str> = r.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(names, ["tiny_r1", "tiny_r2", "tiny_r3"]);
     assert_eq!(r[1].perturbation.unwrap().seed, 2);
     assert_eq!(cbdem::output::folder::replica_base("tiny_r12"), "tiny");
     assert_eq!(cbdem::output::folder::replica_base("small_k2"), "small_k2");
     assert_eq!(
-        cbdem::sweep::replicate(scene.clone(), 0).unwrap()[0].perturbation,
+        cbdem::run::sweep::replicate(scene.clone(), 0).unwrap()[0].perturbation,
         None
     );
     // A scene's own perturbation would be replaced by the replicas' seeds: refused.
@@ -161,9 +161,11 @@ fn replicas_are_named_and_perturbed_each_their_own_way() {
         "own",
     )
     .unwrap();
-    let e = cbdem::sweep::replicate(own, 3).unwrap_err().to_string();
+    let e = cbdem::run::sweep::replicate(own, 3)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("perturbation.seed") && e.contains("own"), "{e}");
-    let e = cbdem::sweep::replicate(scene, 1001)
+    let e = cbdem::run::sweep::replicate(scene, 1001)
         .unwrap_err()
         .to_string();
     assert!(e.contains("--replicas") && e.contains("1000"), "{e}");

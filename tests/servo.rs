@@ -10,12 +10,12 @@
 mod common;
 
 use cbdem::cpu::engine::CpuEngine;
-use cbdem::drive::{drive, NoHooks, Plan};
+use cbdem::engine::drive::{drive, NoHooks, Plan};
 use cbdem::engine::Engine;
 use cbdem::fast::FastEngine;
-use cbdem::measure::Row;
+use cbdem::model::measure::Row;
+use cbdem::model::setup::Setup;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 use cbdem::studies::lab::{self, Until};
 use common::Outcome;
 

@@ -5,7 +5,7 @@ use std::mem::{offset_of, size_of};
 
 use cbdem::gpu::kernels::{self, Access, Binding, BINDINGS, ENSEMBLE_BINDINGS};
 use cbdem::gpu::{layout, shaders};
-use cbdem::state::{BondForce, ElemFlags, Kin, StepContacts};
+use cbdem::model::state::{BondForce, ElemFlags, Kin, StepContacts};
 
 /// The two compositions: the one-scene module and the ensemble module, each with its entry
 /// points and binding table.
@@ -65,7 +65,7 @@ fn every_shader_file_parses_on_its_own_with_common() {
 
 #[test]
 fn every_variant_validates_for_every_entry_point() {
-    let names: Vec<&str> = cbdem::switches::Switches::list(&all(false))
+    let names: Vec<&str> = cbdem::model::switches::Switches::list(&all(false))
         .iter()
         .map(|s| s.0)
         .collect();
@@ -101,8 +101,8 @@ fn every_variant_validates_for_every_entry_point() {
     assert_eq!(variants.len(), 2 * (names.len() + 1));
 }
 
-fn all(on: bool) -> cbdem::switches::Switches {
-    cbdem::switches::Switches {
+fn all(on: bool) -> cbdem::model::switches::Switches {
+    cbdem::model::switches::Switches {
         shear: on,
         breakage: on,
         cap: on,
@@ -344,7 +344,7 @@ fn wgsl_value(module: &naga::Module, name: &str) -> naga::Literal {
 
 #[test]
 fn shared_constants_match_the_wgsl() {
-    use cbdem::state::{status, WALL_EVENT};
+    use cbdem::model::state::{status, WALL_EVENT};
     let (m, _) = module();
     let u32s = [
         ("INTACT", status::INTACT),
@@ -431,12 +431,12 @@ fn calls_of(module: &naga::Module, name: &str) -> Vec<String> {
 }
 
 /// The WGSL's time step calls the kernels in the order of the twin's pass table
-/// (`cbdem::cpu::step::PASSES`), and every path through a time step (one dispatch per phase,
+/// (`cbdem::engine::passes::PASSES`), and every path through a time step (one dispatch per phase,
 /// the fused single-workgroup path, the ensemble) runs the bond item before the element item.
 #[test]
 fn the_wgsl_calls_the_kernels_in_the_pass_tables_order() {
-    use cbdem::cpu::step::{BOND_PASSES, ELEMENT_PASSES, PASSES};
-    let names = |ks: &[cbdem::cpu::step::Kernel]| -> Vec<String> {
+    use cbdem::engine::passes::{BOND_PASSES, ELEMENT_PASSES, PASSES};
+    let names = |ks: &[cbdem::engine::passes::Kernel]| -> Vec<String> {
         ks.iter().map(|k| k.name().to_string()).collect()
     };
     let kernels: Vec<String> = PASSES.iter().flat_map(|p| names(p)).collect();

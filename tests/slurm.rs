@@ -150,10 +150,10 @@ fn an_emitted_job_array_runs_task_by_task_and_resubmits_safely() {
 
 #[test]
 fn words_are_quoted_for_bash() {
-    assert_eq!(cbdem::slurm::quote("scenes/a.toml"), "scenes/a.toml");
-    assert_eq!(cbdem::slurm::quote("my scenes"), "'my scenes'");
-    assert_eq!(cbdem::slurm::quote("it's"), r"'it'\''s'");
-    assert_eq!(cbdem::slurm::quote(""), "''");
+    assert_eq!(cbdem::run::slurm::quote("scenes/a.toml"), "scenes/a.toml");
+    assert_eq!(cbdem::run::slurm::quote("my scenes"), "'my scenes'");
+    assert_eq!(cbdem::run::slurm::quote("it's"), r"'it'\''s'");
+    assert_eq!(cbdem::run::slurm::quote(""), "''");
 }
 
 #[test]

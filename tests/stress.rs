@@ -9,9 +9,9 @@ use std::path::Path;
 
 use cbdem::cpu::engine::CpuEngine;
 use cbdem::engine::Engine;
-use cbdem::run_folder::run;
+use cbdem::model::setup::Setup;
+use cbdem::run::folder::run;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 use cbdem::Error;
 
 fn scene(name: &str) -> Scene {
@@ -34,7 +34,7 @@ fn shortened(mut s: Scene) -> Scene {
 /// σyy within the cap's reach and its peak within 5 % of `peak_mpa`, the peak measured on this
 /// scene. The same model at dt = 0.5 and 0.9 of the critical step peaks 1.5 % apart (30.05 and
 /// 29.60 MPa): the peak's numerical spread, which the 5 % covers three times over.
-fn runs_stably(s: Scene, peak_mpa: f64) -> cbdem::run_folder::RunOutput {
+fn runs_stably(s: Scene, peak_mpa: f64) -> cbdem::run::folder::RunOutput {
     let name = s.name.clone();
     let steps = s.loading.compressive_steps;
     let setup = Setup::new(s, false).unwrap_or_else(|e| panic!("{name} refused: {e}"));

@@ -232,7 +232,7 @@ fn mirror_asymmetry(gravity: f64, steps: u64) -> (f64, f64) {
     .unwrap();
     let mut scene = cbdem::scene::Scene::parse(&text, "small_k2").unwrap();
     scene.loading.gravity = gravity;
-    let setup = cbdem::setup::Setup::new(scene, false).unwrap();
+    let setup = cbdem::model::setup::Setup::new(scene, false).unwrap();
     let mut e = cbdem::cpu::engine::CpuEngine::<f64>::new(&setup, 1);
     let mut events = Vec::new();
     for cs in 1..=steps {

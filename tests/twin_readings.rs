@@ -2,11 +2,11 @@
 //! chevron"): each changes what its sentence says, and every other backend refuses it by name.
 
 use cbdem::backend::{self, Backend, Precision};
+use cbdem::base::observe::Silent;
 use cbdem::cpu;
-use cbdem::observe::Silent;
+use cbdem::model::setup::Setup;
+use cbdem::model::state::{status, Model, State, StepCtx};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::state::{status, Model, State, StepCtx};
 
 fn small(extra: &str) -> Setup {
     let text = format!(

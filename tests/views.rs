@@ -14,7 +14,10 @@ use std::time::Instant;
 use cbdem::band::limbs::{Limb, Turn};
 use cbdem::band::run_band::BandReport;
 use cbdem::engine::{Event, EventKind};
-use cbdem::measure::Row;
+use cbdem::model::measure::Row;
+use cbdem::model::setup::Setup;
+use cbdem::model::snapshot::Snapshot;
+use cbdem::model::state::State;
 use cbdem::render::frame::{Layout, SEED};
 use cbdem::render::order::{
     final_order_png, final_order_png_with, first_compaction_steps, order_color, OrderColors,
@@ -23,9 +26,6 @@ use cbdem::render::order::{
 use cbdem::render::overlay::{analysis_image, arm_arrows, final_analysis_png, LIMB};
 use cbdem::render::{ColorBy, FrameStyle, Frames};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::snapshot::Snapshot;
-use cbdem::state::State;
 use common::{adapter, Outcome};
 
 fn main() {

@@ -9,10 +9,10 @@ use std::sync::OnceLock;
 
 use cbdem::backend::{self as pipeline, Backend, Precision};
 use cbdem::engine::{Event, EventKind};
+use cbdem::model::setup::Setup;
+use cbdem::model::snapshot::{FirstCompaction, Snapshot};
+use cbdem::output::vtk::{self, Layout, VtkSeries, NEVER, UNKNOWN};
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
-use cbdem::snapshot::{FirstCompaction, Snapshot};
-use cbdem::vtk::{self, Layout, VtkSeries, NEVER, UNKNOWN};
 
 mod vtk_read;
 
@@ -53,7 +53,7 @@ fn run() -> &'static Run {
             precision: Precision::F64,
             threads: 2,
         };
-        let mut engine = pipeline::engine(&setup, &backend, &cbdem::observe::Silent).unwrap();
+        let mut engine = pipeline::engine(&setup, &backend, &cbdem::base::observe::Silent).unwrap();
         let (raw, zlib) = (temp("raw"), temp("zlib"));
         let mut series = [
             VtkSeries::new(&raw, false, Layout::of(&setup)).unwrap(),
@@ -73,7 +73,7 @@ fn run() -> &'static Run {
                 let st = engine.state_f64();
                 let mut snap = Snapshot::new(&setup, &st, &row);
                 snap.with_first_compaction(&first);
-                stress.push(cbdem::measure::element_stress(&setup, &st));
+                stress.push(cbdem::model::measure::element_stress(&setup, &st));
                 for (k, s) in series.iter_mut().enumerate() {
                     let t = std::time::Instant::now();
                     s.frame(&snap).unwrap();
@@ -429,7 +429,7 @@ fn folder(name: &str, legacy: bool) -> PathBuf {
         compressive_steps: STEPS,
         style: Default::default(),
         date: "2026-01-01T00:00:00Z",
-        checkpoint_every: cbdem::drive::CheckpointEvery::Never,
+        checkpoint_every: cbdem::engine::drive::CheckpointEvery::Never,
     };
     cbdem::output::resolved::write(&dir, &r.setup, &r.setup.scene, ran).unwrap();
     cbdem::output::summary::write_running(&dir, &r.setup.scene.name, "cpu").unwrap();

@@ -7,9 +7,9 @@ use pyo3::exceptions::{
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
-use cbdem::error::Error;
+use cbdem::base::error::Error;
 use cbdem::output::events::contact_name;
-use cbdem::records::{Event, EventKind, Row};
+use cbdem::model::records::{Event, EventKind, Row};
 use cbdem::scene::WALL_NAMES;
 
 /// The library's error as the Python exception a caller would catch for it: a value out of

@@ -10,13 +10,13 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use cbdem::backend::Precision;
-use cbdem::checkpoint::Mark;
-use cbdem::drive::{drive, CheckpointEvery, Flow, Hooks, Plan, Resume, StepView};
-use cbdem::records::{Event, Row};
+use cbdem::engine::checkpoint::Mark;
+use cbdem::engine::drive::{drive, CheckpointEvery, Flow, Hooks, Plan, Resume, StepView};
+use cbdem::model::records::{Event, Row};
 use cbdem::render::order::first_compaction_steps;
-use cbdem::run_scene::BackendKind;
-use cbdem::setup::Setup;
-use cbdem::snapshot::Snapshot;
+use cbdem::run::request::BackendKind;
+use cbdem::model::setup::Setup;
+use cbdem::model::snapshot::Snapshot;
 
 use crate::convert::{events_dict, json_to_py, py_err, rows_dict};
 use crate::run::{backend_kind, csv_files, picture, precision, snapshot_to_py, style};
@@ -43,7 +43,7 @@ impl Hooks for LastStep {
         &mut self,
         step: StepView<'_>,
         _: &mut dyn cbdem::engine::Engine,
-    ) -> cbdem::error::Result<Flow> {
+    ) -> cbdem::base::error::Result<Flow> {
         self.new_from = Some(step.new.start);
         Ok(Flow::Continue)
     }
@@ -97,7 +97,7 @@ impl Engine {
         );
         let engine = py
             .detach(|| {
-                cbdem::backend::engine(&setup, &b, &cbdem::observe::Silent).map(OnThisThread)
+                cbdem::backend::engine(&setup, &b, &cbdem::base::observe::Silent).map(OnThisThread)
             })
             .map_err(py_err)?
             .0;
@@ -171,7 +171,7 @@ impl Engine {
             }
         };
         for r in &loaded.rows[done as usize..] {
-            self.work += cbdem::guard::wall_work(&self.setup, r);
+            self.work += cbdem::engine::guard::wall_work(&self.setup, r);
         }
         self.pending_from = hooks.new_from.unwrap_or(self.pending_from);
         self.rows = loaded.rows;

@@ -22,6 +22,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run::read_snapshot, m)?)?;
     m.add_function(wrap_pyfunction!(run::analyze_band, m)?)?;
     m.add_function(wrap_pyfunction!(run::render_frame, m)?)?;
-    m.add("VERSION", cbdem::provenance::VERSION)?;
+    m.add("VERSION", cbdem::base::provenance::VERSION)?;
     Ok(())
 }

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use pyo3::prelude::*;
 
-use cbdem::observe::{Observer, Task};
+use cbdem::base::observe::{Observer, Task};
 
 /// Lines no more often than this: a short run's steps come far faster than a terminal wants.
 const EVERY: Duration = Duration::from_millis(250);
@@ -88,7 +88,7 @@ impl Observer for Progress {
         // here, it asks the run to stop at the end of its compressive step, with every output
         // written and the folder `interrupted`, and the KeyboardInterrupt is raised after.
         if let Err(e) = Python::attach(|py| py.check_signals()) {
-            cbdem::interrupt::request();
+            cbdem::base::interrupt::request();
             self.keep_first(e);
         }
         let total = self.current.lock().expect("not poisoned").total;
@@ -103,7 +103,7 @@ impl Observer for Progress {
                 }
             });
             if interrupted {
-                cbdem::interrupt::request();
+                cbdem::base::interrupt::request();
             }
             return;
         }

@@ -8,15 +8,15 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use cbdem::backend::Precision;
-use cbdem::error::Result;
+use cbdem::base::error::Result;
 use cbdem::output::{events, resolved, snapshots, stress_strain, summary};
-use cbdem::records::{Event, Row};
+use cbdem::model::records::{Event, Row};
 use cbdem::render::order::{first_compaction_steps, OrderColors};
 use cbdem::render::{ColorBy, FrameStyle, Frames};
-use cbdem::run_scene::{self, BackendKind, Request};
-use cbdem::setup::Setup;
-use cbdem::snapshot::Snapshot;
-use cbdem::style::Renderer;
+use cbdem::run::request::{self, BackendKind, Request};
+use cbdem::model::setup::Setup;
+use cbdem::model::snapshot::Snapshot;
+use cbdem::base::style::Renderer;
 
 use crate::convert::{events_dict, json_to_py, py_err, rows_dict};
 use crate::progress::Progress;
@@ -156,8 +156,8 @@ pub fn run<'py>(
     };
     let observer = Progress::new(&shown)?;
     // An earlier run's Ctrl-C is not this run's.
-    cbdem::interrupt::clear();
-    let done = py.detach(|| run_scene::run(&req, &observer));
+    cbdem::base::interrupt::clear();
+    let done = py.detach(|| request::run(&req, &observer));
     if let Some(e) = observer.failed.lock().expect("not poisoned").take() {
         return Err(e);
     }

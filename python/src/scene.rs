@@ -27,7 +27,7 @@ impl Scene {
         let text = toml::to_string(&given)
             .map_err(|e| PyValueError::new_err(format!("scene: not a TOML table: {e}")))?;
         let scene = cbdem::scene::Scene::parse(&text, default_name).map_err(|e| match e {
-            cbdem::error::Error::Toml { message, .. } => {
+            cbdem::base::error::Error::Toml { message, .. } => {
                 PyValueError::new_err(toml_fault(&text, &message))
             }
             other => py_err(other),

@@ -19,8 +19,8 @@
 
 use serde::Serialize;
 
-use crate::records::{Event, EventKind};
-use crate::setup::Setup;
+use crate::model::records::{Event, EventKind};
+use crate::model::setup::Setup;
 
 /// Centroid, unit principal direction and the scatter's eigenvalues (per point, mm²).
 #[derive(Debug, Clone, Copy)]

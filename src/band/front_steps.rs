@@ -13,8 +13,8 @@
 use serde::Serialize;
 
 use super::arms::gamma_deg;
-use crate::records::{Event, EventKind};
-use crate::setup::Setup;
+use crate::model::records::{Event, EventKind};
+use crate::model::setup::Setup;
 
 #[derive(Debug, Clone, Serialize, Default, PartialEq)]
 pub struct FrontSteps {

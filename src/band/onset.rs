@@ -17,9 +17,9 @@
 
 use serde::Serialize;
 
-use crate::records::Row;
-use crate::records::{Event, EventKind};
-use crate::setup::Setup;
+use crate::model::records::Row;
+use crate::model::records::{Event, EventKind};
+use crate::model::setup::Setup;
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct BoundaryDrop {
@@ -176,6 +176,6 @@ pub fn eps_yy_at(setup: &Setup, rows: &[Row], cs: u64) -> f64 {
     let from_rows = setup.servo.is_some();
     match rows.binary_search_by_key(&cs, |r| r.compressive_step) {
         Ok(k) if from_rows => rows[k].eps_yy,
-        _ => crate::measure::strains(setup, setup.wall_disp(cs)).0,
+        _ => crate::model::measure::strains(setup, setup.wall_disp(cs)).0,
     }
 }

@@ -7,10 +7,10 @@ use super::front_steps::{front_steps, FrontSteps};
 use super::limbs::{limbs, Limbs};
 use super::onset::{central_onset, CentralOnset};
 use super::segments::{segments, Band};
-use crate::records::Row;
-use crate::records::{Event, EventKind};
-use crate::setup::Setup;
-use crate::snapshot::Snapshot;
+use crate::model::records::Row;
+use crate::model::records::{Event, EventKind};
+use crate::model::setup::Setup;
+use crate::model::snapshot::Snapshot;
 
 #[derive(Debug, Clone, Serialize, Default)]
 pub struct BandReport {

@@ -10,9 +10,9 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 
-use crate::records::{Event, EventKind};
-use crate::setup::Setup;
-use crate::state::WALL_EVENT;
+use crate::model::records::{Event, EventKind};
+use crate::model::setup::Setup;
+use crate::model::state::WALL_EVENT;
 
 /// The orientation of a contact in the lattice: σ1 is vertical, so a horizontal bond lies
 /// along a straight band and an inclined one (±60°) steps across rows.

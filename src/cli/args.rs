@@ -5,10 +5,10 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand, ValueEnum};
 
 use cbdem::backend::Precision;
+use cbdem::base::style::Renderer;
 use cbdem::gpu::layout::GpuPath;
 use cbdem::render::ColorBy;
-use cbdem::run_scene::BackendKind as Backend;
-use cbdem::style::Renderer;
+use cbdem::run::request::BackendKind as Backend;
 
 #[derive(Parser)]
 #[command(
@@ -348,7 +348,7 @@ pub struct SweepArgs {
     pub max_running: usize,
     /// With --emit: the cluster's MaxArraySize (slurm.conf; Slurm's default is 1001), the
     /// most tasks an array may have.
-    #[arg(long, default_value_t = cbdem::slurm::DEFAULT_MAX_ARRAY_SIZE, requires = "emit")]
+    #[arg(long, default_value_t = cbdem::run::slurm::DEFAULT_MAX_ARRAY_SIZE, requires = "emit")]
     pub max_array_size: usize,
     /// With --task: resume a checkpoint written by another build of cbdem.
     #[arg(long, requires = "task")]

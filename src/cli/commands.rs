@@ -11,14 +11,14 @@ use super::args::{
 use super::progress::Bar;
 use cbdem::band::tip;
 use cbdem::bench;
+use cbdem::model::setup::Setup;
 use cbdem::output;
 use cbdem::render::FrameStyle;
 use cbdem::reports::readings_report;
-use cbdem::run_scene::{self, BackendKind};
+use cbdem::run::request::{self, BackendKind};
+use cbdem::run::sweep;
 use cbdem::scene::Scene;
-use cbdem::setup::Setup;
 use cbdem::studies::{convergence, lab};
-use cbdem::sweep;
 
 /// `cbdem run`.
 pub fn run(a: RunArgs) -> Result<()> {
@@ -45,7 +45,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         resume_any_version,
     } = a;
     let what = resume.clone().or(scene.clone()).unwrap_or_default();
-    let req = run_scene::Request {
+    let req = request::Request {
         scene,
         resume,
         out,
@@ -66,7 +66,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         vtk,
         resume_any_version,
     };
-    let done = run_scene::run(&req, &Bar::new(quiet))
+    let done = request::run(&req, &Bar::new(quiet))
         .with_context(|| format!("running {}", what.display()))?;
     let (s, dir) = (&done.output.summary, &done.dir);
     if !quiet {
@@ -105,7 +105,7 @@ pub fn run(a: RunArgs) -> Result<()> {
 /// `cbdem check`.
 pub fn check(scene: &Path) -> Result<()> {
     let text = Scene::read_text(scene)?;
-    if cbdem::sweep_file::is_sweep(&text) {
+    if cbdem::run::sweep_file::is_sweep(&text) {
         // A sweep file: each of its scenes checked, and named with the folder it runs into.
         let scenes = sweep::task_scenes(&[scene.to_path_buf()], 0)?;
         println!("{}: a sweep of {} scenes", scene.display(), scenes.len());
@@ -116,7 +116,7 @@ pub fn check(scene: &Path) -> Result<()> {
                 "  {name}: {} elements, {} compressive steps, k = {}",
                 setup.lattice.len(),
                 setup.scene.loading.compressive_steps,
-                setup.scene.cap.k
+                setup.scene.cap.k_label()
             );
         }
         return Ok(());
@@ -147,7 +147,7 @@ pub fn tip(a: TipArgs) -> Result<()> {
     let events = output::events::read(&dir)?;
     let records = tip::records(&setup, &events);
     let summary = tip::summarize(&setup, &records);
-    println!("{} (k = {})", setup.scene.name, setup.scene.cap.k);
+    println!("{} (k = {})", setup.scene.name, setup.scene.cap.k_label());
     print!("{}", tip::describe(&summary, &records));
     let rows = if decisions || plot {
         output::stress_strain::read(&dir)?
@@ -205,8 +205,8 @@ pub fn tip(a: TipArgs) -> Result<()> {
 fn tip_plot(
     dir: &Path,
     setup: &Setup,
-    rows: &[cbdem::records::Row],
-    events: &[cbdem::records::Event],
+    rows: &[cbdem::model::records::Row],
+    events: &[cbdem::model::records::Event],
     records: &[tip::TipRecord],
     element: Option<usize>,
     study: Option<&cbdem::studies::decisions::study::Study>,
@@ -239,8 +239,8 @@ fn tip_plot(
     });
     t.decision = mark.and_then(|d| {
         Some(cbdem::studies::tip_paths::DecisionMark {
-            winner_bond: cbdem::records::Event::bond_of(d.winner.code)?,
-            loser_bond: cbdem::records::Event::bond_of(d.loser.code)?,
+            winner_bond: cbdem::model::records::Event::bond_of(d.winner.code)?,
+            loser_bond: cbdem::model::records::Event::bond_of(d.loser.code)?,
             k_star: d.k_star,
         })
     });
@@ -278,8 +278,8 @@ pub fn render(a: RenderArgs) -> Result<()> {
         finals,
     } = a;
     if vtk {
-        let n = cbdem::vtk::render_folder(&dir, !no_compress)?;
-        let pvd = dir.join(cbdem::vtk::PVD);
+        let n = cbdem::output::vtk::render_folder(&dir, !no_compress)?;
+        let pvd = dir.join(cbdem::output::vtk::PVD);
         println!(
             "{}; open with: paraview {}",
             super::print::counted(n as u64, "VTK frame"),
@@ -521,10 +521,10 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         spin,
     } = a;
     if spin {
-        cbdem::bench_as_run::spin();
+        cbdem::bench::as_run::spin();
     }
     if as_run {
-        use cbdem::bench_as_run as as_run;
+        use cbdem::bench::as_run;
         let files = sweep::scene_files(&scenes)?;
         let busy: &[bool] = if busy { &[false, true] } else { &[false] };
         for f in &files {
@@ -544,9 +544,13 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     if !sweep_scenes.is_empty() {
         let files = sweep::scene_files(&sweep_scenes)?;
         let scratch = out.join("bench_sweep");
-        let rows =
-            cbdem::sweep_bench::sweep_ways(&files, &scratch, adapter.as_deref(), &Bar::new(false))?;
-        print!("{}", cbdem::sweep_bench::table(&rows));
+        let rows = cbdem::bench::sweep::sweep_ways(
+            &files,
+            &scratch,
+            adapter.as_deref(),
+            &Bar::new(false),
+        )?;
+        print!("{}", cbdem::bench::sweep::table(&rows));
         return Ok(());
     }
     if !scenes.is_empty() {
@@ -599,11 +603,11 @@ fn emit_job(kind: &str, dir: &Path, e: EmitJob<'_>) -> Result<()> {
     // the login node instead. Not the memory check: the login node's memory is not the
     // compute nodes'.
     for scene in &scenes {
-        cbdem::setup::Setup::within_run(scene.clone(), false)
+        cbdem::model::setup::Setup::within_run(scene.clone(), false)
             .with_context(|| format!("--emit slurm: scene {}", scene.name))?;
     }
     let workdir = std::env::current_dir()?;
-    let job = cbdem::slurm::Job {
+    let job = cbdem::run::slurm::Job {
         binary: std::env::current_exe()?,
         out: workdir.join(e.out),
         workdir,
@@ -615,7 +619,7 @@ fn emit_job(kind: &str, dir: &Path, e: EmitJob<'_>) -> Result<()> {
         max_array_size: e.max_array_size,
     };
     // Absolute, so that submit.sh works from any folder.
-    let done = cbdem::slurm::emit(&job, &job.workdir.join(dir))?;
+    let done = cbdem::run::slurm::emit(&job, &job.workdir.join(dir))?;
     println!(
         "{} tasks: submit with {} (or sbatch {} and then {}); {} maps each index to its scene",
         done.count,

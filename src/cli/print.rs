@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use cbdem::run_folder::RunOutput;
-use cbdem::setup::Setup;
+use cbdem::model::setup::Setup;
+use cbdem::run::folder::RunOutput;
 
 /// `n` and its noun, singular for one and plural (an s added) otherwise: "1 frame",
 /// "2 frames", "0 turns".
@@ -140,7 +140,7 @@ pub fn check(setup: &Setup) {
 
 /// `cbdem info`: every adapter wgpu finds, with the limits that bound a scene.
 pub fn adapters() {
-    let all = cbdem::device::adapters();
+    let all = cbdem::base::device::adapters();
     if all.is_empty() {
         println!("no GPU adapters (install a Vulkan driver, e.g. mesa-vulkan-drivers)");
     }

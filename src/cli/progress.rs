@@ -5,7 +5,7 @@ use std::io::IsTerminal;
 use std::sync::Mutex;
 use std::time::Instant;
 
-use cbdem::observe::{Observer, Task};
+use cbdem::base::observe::{Observer, Task};
 
 /// Progress of one task at a time, with its rate of work where the task has one.
 pub struct Bar {

@@ -3,12 +3,12 @@
 //! One invocation per bond.
 
 use super::{dot, radius_loss};
-use crate::real::Real;
-use crate::state::{status, BondForce, ElemFlags, Kin, Model};
-use crate::switches::Switches;
+use crate::base::real::Real;
+use crate::model::state::{status, BondForce, ElemFlags, Kin, Model};
+use crate::model::switches::Switches;
 
 /// Computes the bond's geometry and its elastic forces before any break or
-/// slide (that is [`super::break_check`]). The stretch |x_j − x_i| − L0 is
+/// slide (that is [`super::break_check`](fn@super::break_check)). The stretch |x_j − x_i| − L0 is
 /// formed as (2·r0·Δu + Δu·Δu)/(L + L0), which has no cancellation in float32
 /// (docs/model.md §8). The shear displacement is the tangential part of Δu = u_j − u_i
 /// in the current tangent plane minus the slip offset: a total, not an

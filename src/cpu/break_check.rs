@@ -1,10 +1,10 @@
 //! Twin of `shaders/break_check.wgsl`: tension and shear breakage of intact bonds, sliding of broken ones.
 //!
-//! One invocation per bond, after [`super::bond_forces`].
+//! One invocation per bond, after [`super::bond_forces`](fn@super::bond_forces).
 
-use crate::real::Real;
-use crate::state::{status, BondForce, Model};
-use crate::switches::Switches;
+use crate::base::real::Real;
+use crate::model::state::{status, BondForce, Model};
+use crate::model::switches::Switches;
 
 /// Breaks an intact bond whose tension exceeds Fb (−Fn > Fb, i.e. Xn < −Xb)
 /// or whose |Fs| exceeds its Coulomb limit; a broken contact then carries

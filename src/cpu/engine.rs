@@ -1,15 +1,15 @@
 //! The CPU reference engine: the twins of the WGSL kernels ([`crate::cpu::step`]) stepping a scene
 //! in float64 or float32, on one thread or a team.
 
+use crate::base::error::Result;
+use crate::base::real::Real;
 use crate::cpu::step::TwinTeam;
 use crate::engine::{check_state, log_events, restored, step_ctx, to_f64, Engine};
-use crate::error::Result;
-use crate::measure;
-use crate::real::Real;
-use crate::records::StepCounts;
-use crate::records::{AnyState, Event, Row};
-use crate::setup::Setup;
-use crate::state::{Model, State};
+use crate::model::measure;
+use crate::model::records::StepCounts;
+use crate::model::records::{AnyState, Event, Row};
+use crate::model::setup::Setup;
+use crate::model::state::{Model, State};
 
 /// The CPU reference backend in precision `T`.
 pub struct CpuEngine<T: Real> {

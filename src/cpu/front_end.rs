@@ -1,12 +1,12 @@
 //! Twin of `shaders/front_end.wgsl`: which end of a bond is ahead of the band (reading `shrink = front_end`).
 //!
-//! One invocation per bond, after [`super::break_check`]. It reads the element
+//! One invocation per bond, after [`super::break_check`](fn@super::break_check). It reads the element
 //! flags in the bond phase, where nobody writes them, so the marks do not
 //! depend on the order in which the element phase visits elements.
 
-use crate::real::Real;
-use crate::state::{status, ElemFlags, Model};
-use crate::switches::Switches;
+use crate::base::real::Real;
+use crate::model::state::{status, ElemFlags, Model};
+use crate::model::switches::Switches;
 
 /// Compacted neighbours of an element whose bond entries are `entries`, not counting `skip`
 /// (its partner on the bond): `other(entry)` is the element across an entry and

@@ -1,10 +1,10 @@
 //! Twin of `shaders/integrate.wgsl`: gathers an element's forces and advances it by velocity Verlet.
 //!
-//! One invocation per element, after [`super::yield_check`].
+//! One invocation per element, after [`super::yield_check`](fn@super::yield_check).
 
-use crate::real::Real;
-use crate::state::{BondForce, ElemFlags, Kin, Model, StepContacts, StepCtx};
-use crate::switches::Switches;
+use crate::base::real::Real;
+use crate::model::state::{BondForce, ElemFlags, Kin, Model, StepContacts, StepCtx};
+use crate::model::switches::Switches;
 
 /// Velocity Verlet in MatDEM's order (docs/model.md §5), rotated so that one time
 /// step needs a single pass over the elements: this step's forces (damping

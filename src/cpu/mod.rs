@@ -27,7 +27,7 @@ pub use shrink::shrink;
 pub use wall_contacts::wall_contacts;
 pub use yield_check::yield_check;
 
-use crate::real::Real;
+use crate::base::real::Real;
 
 #[inline(always)]
 pub(crate) fn dot<T: Real>(a: [T; 2], b: [T; 2]) -> T {

@@ -1,7 +1,8 @@
 //! One time step as its list of kernel calls, in the same order on every implementation.
 //!
-//! A time step is two phases with a barrier between them, written down once as data,
-//! [`PASSES`]:
+//! A time step is two phases with a barrier between them, written down once as data in
+//! [`crate::engine::passes::PASSES`], which the twin, the fast path, the GPU host code and the
+//! probe all read:
 //! 1. per bond: `bond_forces`, `break_check`, then `front_end`;
 //! 2. per element: `wall_contacts`, `yield_check`, `integrate`, `shrink`.
 //!
@@ -13,54 +14,13 @@
 //! reverse. Every invocation writes only its own item, so splitting a phase
 //! over threads cannot change a single bit of the result.
 
+use crate::base::real::Real;
 use crate::cpu;
-use crate::real::Real;
-use crate::records::StepCounts;
-use crate::state::{BondForce, ElemFlags, Kin, Model, State, StepContacts, StepCtx};
-use crate::switches::Switches;
-use crate::team::{share, team_pool, team_steps, SpinBarrier, StepSlots};
-
-/// One kernel of a time step: a function `cpu::<name>` here and a WGSL function `<name>` in
-/// `shaders/<name>.wgsl`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kernel {
-    BondForces,
-    BreakCheck,
-    FrontEnd,
-    WallContacts,
-    YieldCheck,
-    Integrate,
-    Shrink,
-}
-
-impl Kernel {
-    /// The name of its twin function and of its WGSL function.
-    pub const fn name(self) -> &'static str {
-        match self {
-            Kernel::BondForces => "bond_forces",
-            Kernel::BreakCheck => "break_check",
-            Kernel::FrontEnd => "front_end",
-            Kernel::WallContacts => "wall_contacts",
-            Kernel::YieldCheck => "yield_check",
-            Kernel::Integrate => "integrate",
-            Kernel::Shrink => "shrink",
-        }
-    }
-}
-
-/// Phase 1: one invocation per bond, each writing only its own bond.
-pub const BOND_PASSES: [Kernel; 3] = [Kernel::BondForces, Kernel::BreakCheck, Kernel::FrontEnd];
-
-/// Phase 2: one invocation per element, each writing only its own element.
-pub const ELEMENT_PASSES: [Kernel; 4] = [
-    Kernel::WallContacts,
-    Kernel::YieldCheck,
-    Kernel::Integrate,
-    Kernel::Shrink,
-];
-
-/// A time step: the bond passes, a barrier, the element passes, a barrier.
-pub const PASSES: [&[Kernel]; 2] = [&BOND_PASSES, &ELEMENT_PASSES];
+use crate::engine::passes::{Kernel, BOND_PASSES, ELEMENT_PASSES};
+use crate::engine::team::{share, team_pool, team_steps, SpinBarrier, StepSlots};
+use crate::model::records::StepCounts;
+use crate::model::state::{BondForce, ElemFlags, Kin, Model, State, StepContacts, StepCtx};
+use crate::model::switches::Switches;
 
 /// The callback that logs a time step's events, given the state to itself.
 pub type EventFn<'a, T> = dyn FnMut(u32, StepCounts, &mut State<T>) + Send + 'a;

@@ -3,14 +3,14 @@
 //! One invocation per element.
 
 use super::radius_loss;
-use crate::real::Real;
-use crate::state::{ElemFlags, Kin, Model, StepContacts, StepCtx};
-use crate::switches::Switches;
+use crate::base::real::Real;
+use crate::model::state::{ElemFlags, Kin, Model, StepContacts, StepCtx};
+use crate::model::switches::Switches;
 
 /// Overlap with wall w is `disp_w − gap_w − ΔR ± u` (all small numbers: the
 /// initial gap is exactly 0 for touching elements), force `Kw·max(overlap, 0)`.
 /// Order of walls: left, right, bottom, top. With a boundary layer there are
-/// no wall springs and [`super::integrate`] writes the reactions instead.
+/// no wall springs and [`super::integrate`](fn@super::integrate) writes the reactions instead.
 #[inline(always)]
 pub fn wall_contacts<T: Real>(
     i: usize,

@@ -11,14 +11,14 @@
 //! Placement, decided here (the paper's lattice is regular, MatDEM's boxes are not): each row
 //! is centred on its wall, so the model stays mirror-symmetric, and lies as close as it can
 //! without overlap, so the boundary elements nearest to a wall element touch it at the start
-//! and the others start with a gap (the placement is [`crate::lattice::wall_elements`]). On the small model's top and bottom walls the boundary
+//! and the others start with a gap (the placement is [`crate::model::lattice::wall_elements`]). On the small model's top and bottom walls the boundary
 //! elements sit 0.1·d or 0.3·d from the nearest wall element (in pairs): the first touch, the
 //! second start 39 µm away and never reach the wall. Only the two nearest wall elements of
 //! each element on each wall are considered; an element moves far less than 0.4·d.
 
 use super::radius_loss;
-use crate::real::Real;
-use crate::state::{ElemFlags, Kin, Model, StepCtx};
+use crate::base::real::Real;
+use crate::model::state::{ElemFlags, Kin, Model, StepCtx};
 
 /// Element i's contacts with the wall elements: per wall (left, right, bottom, top) the sum of
 /// the inward normal components, the sum of the components along the wall (+x on the bottom

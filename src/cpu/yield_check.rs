@@ -1,10 +1,12 @@
 //! Twin of `shaders/yield_check.wgsl`: has one of the element's compressive contacts reached its own cap?
 //!
-//! One invocation per element, after every bond's [`super::break_check`] (docs/model.md §4).
+//! One invocation per element, after every bond's [`super::break_check`](fn@super::break_check) (docs/model.md §4).
 
-use crate::real::Real;
-use crate::state::{status, BondForce, ElemFlags, Kin, Model, StepContacts, StepCtx, WALL_EVENT};
-use crate::switches::Switches;
+use crate::base::real::Real;
+use crate::model::state::{
+    status, BondForce, ElemFlags, Kin, Model, StepContacts, StepCtx, WALL_EVENT,
+};
+use crate::model::switches::Switches;
 
 /// The left side of an element's cap on a contact: Fn² + (|Fs|·(1/k))², or Fn² alone where the
 /// scene compiles the shear term out. The one place the cap's formula is written in Rust: the
@@ -84,9 +86,9 @@ pub struct Compaction<T> {
 
 /// The cap of element i is Fn² + (|Fs|·(1/k_i))² ≥ Ff_i² on a contact with
 /// Fn > 0; with k = ∞ (1/k = 0) it is Fn ≥ Ff_i. Of the contacts at the cap
-/// that may shrink this end (see [`may_shrink`]) the one with the largest left
+/// that may shrink this end (see `may_shrink`) the one with the largest left
 /// side triggers (the first in bond order on a tie). The compaction is
-/// recorded in `flags.event` and applied by [`super::shrink`]; the
+/// recorded in `flags.event` and applied by [`super::shrink`](fn@super::shrink); the
 /// contact with the next largest left side (at the cap or not) is recorded as
 /// the runner-up for the tip record. Returns whether the element compacts.
 #[expect(

@@ -17,8 +17,8 @@ use super::layout::BondRun;
 use super::simd::{call, pos, sel, versions};
 use super::soa::{BondsMut, ElemsRef};
 use super::state::FastModel;
-use crate::real::Real;
-use crate::state::status;
+use crate::base::real::Real;
+use crate::model::state::status;
 
 /// The parameters the bond loop reads.
 #[derive(Clone, Copy)]

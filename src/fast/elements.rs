@@ -7,8 +7,8 @@ use super::layout::ElemRun;
 use super::simd::{call, pos, versions};
 use super::soa::{BondsRef, ElemsMut};
 use super::state::FastModel;
-use crate::real::Real;
-use crate::state::StepCtx;
+use crate::base::real::Real;
+use crate::model::state::StepCtx;
 
 /// The force sums of one element run into `e.sx`, `e.sy` (whose index 0 is element `base`), in
 /// the twin's order: from +0, each bond added or subtracted in `Model::adj` order.
@@ -138,7 +138,7 @@ struct ElemParams<T> {
 
 /// Wall contacts and velocity Verlet of elements `base..base + e.ux.len()`, after [`force_sums`].
 /// Without wall springs the boundary layer's reactions and prescribed motion are applied
-/// afterwards by [`super::scalar::boundary_layer`].
+/// afterwards by [`super::rare::boundary_layer`].
 pub fn integrate<T: Real, F: Features>(
     m: &FastModel<T>,
     f: F,

@@ -6,16 +6,16 @@ use super::pick::ThreadPick;
 use super::soa::{Bonds, Elems};
 use super::state::FastModel;
 use super::team::FastTeam;
+use crate::base::error::Result;
+use crate::base::real::Real;
 use crate::engine::{check_state, log_events, restored, step_ctx, to_f64, Engine};
-use crate::error::Result;
-use crate::measure;
-use crate::real::Real;
-use crate::records::AnyState;
-use crate::records::Event;
-use crate::records::Row;
-use crate::records::StepCounts;
-use crate::setup::Setup;
-use crate::state::{status, State};
+use crate::model::measure;
+use crate::model::records::AnyState;
+use crate::model::records::Event;
+use crate::model::records::Row;
+use crate::model::records::StepCounts;
+use crate::model::setup::Setup;
+use crate::model::state::{status, State};
 
 /// The fast CPU backend in precision `T`.
 pub struct FastEngine<T: Real> {

@@ -5,7 +5,7 @@
 //! generics; [`RuntimeFeatures`] reads them at run time (loop-invariant) for the combinations not
 //! specialised, and computes the same bits.
 
-use crate::switches::Switches;
+use crate::model::switches::Switches;
 
 /// The switches the bond and element loops need.
 pub trait Features: Copy + Send + Sync + 'static {

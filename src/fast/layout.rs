@@ -7,7 +7,7 @@
 //! twin's gathering order (`Model::adj`), sit at the same offsets in the fast numbering with
 //! the same signs: the force sum of a run is then one slice per bond slot, in the twin's order.
 
-use crate::state::Model;
+use crate::model::state::Model;
 
 /// Bonds `start..start + len` (fast numbering) join elements `i0 + k` and `j0 + k`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -10,12 +10,12 @@
 //!   grouped into runs whose bonds sit at constant offsets in that numbering (so each element's
 //!   force is summed over its bonds in the twin's order, again from contiguous slices).
 //! - [`soa`]: the structure-of-arrays element and bond state and its raw views for the team.
-//! - [`state`]: the model in that layout, and the conversions from and to [`crate::state::State`].
+//! - [`state`]: the model in that layout, and the conversions from and to [`crate::model::state::State`].
 //! - [`features`]: the switches the inner loops test, resolved at compile time per variant.
 //! - [`simd`]: the baseline and AVX2 builds of each loop, and the branch-free selects.
 //! - [`bonds`]: the vectorised bond pass (`bond_forces`, `break_check`).
 //! - [`elements`]: the vectorised element pass (force sums, `wall_contacts`, `integrate`).
-//! - [`cap`]: the yield cap and the front-end marks, scalar, as the twin (they run rarely).
+//! - [`rare`]: the work that runs rarely or only under some readings, scalar as the twin: the yield cap, the front-end marks, the boundary layer's walls.
 //! - [`team`]: the thread team with the twin's spin barrier.
 //! - [`pick`]: one thread or the whole team, whichever measures faster (`--threads 0`).
 //! - [`engine`]: [`FastEngine`], an [`crate::engine::Engine`] that equals [`crate::cpu::engine::CpuEngine`].
@@ -27,7 +27,7 @@ pub mod features;
 pub mod layout;
 pub mod order;
 pub mod pick;
-pub mod scalar;
+pub mod rare;
 pub mod simd;
 pub mod soa;
 pub mod state;

@@ -1,5 +1,5 @@
 //! The fast path's time step, stated against the twin's pass table
-//! ([`crate::cpu::step::PASSES`]): which kernels it fuses into one loop, and the one kernel it
+//! ([`crate::engine::passes::PASSES`]): which kernels it fuses into one loop, and the one kernel it
 //! moves.
 //!
 //! * Bonds: `bond_forces` and `break_check` run together in [`super::bonds::bond_run`],
@@ -8,7 +8,7 @@
 //!   in the twin.
 //! * Elements: the wall springs (`wall_contacts`) are summed inside the vectorised
 //!   `integrate` ([`super::elements`]), from the positions before the update as the twin's
-//!   `wall_contacts` reads them; under the boundary layer [`super::scalar::boundary_layer`] writes
+//!   `wall_contacts` reads them; under the boundary layer [`super::rare::boundary_layer`] writes
 //!   the reactions after the update, where the twin's `integrate` writes them too.
 //! * **Moved:** `yield_check` runs after `integrate` (with `shrink` after it, as in the twin),
 //!   so that a compressive step's one cap check (the default reading) is a separate, rare loop.
@@ -21,8 +21,8 @@
 //!   therefore off under the boundary layer (`switches.rs`), which `debug_assert!`
 //!   ([`check_moved_yield`]) holds the element phase to.
 
-use crate::cpu::step::Kernel::{self, *};
-use crate::switches::Switches;
+use crate::engine::passes::Kernel::{self, *};
+use crate::model::switches::Switches;
 
 /// The kernels one loop of the fast path runs, in the order it runs them, and where.
 #[derive(Debug, Clone, Copy)]
@@ -39,7 +39,7 @@ pub const BOND_LOOPS: [Fused; 2] = [
     },
     Fused {
         kernels: &[FrontEnd],
-        by: "fast::scalar::front_end",
+        by: "fast::rare::front_end",
     },
 ];
 
@@ -47,11 +47,11 @@ pub const BOND_LOOPS: [Fused; 2] = [
 pub const ELEMENT_LOOPS: [Fused; 2] = [
     Fused {
         kernels: &[WallContacts, Integrate],
-        by: "fast::elements::{force_sums, integrate}, fast::scalar::boundary_layer",
+        by: "fast::elements::{force_sums, integrate}, fast::rare::boundary_layer",
     },
     Fused {
         kernels: &[YieldCheck, Shrink],
-        by: "fast::scalar::yield_and_shrink",
+        by: "fast::rare::yield_and_shrink",
     },
 ];
 
@@ -92,7 +92,7 @@ pub fn twin_with_moves(passes: &[Kernel]) -> Vec<Kernel> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cpu::step::{BOND_PASSES, ELEMENT_PASSES};
+    use crate::engine::passes::{BOND_PASSES, ELEMENT_PASSES};
 
     #[test]
     fn the_fast_loops_are_the_twins_passes_with_one_stated_move() {

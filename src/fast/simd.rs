@@ -7,7 +7,7 @@
 //! build contracts a multiply and an add into an FMA (Rust never does unless asked, and the AVX2
 //! build does not enable the FMA feature).
 
-use crate::real::Real;
+use crate::base::real::Real;
 
 /// Declares the loop `$body` in two builds that are never inlined — the target's baseline and
 /// AVX2 — each with every array its own slice argument: LLVM knows that distinct `&mut` slice

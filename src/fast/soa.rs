@@ -1,4 +1,4 @@
-//! The structure-of-arrays state: one array per scalar of [`crate::state::Kin`], `StepContacts`,
+//! The structure-of-arrays state: one array per scalar of [`crate::model::state::Kin`], `StepContacts`,
 //! `ElemFlags` and `BondForce`, and raw views of them for the thread team.
 
 /// Declares a struct of arrays with a shared view, a mutable view and a raw view whose

@@ -2,9 +2,10 @@
 
 use super::layout::Layout;
 use super::soa::{Bonds, Elems};
+use crate::base::real::Real;
 use crate::cpu::radius_loss;
-use crate::real::Real;
-use crate::state::{BondForce, ElemFlags, Kin, Model, Params, State, StepContacts};
+use crate::model::params::Params;
+use crate::model::state::{BondForce, ElemFlags, Kin, Model, State, StepContacts};
 
 /// What does not change during a run, in the fast layout.
 #[derive(Debug, Clone)]

@@ -1,22 +1,22 @@
 //! The thread team of the fast path: the twin's team ([`crate::cpu::step::TwinTeam`]) and spin barrier
 //! over the structure-of-arrays state, with each thread's share of the runs worked out once.
 //!
-//! The loop over time steps is the twin's own ([`crate::team::team_steps`]), whose phase
+//! The loop over time steps is the twin's own (`crate::engine::team::team_steps`), whose phase
 //! discipline makes the views of the structure-of-arrays state sound.
 
 use super::features::{Features, Matdem, NoShear, PaperFeatures, RuntimeFeatures, Variant};
 use super::layout::{BondRun, ElemRun};
 use super::order;
-use super::scalar;
+use super::rare;
 use super::soa::{Bonds, BondsMut, BondsRaw, BondsRef, Elems, ElemsMut, ElemsRaw, ElemsRef};
 use super::state::FastModel;
 use super::{bonds, elements};
-use crate::cpu::step::Kernel;
-use crate::real::Real;
-use crate::records::StepCounts;
-use crate::state::StepCtx;
-use crate::switches::Switches;
-use crate::team::{share, team_pool, team_steps, SpinBarrier, StepSlots};
+use crate::base::real::Real;
+use crate::engine::passes::Kernel;
+use crate::engine::team::{share, team_pool, team_steps, SpinBarrier, StepSlots};
+use crate::model::records::StepCounts;
+use crate::model::state::StepCtx;
+use crate::model::switches::Switches;
 
 /// The callback that logs a time step's events, given the state.
 pub type FastEventFn<'a, T> = dyn FnMut(u32, StepCounts, &Elems<T>, &Bonds<T>) + Send + 'a;
@@ -224,7 +224,7 @@ fn front_end<T: Real>(
     b: &mut BondsMut<'_, T>,
 ) {
     if sw.shrink_front_end {
-        scalar::front_end(m, e, share.b0, b);
+        rare::front_end(m, e, share.b0, b);
     }
 }
 
@@ -264,7 +264,7 @@ fn walls_and_integrate<T: Real, F: Features>(
     }
     elements::integrate(m, f, ctx, e0, e.sub(0, share.en), avx2);
     if !f.wall_springs() {
-        scalar::boundary_layer(m, ctx, e0, e);
+        rare::boundary_layer(m, ctx, e0, e);
     }
 }
 
@@ -281,14 +281,14 @@ fn yield_check_and_shrink<T: Real>(
     let mut compacted = 0;
     if sw.cap && (ctx.check_cap || sw.repeat_after_relief) {
         for k in 0..share.en {
-            compacted += scalar::yield_and_shrink(e0 + k, k, m, sw, ctx, b, e) as usize;
+            compacted += rare::yield_and_shrink(e0 + k, k, m, sw, ctx, b, e) as usize;
         }
     } else if sw.cap {
         // The twin's yield_check clears the event and finds nothing it may act on.
         e.event.fill(0);
     } else {
         for k in 0..share.en {
-            scalar::shrink(k, m, e);
+            rare::shrink(k, m, e);
         }
     }
     compacted

@@ -7,9 +7,9 @@
 use super::layout::{BondStatic, ElemStatic, GpuEvent, Measure};
 use super::readback::read_range;
 use super::state::{buffer_of, buffer_with, STATE_USAGE};
-use crate::device::GpuContext;
-use crate::error::{Error, Result};
-use crate::state::{BondForce, ElemFlags, Kin, State, StepContacts};
+use crate::base::device::GpuContext;
+use crate::base::error::{Error, Result};
+use crate::model::state::{BondForce, ElemFlags, Kin, State, StepContacts};
 
 /// What the arrays are made from: the initial state and the statics, all in the indices the
 /// kernels use (a pack's already shifted by each member's offsets).
@@ -29,7 +29,7 @@ pub struct Arrays {
     pub bond_status: wgpu::Buffer,
     pub bond_static: wgpu::Buffer,
     pub elem_static: wgpu::Buffer,
-    /// The bond lists of the elements ([`crate::state::Model::adj`]).
+    /// The bond lists of the elements ([`crate::model::state::Model::adj`]).
     pub adj: wgpu::Buffer,
     /// The event append buffer (`event_capacity` [`GpuEvent`]s).
     pub events: wgpu::Buffer,

@@ -7,12 +7,12 @@
 use std::sync::Arc;
 
 use super::readback::StepResult;
-use crate::device::GpuContext;
+use crate::base::device::GpuContext;
+use crate::base::error::Result;
 use crate::engine::{restored, to_f64, Engine};
-use crate::error::Result;
-use crate::records::{AnyState, Event, Row};
-use crate::setup::Setup;
-use crate::state::State;
+use crate::model::records::{AnyState, Event, Row};
+use crate::model::setup::Setup;
+use crate::model::state::State;
 
 /// A GPU engine's own part: where its batches come from and where its state lives.
 pub trait Batched {

@@ -18,10 +18,10 @@ use super::layout::GpuPath;
 use super::readback::{self, RowCounts, StepResult};
 use super::record;
 use super::state::GpuState;
-use crate::device::GpuContext;
-use crate::error::{Error, Result};
-use crate::setup::Setup;
-use crate::state::State;
+use crate::base::device::GpuContext;
+use crate::base::error::{Error, Result};
+use crate::model::setup::Setup;
+use crate::model::state::State;
 
 /// Compressive steps per submission (an ensemble's too).
 pub const BATCH: u64 = 20;

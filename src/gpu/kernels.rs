@@ -6,7 +6,7 @@
 //! the global variables naga reports for every entry point.
 
 use super::shaders;
-use crate::switches::Switches;
+use crate::model::switches::Switches;
 
 /// How a buffer is bound.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

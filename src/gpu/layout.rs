@@ -7,7 +7,7 @@
 
 use bytemuck::{Pod, Zeroable};
 
-/// Uniform parameters (WGSL `Params`), the f32 copy of [`crate::state::Params`] with the buffer sizes.
+/// Uniform parameters (WGSL `Params`), the f32 record of [`crate::model::params::Params`] with the buffer sizes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuParams {
@@ -86,7 +86,7 @@ pub struct ElemStatic {
 }
 
 /// Context of one time step, at a 256-byte stride in a dynamic uniform buffer (WGSL `StepCtx`):
-/// [`crate::state::StepCtx`] with the step number and where it lives in the buffers.
+/// [`crate::model::state::StepCtx`] with the step number and where it lives in the buffers.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable)]
 pub struct GpuStepCtx {
@@ -105,7 +105,7 @@ pub struct GpuStepCtx {
 }
 
 /// One event in the append buffer (WGSL `Event`); [`super::readback`] decodes it into a
-/// [`crate::records::Event`].
+/// [`crate::model::records::Event`].
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, Pod, Zeroable, PartialEq)]
 pub struct GpuEvent {

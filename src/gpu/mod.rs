@@ -1,6 +1,6 @@
 //! The GPU backend: WGSL kernels over storage buffers (wgpu), the twin of [`crate::cpu`].
 //!
-//! [`context`] opens the device (shared with the frame renderer), [`kernels`] builds the
+//! [`crate::base::device`] opens the device (shared with the frame renderer), [`kernels`] builds the
 //! pipelines from the binding table, [`state`] holds the buffers, [`record`] records compressive
 //! steps, [`readback`] decodes what comes back, and [`engine`] runs them as an [`crate::engine::Engine`];
 //! [`ensemble`] runs many scenes packed into one set of buffers, one workgroup each.
@@ -17,5 +17,5 @@ pub mod record;
 pub mod shaders;
 pub mod state;
 
-pub use crate::device::GpuContext;
+pub use crate::base::device::GpuContext;
 pub use engine::GpuEngine;

@@ -1,7 +1,7 @@
 //! One kernel alone on the GPU, from a given model and state: the WGSL side of the per-kernel
 //! differential tests (tests/kernels.rs), so that a difference from the twin names its kernel.
 //! `shaders/probe.wgsl` has one entry point per kernel of the pass table
-//! ([`crate::cpu::step::PASSES`]), composed with the scene's bindings and kernels.
+//! ([`crate::engine::passes::PASSES`]), composed with the scene's bindings and kernels.
 
 use std::sync::Arc;
 
@@ -9,11 +9,11 @@ use super::kernels::{compute_pipeline, Kernels, STATE_GROUP, STEP_CTX_GROUP};
 use super::layout::GpuStepCtx;
 use super::shaders;
 use super::state::GpuState;
-use crate::cpu::step::{Kernel, BOND_PASSES, ELEMENT_PASSES};
-use crate::device::GpuContext;
-use crate::error::Result;
-use crate::state::{Model, State, StepCtx};
-use crate::switches::Switches;
+use crate::base::device::GpuContext;
+use crate::base::error::Result;
+use crate::engine::passes::{Kernel, BOND_PASSES, ELEMENT_PASSES};
+use crate::model::state::{Model, State, StepCtx};
+use crate::model::switches::Switches;
 
 /// The probe pipelines of one set of switches.
 pub struct Probe {

@@ -1,14 +1,14 @@
 //! From GPU buffers to the host: buffer copies, and the decoding of a batch's events and
-//! measure rows into [`crate::records::Event`]s and [`Row`]s.
+//! measure rows into [`crate::model::records::Event`]s and [`Row`]s.
 
 use super::layout::{GpuEvent, Measure, EVENT_BREAK_TENSION, EVENT_COMPACTION};
 use super::state::GpuState;
-use crate::device::GpuContext;
-use crate::error::{Error, Result};
-use crate::records::Row;
-use crate::records::{Event, EventKind};
-use crate::setup::Setup;
-use crate::state::{status, State, WALL_EVENT};
+use crate::base::device::GpuContext;
+use crate::base::error::{Error, Result};
+use crate::model::records::Row;
+use crate::model::records::{Event, EventKind};
+use crate::model::setup::Setup;
+use crate::model::state::{status, State, WALL_EVENT};
 
 /// Copies the first `bytes` bytes of `src` to the host (waits for the queue).
 pub fn read_bytes(gpu: &GpuContext, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
@@ -210,8 +210,8 @@ pub fn decode_batch(
         let last_step = steps_done + (k as u64 + 1) * substeps;
         let disp = setup.wall_disp(cs);
         let (sigma_yy, sigma_xx) =
-            crate::measure::stress_from_wall_forces(setup, m.wall.map(|x| x as f64), disp);
-        let (eps_yy, eps_xx) = crate::measure::strains(setup, disp);
+            crate::model::measure::stress_from_wall_forces(setup, m.wall.map(|x| x as f64), disp);
+        let (eps_yy, eps_xx) = crate::model::measure::strains(setup, disp);
         let mut decoded = Vec::new();
         while let Some(e) = events.next_if(|e| e.step as u64 <= last_step) {
             let e = decode_event(&e, sigma_yy);

@@ -9,7 +9,7 @@ use super::layout::{GpuPath, GpuStepCtx, CTX_STRIDE};
 use super::shaders;
 use super::state::GpuState;
 use crate::engine::step_ctx;
-use crate::setup::Setup;
+use crate::model::setup::Setup;
 
 /// The step contexts of compressive steps `first..first + count`, which start after
 /// `steps_done` time steps, [`CTX_STRIDE`] apart: slot `k · substeps + s` holds time step `s`

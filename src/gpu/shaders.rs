@@ -1,7 +1,8 @@
 //! The WGSL sources, one kernel per file, composed into two modules: one scene's and an
 //! ensemble's (many scenes in one set of buffers); and the override constants of a scene.
 
-use crate::switches::Switches;
+use crate::engine::passes::PASSES;
+use crate::model::switches::Switches;
 
 /// Every compute shader file, by name; `common` first (structs, the shared bindings, switches).
 pub const FILES: [(&str, &str); 14] = [
@@ -33,18 +34,9 @@ pub const FILES: [(&str, &str); 14] = [
     ("probe", include_str!("../../shaders/probe.wgsl")),
 ];
 
-/// The kernels both modules share, in the order they are composed after the bindings.
-const KERNELS: [&str; 9] = [
-    "bond_forces",
-    "break_check",
-    "front_end",
-    "wall_contacts",
-    "yield_check",
-    "integrate",
-    "shrink",
-    "phases",
-    "measure",
-];
+/// What both modules compose after the pass table's kernels: the phases that call them
+/// (`shaders/phases.wgsl`) and the measurement.
+const AFTER_KERNELS: [&str; 2] = ["phases", "measure"];
 
 /// Entry points of the one-scene module.
 pub const ENTRY_POINTS: [&str; 4] = ["bond_phase", "element_phase", "fused_steps", "measure"];
@@ -69,12 +61,18 @@ fn file(name: &str) -> &'static str {
         .unwrap_or_else(|| panic!("no shader file {name}"))
 }
 
+/// `first`, then the kernels of the pass table in its order (each its own file,
+/// `shaders/<name>.wgsl`: a kernel added to the table without its file panics here, at the
+/// first module built), then `last`.
 fn compose(first: &[&str], last: &[&str]) -> String {
+    let kernels = PASSES.iter().flat_map(|p| p.iter()).map(|k| k.name());
     first
         .iter()
-        .chain(KERNELS.iter())
-        .chain(last.iter())
-        .map(|n| file(n))
+        .copied()
+        .chain(kernels)
+        .chain(AFTER_KERNELS)
+        .chain(last.iter().copied())
+        .map(file)
         .collect::<Vec<_>>()
         .join("\n")
 }

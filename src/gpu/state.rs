@@ -7,9 +7,10 @@ use super::arrays::{self, check_sizes, event_capacity, Arrays, Contents};
 use super::kernels::{bind_group, Kernels, BINDINGS, STATE_GROUP};
 use super::layout::{BondStatic, ElemStatic, GpuParams, GpuStepCtx, CTX_STRIDE};
 use super::shaders;
-use crate::device::GpuContext;
-use crate::error::{Error, Result};
-use crate::state::{Model, State};
+use crate::base::device::GpuContext;
+use crate::base::error::{Error, Result};
+use crate::model::params::Params;
+use crate::model::state::{Model, State};
 
 /// The buffers of one run and the bind groups over them.
 pub struct GpuState {
@@ -95,21 +96,37 @@ pub fn pack_statics(model: &Model<f32>) -> (Vec<BondStatic>, Vec<ElemStatic>) {
 impl GpuParams {
     /// The model's parameters and the buffer sizes the kernels check indices against.
     pub fn of(model: &Model<f32>, event_capacity: u32) -> GpuParams {
-        let p = &model.params;
+        // Every field of the kernels' record by name, no `..`: a field added to
+        // `model::params::Params` and not to `GpuParams` (or the reverse) does not compile.
+        let Params {
+            kn,
+            ks,
+            fb,
+            fs0,
+            mu_p,
+            kw,
+            eta,
+            mass,
+            dt,
+            shrink,
+            gravity,
+            inv_k,
+            max_compactions,
+        } = model.params;
         GpuParams {
-            kn: p.kn,
-            ks: p.ks,
-            fb: p.fb,
-            fs0: p.fs0,
-            mu_p: p.mu_p,
-            kw: p.kw,
-            eta: p.eta,
-            mass: p.mass,
-            dt: p.dt,
-            shrink: p.shrink,
-            gravity: p.gravity,
-            inv_k: p.inv_k,
-            max_compactions: p.max_compactions,
+            kn,
+            ks,
+            fb,
+            fs0,
+            mu_p,
+            kw,
+            eta,
+            mass,
+            dt,
+            shrink,
+            gravity,
+            inv_k,
+            max_compactions,
             n_elements: model.elements() as u32,
             n_bonds: model.bonds() as u32,
             event_capacity,

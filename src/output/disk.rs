@@ -7,8 +7,8 @@
 
 use std::path::Path;
 
-use crate::error::{Bytes, Error, Result};
-use crate::setup::Setup;
+use crate::base::error::{Bytes, Error, Result};
+use crate::model::setup::Setup;
 
 /// A snapshot's JSON per element and per bond.
 const SNAPSHOT: (u64, u64) = (130, 30);
@@ -65,8 +65,8 @@ impl DiskEstimate {
             (true, true) => per(VTK_COMPRESSED),
             (true, false) => per(VTK_RAW),
         };
-        let state = crate::setup::MemoryEstimate::of(&setup.scene).lattice_bytes
-            / crate::setup::STATE_COPIES;
+        let state = crate::model::setup::MemoryEstimate::of(&setup.scene).lattice_bytes
+            / crate::model::setup::STATE_COPIES;
         let rows = total.saturating_mul(CSV_ROW);
         // A run with VTK from its start also saves the state before its first step (a
         // snapshot and a VTK frame), which the movie does not show.

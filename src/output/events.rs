@@ -2,10 +2,10 @@
 
 use std::path::Path;
 
-use crate::error::Result;
-use crate::records::{Event, EventKind};
+use crate::base::error::Result;
+use crate::model::records::{Event, EventKind};
+use crate::model::state::WALL_EVENT;
 use crate::scene::WALL_NAMES;
-use crate::state::WALL_EVENT;
 
 pub const FILE: &str = "events.csv";
 

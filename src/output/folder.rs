@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use super::lock::FolderLock;
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 
 /// What a run writes into its folder; another run's copies of these make the folder taken.
 pub const RUN_OUTPUTS: [&str; 18] = [

@@ -21,8 +21,9 @@ pub mod snapshots;
 pub mod stream;
 pub mod stress_strain;
 pub mod summary;
+pub mod vtk;
 
-pub use crate::files::{
+pub use crate::base::files::{
     create_dir, is_temp, sweep_temps, temp_beside, write, write_bytes, TEMP_SUFFIX,
 };
-pub(crate) use crate::files::{read, read_error, RUN_FILE};
+pub(crate) use crate::base::files::{read, read_error, RUN_FILE};

@@ -17,13 +17,13 @@ use std::path::Path;
 
 use serde::Serialize;
 
-use crate::drive::CheckpointEvery;
-use crate::error::{Error, Result};
-use crate::params::Derived;
+use crate::base::error::{Error, Result};
+use crate::base::style::FrameStyle;
+use crate::engine::drive::CheckpointEvery;
+use crate::model::params::Derived;
+use crate::model::setup::Setup;
+use crate::model::switches::Switches;
 use crate::scene::Scene;
-use crate::setup::Setup;
-use crate::style::FrameStyle;
-use crate::switches::Switches;
 
 pub const FILE: &str = "resolved.toml";
 
@@ -35,7 +35,7 @@ pub struct Ran<'a> {
     pub compressive_steps: u64,
     /// How the frames are drawn: what a resumed run draws its frames in.
     pub style: FrameStyle,
-    /// When the run started ([`crate::provenance::now_utc`]).
+    /// When the run started ([`crate::base::provenance::now_utc`]).
     pub date: &'a str,
     /// How often it writes its checkpoint: what a resume keeps unless told otherwise.
     pub checkpoint_every: CheckpointEvery,
@@ -69,10 +69,10 @@ struct Provenance<'a> {
 pub fn toml(setup: &Setup, scene: &Scene, ran: Ran<'_>) -> String {
     let provenance = Wrapped {
         provenance: Provenance {
-            build: crate::provenance::build(),
-            version: crate::provenance::VERSION,
-            commit: crate::provenance::COMMIT,
-            command: crate::provenance::command(),
+            build: crate::base::provenance::build(),
+            version: crate::base::provenance::VERSION,
+            commit: crate::base::provenance::COMMIT,
+            command: crate::base::provenance::command(),
             date: ran.date,
             backend: ran.backend,
             compressive_steps: ran.compressive_steps,

@@ -1,10 +1,10 @@
-//! The snapshots/ folder: one `NNNNNN.json` ([`crate::snapshot::Snapshot`]) per frame, named
+//! The snapshots/ folder: one `NNNNNN.json` ([`crate::model::snapshot::Snapshot`]) per frame, named
 //! by compressive step.
 
 use std::path::{Path, PathBuf};
 
-use crate::error::{Error, Result};
-use crate::snapshot::Snapshot;
+use crate::base::error::{Error, Result};
+use crate::model::snapshot::Snapshot;
 
 pub const DIR: &str = "snapshots";
 

@@ -6,9 +6,9 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use super::{events, stress_strain};
-use crate::error::{Error, Result};
-use crate::records::Event;
-use crate::records::Row;
+use crate::base::error::{Error, Result};
+use crate::model::records::Event;
+use crate::model::records::Row;
 
 /// One streamed file.
 struct Writer {

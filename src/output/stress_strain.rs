@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use crate::error::Result;
-use crate::records::Row;
+use crate::base::error::Result;
+use crate::model::records::Row;
 
 pub const FILE: &str = "stress_strain.csv";
 

@@ -14,11 +14,11 @@ use std::path::Path;
 use serde::Serialize;
 
 use crate::band::run_band::BandReport;
-use crate::drive::Loaded;
-use crate::error::{Error, Result};
-use crate::records::ErrorCheck;
-use crate::records::EventKind;
-use crate::setup::Setup;
+use crate::base::error::{Error, Result};
+use crate::engine::drive::Loaded;
+use crate::model::records::ErrorCheck;
+use crate::model::records::EventKind;
+use crate::model::setup::Setup;
 
 pub const FILE: &str = "summary.json";
 
@@ -27,7 +27,7 @@ pub struct Summary {
     pub scene: String,
     /// The backend, or the backends a resumed run went through ("gpu f32 → cpu f32").
     pub backend: String,
-    /// The build that ran it ([`crate::provenance::build`]).
+    /// The build that ran it ([`crate::base::provenance::build`]).
     pub build: String,
     /// cbdem's version and the git commit of the build, apart.
     pub version: String,
@@ -94,11 +94,11 @@ impl Summary {
             scene: setup.scene.name.clone(),
             backend: run.backend.clone(),
             thread_steps: run.thread_steps,
-            build: crate::provenance::build(),
-            version: crate::provenance::VERSION.into(),
-            commit: crate::provenance::COMMIT.into(),
-            command: crate::provenance::command(),
-            date: crate::provenance::now_utc(),
+            build: crate::base::provenance::build(),
+            version: crate::base::provenance::VERSION.into(),
+            commit: crate::base::provenance::COMMIT.into(),
+            command: crate::base::provenance::command(),
+            date: crate::base::provenance::now_utc(),
             elements: setup.lattice.len(),
             bonds: setup.lattice.bonds.len(),
             compressive_steps: done,
@@ -157,11 +157,11 @@ pub fn write_running(dir: &Path, scene: &str, backend: &str) -> Result<()> {
     let running = serde_json::json!({
         "scene": scene,
         "backend": backend,
-        "build": crate::provenance::build(),
-        "version": crate::provenance::VERSION,
-        "commit": crate::provenance::COMMIT,
-        "command": crate::provenance::command(),
-        "date": crate::provenance::now_utc(),
+        "build": crate::base::provenance::build(),
+        "version": crate::base::provenance::VERSION,
+        "commit": crate::base::provenance::COMMIT,
+        "command": crate::base::provenance::command(),
+        "date": crate::base::provenance::now_utc(),
         "status": "running",
         "pid": std::process::id(),
     });
@@ -180,14 +180,14 @@ pub fn write_failed(dir: &Path, scene: &str, backend: &str, error: &str) -> Resu
     let date = read(dir)
         .ok()
         .and_then(|v| v.get("date")?.as_str().map(str::to_string))
-        .unwrap_or_else(crate::provenance::now_utc);
+        .unwrap_or_else(crate::base::provenance::now_utc);
     let failed = serde_json::json!({
         "scene": scene,
         "backend": backend,
-        "build": crate::provenance::build(),
-        "version": crate::provenance::VERSION,
-        "commit": crate::provenance::COMMIT,
-        "command": crate::provenance::command(),
+        "build": crate::base::provenance::build(),
+        "version": crate::base::provenance::VERSION,
+        "commit": crate::base::provenance::COMMIT,
+        "command": crate::base::provenance::command(),
         "date": date,
         "status": "failed",
         "error": error,

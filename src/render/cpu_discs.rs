@@ -10,7 +10,7 @@
 use tiny_skia::{BlendMode, Color, FillRule, Paint, PathBuilder, Pixmap, Transform};
 
 use super::discs::{Disc, RIM_PX, RIM_SHADE};
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 
 /// Frames of `width`×`height` drawn on the CPU.
 pub struct CpuDiscs {

@@ -6,7 +6,7 @@ use std::sync::Arc;
 use bytemuck::{Pod, Zeroable};
 use wgpu::util::DeviceExt;
 
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 use crate::gpu::GpuContext;
 
 /// The disc rim of `shaders/render.wgsl`, for what draws or quantises the same discs on the

@@ -5,10 +5,10 @@ use std::path::Path;
 
 use super::{order, overlay, FrameStyle, Frames};
 use crate::band::run_band;
-use crate::error::Result;
-use crate::records::Event;
-use crate::setup::Setup;
-use crate::snapshot::Snapshot;
+use crate::base::error::Result;
+use crate::model::records::Event;
+use crate::model::setup::Setup;
+use crate::model::snapshot::Snapshot;
 
 /// Writes both into `out_dir`, with the run's renderer where it has one.
 pub fn write(

@@ -11,11 +11,11 @@ use super::discs::{Disc, DiscRenderer};
 use super::movie::Movie;
 use super::order::{OrderColors, ORDER_INTACT};
 use super::rasteriser::Rasteriser;
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 use crate::gpu::GpuContext;
-use crate::snapshot::Snapshot;
+use crate::model::snapshot::Snapshot;
 
-pub use crate::style::{ColorBy, FrameStyle};
+pub use crate::base::style::{ColorBy, FrameStyle};
 
 /// State colours (sRGB): chosen to differ in lightness as well as hue, so they read in grey too.
 pub const INTACT_COLOR: [u8; 3] = [222, 212, 190];
@@ -637,5 +637,5 @@ pub fn write_png(
         let mut w = enc.write_header().map_err(to_io)?;
         w.write_image_data(rgb).map_err(to_io)?;
     }
-    crate::files::write_bytes(path, &bytes)
+    crate::base::files::write_bytes(path, &bytes)
 }

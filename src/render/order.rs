@@ -13,10 +13,10 @@ use std::path::{Path, PathBuf};
 use plotters::prelude::{ColorMap, ViridisRGB};
 
 use super::frame::{write_png, ColorBy, FrameStyle, Frames};
-use crate::error::Result;
-use crate::records::{Event, EventKind};
-use crate::setup::Setup;
-use crate::snapshot::Snapshot;
+use crate::base::error::Result;
+use crate::model::records::{Event, EventKind};
+use crate::model::setup::Setup;
+use crate::model::snapshot::Snapshot;
 
 /// Intact elements in the order view: a neutral grey, off the viridis map's hues.
 pub const ORDER_INTACT: [u8; 3] = [205, 205, 205];
@@ -37,9 +37,9 @@ pub fn order_color(cs: u64, lo: u64, hi: u64) -> [u8; 3] {
 }
 
 /// Compressive step of each element's first compaction (`None`: never compacted): its earliest
-/// compaction event, compressive step = time step ÷ substeps, rounded up ([`crate::snapshot::FirstCompaction`]).
+/// compaction event, compressive step = time step ÷ substeps, rounded up ([`crate::model::snapshot::FirstCompaction`]).
 pub fn first_compaction_steps(setup: &Setup, events: &[Event]) -> Vec<Option<u64>> {
-    let mut first = crate::snapshot::FirstCompaction::new(setup);
+    let mut first = crate::model::snapshot::FirstCompaction::new(setup);
     first.record(events);
     first.steps()
 }

@@ -20,9 +20,9 @@ use plotters::prelude::*;
 use super::frame::{write_png, ColorBy, FrameStyle, Frames, Layout};
 use crate::band::limbs::{Limb, Turn};
 use crate::band::run_band::BandReport;
-use crate::error::{Error, Result};
-use crate::setup::Setup;
-use crate::snapshot::Snapshot;
+use crate::base::error::{Error, Result};
+use crate::model::setup::Setup;
+use crate::model::snapshot::Snapshot;
 
 /// File name of the final analysis frame in a run folder.
 pub const FINAL_ANALYSIS: &str = "final_analysis.png";

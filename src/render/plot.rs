@@ -4,8 +4,8 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::error::{Error, Result};
-use crate::records::Row;
+use crate::base::error::{Error, Result};
+use crate::model::records::Row;
 
 /// The drawing area of a plot, over a white RGB image.
 pub type Area<'a> = DrawingArea<BitMapBackend<'a>, plotters::coord::Shift>;

@@ -4,8 +4,8 @@
 
 use super::cpu_discs::CpuDiscs;
 use super::discs::{Disc, DiscRenderer};
-use crate::error::Result;
-use crate::style::Renderer;
+use crate::base::error::Result;
+use crate::base::style::Renderer;
 
 pub enum Rasteriser {
     Gpu(DiscRenderer),

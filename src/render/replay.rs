@@ -3,9 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use super::{FrameStyle, Frames};
-use crate::error::Result;
+use crate::base::error::Result;
+use crate::model::snapshot::Snapshot;
 use crate::output::snapshots;
-use crate::snapshot::Snapshot;
 
 /// What [`render_folder`] wrote.
 #[derive(Debug, Clone)]

@@ -13,7 +13,7 @@ use plotters::prelude::*;
 
 use super::readings_report::{mean_spread, measure, run_folders, RunMeasure};
 use super::sweep_report::facts;
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 use crate::render::plot::{png_plot, Area, DrawResult};
 
 /// The paper's γ at k = 0.5, 1 and 2 (PAPER.md: 90°, about 65°, about 45°).

@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 
 use super::sweep_report::{facts, RunFacts};
 use crate::band::tip::{records, summarize, TipSummary};
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 use crate::output::snapshots::last as last_snapshot;
 use crate::render::{FrameStyle, Frames};
 

@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use crate::band::run_band::BandReport;
-use crate::error::Result;
+use crate::base::error::Result;
 use crate::scene::Scene;
 
 pub const FILE: &str = "summary.csv";
@@ -65,7 +65,7 @@ pub fn write(out: &Path, rows: &[SceneRow<'_>]) -> Result<PathBuf> {
         csv.push('\n');
     }
     let path = out.join(FILE);
-    crate::files::write(&path, &csv)?;
+    crate::base::files::write(&path, &csv)?;
     Ok(path)
 }
 

@@ -7,11 +7,11 @@ use plotters::prelude::*;
 
 use super::summary_csv::SceneRow;
 use crate::band::run_band::{analyze, BandReport};
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
+use crate::model::records::Event;
+use crate::model::setup::Setup;
+use crate::model::snapshot::Snapshot;
 use crate::output;
-use crate::records::Event;
-use crate::setup::Setup;
-use crate::snapshot::Snapshot;
 
 /// Everything the report says about one run folder.
 pub struct RunFacts {
@@ -193,7 +193,7 @@ pub const FOREIGN: &str = "not this sweep's scene";
 pub fn same_scene(ran: &crate::scene::Scene, expected: &crate::scene::Scene) -> bool {
     let text = |s: &crate::scene::Scene| toml::to_string(s).ok();
     // A run records `output.vtk` as it ran: off where the scene has no frames to write the
-    // series at (run_folder::open), so the scene asked for is compared the same way.
+    // series at (run::folder::open), so the scene asked for is compared the same way.
     let mut expected = expected.clone();
     expected.output.vtk &= expected.output.frames_every > 0;
     text(ran) == text(&expected)

@@ -3,9 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::material::Conversion;
-use crate::readings::Readings;
-use crate::style::ColorBy;
+use crate::base::style::ColorBy;
+use crate::scene::material::Conversion;
+use crate::scene::readings::Readings;
 
 /// The scene file as written: every value optional, unknown keys refused.
 #[derive(Debug, Default, Deserialize)]
@@ -195,7 +195,7 @@ pub struct WallsFile {
 }
 
 /// `[walls] servo`: one pair of walls held at a mean stress (Pa, compression positive) by
-/// moving them under a gain, once per compressive step ([`crate::servo`]).
+/// moving them under a gain, once per compressive step ([`crate::model::servo`]).
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ServoFile {
@@ -233,7 +233,7 @@ pub struct OutputFile {
     pub every: Option<i64>,
     /// Compressive steps between frames (0: none).
     pub frames_every: Option<i64>,
-    /// Write the VTK series (crate::vtk) at every frame.
+    /// Write the VTK series (crate::output::vtk) at every frame.
     pub vtk: Option<bool>,
     /// zlib-compress the VTK files.
     pub vtk_compress: Option<bool>,

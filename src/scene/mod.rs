@@ -5,9 +5,11 @@
 //! are required: the lattice size (`lattice.rows`, `lattice.columns`) and the
 //! length of the run (`loading.compressive_steps`).
 //!
-//! [`file`] is the file as written; [`validate`] checks every field and fills the defaults.
+//! [`file`] is the file as written; `validate` checks every field and fills the defaults.
 
 mod file;
+pub mod material;
+pub mod readings;
 mod validate;
 
 pub use file::*;
@@ -15,10 +17,10 @@ pub use validate::MAX_SERVO_MOVE;
 
 use serde::Serialize;
 
-use crate::error::Result;
-use crate::material::Conversion;
-use crate::readings::Readings;
-use crate::style::ColorBy;
+use crate::base::error::Result;
+use crate::base::style::ColorBy;
+use crate::scene::material::Conversion;
+use crate::scene::readings::Readings;
 use validate::check;
 
 /// A validated scene: every value in force, defaults filled in.
@@ -93,21 +95,72 @@ pub struct Cap {
 }
 
 impl Cap {
-    /// "0.5", "inf", "0.5/1/2/1/0.5": the scene's k, or its strips' where it has them.
-    pub fn k_label(&self) -> String {
+    /// k resolved from `cap.k` and `cap.k_strips`: what every user of k asks (the kernels'
+    /// per-element 1/k, the switches, the labels), so that `cap.k`, the unused default of a
+    /// strips scene, is read nowhere else.
+    pub fn resolved_k(&self) -> CapK {
         if self.k_strips.is_empty() {
-            format!("{}", self.k)
+            CapK::Uniform(self.k)
         } else {
-            self.k_strips
-                .iter()
-                .map(|k| k.to_string())
-                .collect::<Vec<_>>()
-                .join("/")
+            CapK::Strips(self.k_strips.clone())
         }
+    }
+
+    /// "0.5", "inf", "0.5/1/2/1/0.5": [`CapK::label`] of the resolved k.
+    pub fn k_label(&self) -> String {
+        self.resolved_k().label()
     }
 }
 
-/// The lattice's size (the lattice itself is [`crate::lattice::Lattice`]).
+/// The cap's aspect ratio as the kernels use it: one k everywhere, or one per vertical strip of
+/// columns (two or more different values: validation folds strips of one k into the uniform k).
+#[derive(Debug, Clone, PartialEq)]
+pub enum CapK {
+    Uniform(f64),
+    Strips(Vec<f64>),
+}
+
+impl CapK {
+    /// Every k in use, the strips' from left to right.
+    pub fn values(&self) -> &[f64] {
+        match self {
+            CapK::Uniform(k) => std::slice::from_ref(k),
+            CapK::Strips(ks) => ks,
+        }
+    }
+
+    /// The k of the element in strip `strip` of [`CapK::values`] (0 for a uniform k).
+    pub fn of_strip(&self, strip: usize) -> f64 {
+        self.values()[strip.min(self.values().len() - 1)]
+    }
+
+    /// Whether elements differ in k (the kernels then read each element's own 1/k).
+    pub fn per_element(&self) -> bool {
+        self.values().windows(2).any(|w| w[0] != w[1])
+    }
+
+    /// The kernels' uniform 1/k: that of the one k, or (unused, the kernels reading each
+    /// element's own) that of the first strip. 0 for k = ∞.
+    pub fn uniform_inv(&self) -> f64 {
+        let k = self.values()[0];
+        if k.is_infinite() {
+            0.0
+        } else {
+            1.0 / k
+        }
+    }
+
+    /// "0.5", "inf", "0.5/1/2/1/0.5".
+    pub fn label(&self) -> String {
+        self.values()
+            .iter()
+            .map(|k| k.to_string())
+            .collect::<Vec<_>>()
+            .join("/")
+    }
+}
+
+/// The lattice's size (the lattice itself is [`crate::model::lattice::Lattice`]).
 #[derive(Debug, Clone, Copy, Serialize)]
 pub struct LatticeSize {
     pub rows: usize,
@@ -147,7 +200,7 @@ pub struct Servo {
     pub max_move: f64,
     /// Confine first over this many compressive steps (0: not): both pairs are held at a
     /// stress ramped from 0 to the target (hydrostatic loading), and once both are within
-    /// [`crate::servo::CONFINED`] of it the other pair loads by its steps.
+    /// [`crate::model::servo::CONFINED`] of it the other pair loads by its steps.
     #[serde(skip_serializing_if = "is_zero")]
     pub confine_steps: u64,
 }
@@ -186,7 +239,7 @@ pub struct Loading {
 pub struct Output {
     pub every: u64,
     pub frames_every: u64,
-    /// Write the VTK series (`vtu/`, `run.pvd`; crate::vtk) at every frame (default false).
+    /// Write the VTK series (`vtu/`, `run.pvd`; crate::output::vtk) at every frame (default false).
     pub vtk: bool,
     /// zlib-compress the VTK files (default true).
     pub vtk_compress: bool,
@@ -225,3 +278,40 @@ impl Loading {
 
 /// Wall order used everywhere (state arrays, kernels, CSV): left, right, bottom, top.
 pub const WALL_NAMES: [&str; 4] = ["left", "right", "bottom", "top"];
+
+#[cfg(test)]
+mod k_tests {
+    use super::*;
+
+    const LATTICE: &str = "[lattice]\nrows = 5\ncolumns = 8\n[loading]\ncompressive_steps = 10\n";
+
+    #[test]
+    fn k_resolves_once_from_the_uniform_value_or_the_strips() {
+        let strips = Scene::parse(
+            &format!("{LATTICE}[cap]\nk = 1\nk_strips = [0.5, 2, inf]\n"),
+            "s",
+        )
+        .unwrap();
+        let k = strips.cap.resolved_k();
+        // The strips' k, not `cap.k` (1, unused): labels, values, the element's strip.
+        assert_eq!(k, CapK::Strips(vec![0.5, 2.0, f64::INFINITY]));
+        assert_eq!(
+            (k.label(), strips.cap.k_label()),
+            ("0.5/2/inf".into(), "0.5/2/inf".into())
+        );
+        assert_eq!((k.of_strip(1), k.of_strip(2)), (2.0, f64::INFINITY));
+        assert!(k.per_element() && k.uniform_inv() == 2.0);
+        // Strips of one k are that k, uniform.
+        let one =
+            Scene::parse(&format!("{LATTICE}[cap]\nk = 1\nk_strips = [2, 2]\n"), "o").unwrap();
+        assert_eq!(one.cap.resolved_k(), CapK::Uniform(2.0));
+        let inf = Scene::parse(&format!("{LATTICE}[cap]\nk = inf\n"), "i")
+            .unwrap()
+            .cap
+            .resolved_k();
+        assert_eq!(
+            (inf.label(), inf.uniform_inv(), inf.per_element()),
+            ("inf".into(), 0.0, false)
+        );
+    }
+}

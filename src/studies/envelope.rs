@@ -13,7 +13,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use super::lab::{self, Curve, Until};
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 use crate::scene::Scene;
 
 /// A yield point: the wall stresses at one compressive step of a confined test.
@@ -64,10 +64,10 @@ pub struct Point {
 
 impl Point {
     /// Whether the side walls never came within the servo's tolerance
-    /// ([`crate::servo::CONFINED`]) of the target: the test's yield points are not at σ3.
+    /// ([`crate::model::servo::CONFINED`]) of the target: the test's yield points are not at σ3.
     pub fn short_of_target(&self) -> bool {
         self.sigma3_target > 0.0
-            && self.sigma3_reached < (1.0 - crate::servo::CONFINED) * self.sigma3_target
+            && self.sigma3_reached < (1.0 - crate::model::servo::CONFINED) * self.sigma3_target
     }
 }
 
@@ -164,7 +164,8 @@ pub fn fit_line(pq: &[(f64, f64)]) -> Option<LineFit> {
 #[derive(Debug, Clone, Serialize)]
 pub struct Envelope {
     pub scene: String,
-    pub k: f64,
+    /// The cap's k ([`crate::scene::CapK::label`]: "2", or a strips scene's "0.5/1/2").
+    pub k: String,
     pub points: Vec<Point>,
     /// The cap through the first compactions, the first interior compactions and the first
     /// stress drops (each where three or more points have one and the fit is an ellipse).
@@ -266,7 +267,7 @@ pub fn run(base: &Scene, sigma3: &[f64], threads: usize) -> Result<Envelope> {
     let fit_of = |pick: fn(&Point) -> Option<Yield>| fit_cap(&pq_of(pick));
     Ok(Envelope {
         scene: base.name.clone(),
-        k: base.cap.k,
+        k: base.cap.k_label(),
         cap_first_compaction: fit_of(|p| p.first_compaction),
         cap_first_interior_compaction: fit_of(|p| p.first_interior_compaction),
         cap_first_drop: fit_of(|p| p.first_drop),
@@ -437,15 +438,15 @@ pub fn write_folder(
     dir: &std::path::Path,
 ) -> Result<(Envelope, String)> {
     check_pressures(sigma3)?;
-    crate::files::create_dir(dir)?;
+    crate::base::files::create_dir(dir)?;
     let e = run(base, sigma3, threads)?;
-    crate::files::write(&dir.join("envelope.csv"), &csv(&e))?;
-    crate::files::write(
+    crate::base::files::write(&dir.join("envelope.csv"), &csv(&e))?;
+    crate::base::files::write(
         &dir.join("envelope.json"),
         &serde_json::to_string_pretty(&e).expect("plain data"),
     )?;
     let md = table(&e);
-    crate::files::write(&dir.join("envelope.md"), &md)?;
+    crate::base::files::write(&dir.join("envelope.md"), &md)?;
     super::envelope_plot::envelope_png(&dir.join("envelope.png"), &e)?;
     Ok((e, md))
 }

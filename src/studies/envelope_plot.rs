@@ -9,7 +9,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::envelope::{CapFit, Envelope, Yield};
-use crate::error::Result;
+use crate::base::error::Result;
 use crate::render::plot::png_plot;
 
 const INTERIOR: RGBColor = RGBColor(20, 140, 60);

@@ -4,14 +4,14 @@
 
 use std::time::Instant;
 
+use crate::base::error::Result;
 use crate::cpu::engine::CpuEngine;
-use crate::drive::{drive, NoHooks, Plan};
+use crate::engine::drive::{drive, NoHooks, Plan};
 use crate::engine::Engine;
-use crate::error::Result;
 use crate::fast::engine::FastEngine;
-pub use crate::records::ErrorCheck;
-use crate::records::Row;
-use crate::setup::Setup;
+pub use crate::model::records::ErrorCheck;
+use crate::model::records::Row;
+use crate::model::setup::Setup;
 
 /// σyy of the first `steps` compressive steps of `setup` with dt scaled by `factor`, on CPU f64.
 fn reference(setup: &Setup, factor: u32, steps: u64) -> Result<Vec<f64>> {

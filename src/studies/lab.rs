@@ -5,15 +5,15 @@ use std::path::Path;
 
 use serde::Serialize;
 
+use crate::base::error::{Error, Result};
 use crate::cpu::engine::CpuEngine;
-use crate::drive::{drive, Flow, Hooks, Plan, StepView};
+use crate::engine::drive::{drive, Flow, Hooks, Plan, StepView};
 use crate::engine::Engine;
-use crate::error::{Error, Result};
-use crate::material::hexagonal_layer_elastic;
-use crate::readings::WallStiffness;
-use crate::records::EventKind;
+use crate::model::records::EventKind;
+use crate::model::setup::Setup;
+use crate::scene::material::hexagonal_layer_elastic;
+use crate::scene::readings::WallStiffness;
 use crate::scene::Scene;
-use crate::setup::Setup;
 
 /// One loading curve: |εyy| from the walls, |σyy| (Pa), and the lattice's own strains from
 /// element displacements (so the wall contacts' compliance is not counted): εyy between the
@@ -74,7 +74,7 @@ const SPEEDUP: f64 = 5.0;
 pub const LAB_STEPS: u64 = 20_000;
 
 /// The lab's loading of the scene's lattice with its seeds removed: the top and bottom walls
-/// compress (or pull, `tension`, gripping the outer rows) at [`SPEEDUP`] times the reference
+/// compress (or pull, `tension`, gripping the outer rows) at `SPEEDUP` times the reference
 /// wall speed, the side walls fixed (`sides`) or absent, the cap on or off.
 pub fn lab_scene(base: &Scene, tension: bool, cap: bool, sides: bool) -> Scene {
     let mut s = base.clone();
@@ -464,9 +464,9 @@ pub fn table(r: &LabResult) -> String {
 /// Runs the three tests and writes their folder: lab.json, lab.md (the [`table`]) and a
 /// loading-curve plot per test. Returns the results and the table.
 pub fn write_folder(scene: &Scene, dir: &Path) -> Result<(LabResult, String)> {
-    crate::files::create_dir(dir)?;
+    crate::base::files::create_dir(dir)?;
     let r = run(scene)?;
-    crate::files::write(
+    crate::base::files::write(
         &dir.join("lab.json"),
         &serde_json::to_string_pretty(&r).expect("plain data"),
     )?;
@@ -504,7 +504,7 @@ pub fn write_folder(scene: &Scene, dir: &Path) -> Result<(LabResult, String)> {
         )?;
     }
     let md = table(&r);
-    crate::files::write(&dir.join("lab.md"), &md)?;
+    crate::base::files::write(&dir.join("lab.md"), &md)?;
     Ok((r, md))
 }
 
@@ -519,7 +519,7 @@ const CONFINED_MAX_MOVE: f64 = crate::scene::MAX_SERVO_MOVE / SPEEDUP;
 pub const CONFINE_STEPS: u64 = 1000;
 
 /// The lab's compression with the side walls held at `sigma3` (Pa) by the servo
-/// ([`crate::servo`]) and the cap on or off: a biaxial test at constant confining pressure,
+/// ([`crate::model::servo`]) and the cap on or off: a biaxial test at constant confining pressure,
 /// confined first (all four walls brought to σ3, then the top and bottom walls load).
 pub fn confined_scene(base: &Scene, sigma3: f64, cap: bool) -> Scene {
     let mut s = lab_scene(base, false, cap, true);

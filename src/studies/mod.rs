@@ -1,4 +1,4 @@
-//! Studies: they run engines through the loading driver ([`crate::drive`]) and measure what
+//! Studies: they run engines through the loading driver ([`crate::engine::drive`]) and measure what
 //! comes out: the run's own error check, the virtual laboratory and its yield envelope, the convergence study, the
 //! tip's force-state paths.
 

@@ -14,13 +14,13 @@ use serde::Serialize;
 use crate::backend::{engine, Backend, Precision};
 use crate::band::onset::central_onset;
 use crate::band::tip::records;
-use crate::error::{Error, Result};
-use crate::measure::element_stress;
-use crate::observe::Silent;
-use crate::records::Event;
-use crate::records::Row;
-use crate::setup::Setup;
-use crate::state::State;
+use crate::base::error::{Error, Result};
+use crate::base::observe::Silent;
+use crate::model::measure::element_stress;
+use crate::model::records::Event;
+use crate::model::records::Row;
+use crate::model::setup::Setup;
+use crate::model::state::State;
 
 /// One bond of the tip element and its force state, compressive step by compressive step.
 #[derive(Debug, Clone, Serialize)]
@@ -141,7 +141,7 @@ pub fn tip_paths(
     let first_step = |i: usize| {
         events
             .iter()
-            .filter(|e| e.kind == crate::records::EventKind::Compaction && e.index == i)
+            .filter(|e| e.kind == crate::model::records::EventKind::Compaction && e.index == i)
             .map(|e| e.step)
             .min()
     };

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use crate::error::Result;
+use crate::base::error::Result;
 use crate::render::plot::{png_plot, Area, DrawResult};
 use crate::studies::tip_paths::TipPaths;
 

@@ -9,7 +9,7 @@
 use std::sync::OnceLock;
 
 use cbdem::gpu::{GpuContext, GpuEngine};
-use cbdem::setup::Setup;
+use cbdem::model::setup::Setup;
 use libtest_mimic::{Arguments, Completion, Trial};
 
 /// A trial stopped because no adapter opened: the probe's message.

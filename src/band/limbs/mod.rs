@@ -83,7 +83,7 @@ use paths::*;
 use serde::Serialize;
 
 use super::arms::{axis, gamma_deg, slope_deg, Axis};
-use crate::setup::Setup;
+use crate::model::setup::Setup;
 
 #[derive(Debug, Clone, Serialize, PartialEq)]
 pub struct Limb {

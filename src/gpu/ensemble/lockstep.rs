@@ -1,7 +1,7 @@
 //! The members of an ensemble as engines that advance in lockstep.
 //!
 //! Each scene keeps its own loading driver, run folder and thread; its [`Member`] is an
-//! [`Engine`] like any other. A batch runs when every member still running has asked for its
+//! [`crate::engine::Engine`] like any other. A batch runs when every member still running has asked for its
 //! next compressive step: the member that asks last records every pack's dispatch into one
 //! command buffer, submits it once, and shares the results out. A member that ends (its run is
 //! over, a guard stopped it, it failed) leaves the ensemble as it is dropped, so the others
@@ -12,13 +12,13 @@ use std::collections::VecDeque;
 use std::sync::{Arc, Condvar, Mutex, MutexGuard};
 
 use super::pack::{Pack, Want};
-use crate::device::GpuContext;
-use crate::error::{Error, Result};
+use crate::base::device::GpuContext;
+use crate::base::error::{Error, Result};
 use crate::gpu::batched::Batched;
 use crate::gpu::engine::BATCH;
 use crate::gpu::readback::{decode_batch, RowCounts, StepResult};
-use crate::setup::Setup;
-use crate::state::State;
+use crate::model::setup::Setup;
+use crate::model::state::State;
 
 /// One member's seat at the table.
 struct Seat {

@@ -1,6 +1,6 @@
 //! GPU ensembles: many scenes in one submission stream, one workgroup per scene.
 //!
-//! A sweep on the GPU ([`crate::sweep`]) packs its scenes by switches ([`pack`]: one set of
+//! A sweep on the GPU ([`crate::run::sweep`]) packs its scenes by switches ([`pack`]: one set of
 //! buffers and one pipeline per set of switches) and runs them in lockstep ([`lockstep`]):
 //! every batch of [`crate::gpu::engine::BATCH`] compressive steps of every scene is one
 //! command buffer, one dispatch per pack, one workgroup per scene, where the one-scene engine

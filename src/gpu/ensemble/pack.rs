@@ -10,8 +10,8 @@
 //! [`Pack::read_batch`]) and forth on the way in ([`Pack::write_state`]), so that a member's
 //! state, events and rows are, bit for bit, those of its own single-scene run.
 
-use crate::device::GpuContext;
-use crate::error::{Error, Result};
+use crate::base::device::GpuContext;
+use crate::base::error::{Error, Result};
 use crate::gpu::arrays::{self, check_sizes, Arrays, Contents};
 use crate::gpu::kernels::{
     bind_group, EnsembleKernels, ENSEMBLE_BINDINGS, STATE_GROUP, STEP_CTX_GROUP,
@@ -23,8 +23,8 @@ use crate::gpu::layout::{
 use crate::gpu::readback::{self, read_vec};
 use crate::gpu::record::step_contexts_at;
 use crate::gpu::state::{buffer_of, buffer_with, pack_statics, STATE_USAGE};
-use crate::setup::Setup;
-use crate::state::{ElemFlags, State, WALL_EVENT};
+use crate::model::setup::Setup;
+use crate::model::state::{ElemFlags, State, WALL_EVENT};
 
 /// Where one member sits in the packed buffers.
 #[derive(Debug, Clone, Copy)]

@@ -13,15 +13,15 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::backend::{Backend, Precision};
-use crate::drive::{drive, Flow, Hooks, Plan, StepView};
+use crate::base::error::{Error, Result};
+use crate::base::observe::{Observer, Silent};
+use crate::engine::drive::{drive, Flow, Hooks, Plan, StepView};
 use crate::engine::Engine;
-use crate::error::{Error, Result};
-use crate::observe::{Observer, Silent};
-use crate::records::EventKind;
-use crate::records::Row;
+use crate::model::records::EventKind;
+use crate::model::records::Row;
+use crate::model::setup::Setup;
+use crate::model::state::State;
 use crate::scene::Scene;
-use crate::setup::Setup;
-use crate::state::State;
 
 /// One run of the study and its distance from the reference.
 #[derive(Debug, Clone, Serialize)]
@@ -129,7 +129,7 @@ fn compacted(st: &State<f64>) -> std::collections::BTreeSet<usize> {
         .collect()
 }
 
-/// Runs the study; `observer` is told each run's [`line`] as it finishes, and each run skipped. `steps` (the `--steps` of
+/// Runs the study; `observer` is told each run's [`line`](fn@line) as it finishes, and each run skipped. `steps` (the `--steps` of
 /// `cbdem convergence`) must be ≥ 1 and short enough for the reference's 4× substeps.
 pub fn study(base: &Scene, steps: u64, gpu: bool, observer: &dyn Observer) -> Result<Vec<ConvRun>> {
     let n0 = base.loading.substeps;
@@ -354,13 +354,13 @@ pub fn write_study(
     report_only: bool,
     observer: &dyn Observer,
 ) -> Result<PathBuf> {
-    crate::files::create_dir(out)?;
+    crate::base::files::create_dir(out)?;
     let runs = if report_only {
         read_csv(&out.join("convergence.csv"))?
     } else {
         let runs = study(scene, steps, gpu, observer)?;
         // --report-only reads the user's table; it never writes it.
-        crate::files::write(&out.join("convergence.csv"), &csv(&runs))?;
+        crate::base::files::write(&out.join("convergence.csv"), &csv(&runs))?;
         runs
     };
     let mut md = format!(
@@ -377,7 +377,7 @@ pub fn write_study(
         }
     }
     let path = out.join("convergence.md");
-    crate::files::write(&path, &md)?;
+    crate::base::files::write(&path, &md)?;
     plot(
         &out.join("error_vs_time.png"),
         &format!("{}: error against run time", scene.name),

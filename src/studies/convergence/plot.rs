@@ -5,7 +5,7 @@ use std::path::Path;
 use plotters::prelude::*;
 
 use super::ConvRun;
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 
 /// The runs a log–log plot can show: finite, positive wall time and elastic σyy error.
 fn plottable(runs: &[ConvRun]) -> Vec<&ConvRun> {

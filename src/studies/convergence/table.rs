@@ -5,7 +5,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use super::ConvRun;
-use crate::error::{Error, Result};
+use crate::base::error::{Error, Result};
 
 /// What convergence.csv is called in error messages.
 const TABLE: &str = "convergence table";
@@ -103,7 +103,7 @@ pub fn csv(runs: &[ConvRun]) -> String {
 /// Reads back convergence.csv (for rebuilding the table and plot without re-running, as
 /// `cbdem convergence --report-only` does). Refuses a file that is not a whole table of
 /// [`csv`] — a different header, a line of the wrong width or an unreadable number, naming the
-/// line — and one whose runs cannot be plotted ([`degenerate`]), so that nothing is rebuilt,
+/// line — and one whose runs cannot be plotted ([`super::plot::degenerate`]), so that nothing is rebuilt,
 /// and nothing overwritten, from it.
 pub fn read_csv(path: &Path) -> Result<Vec<ConvRun>> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Read {

@@ -7,12 +7,12 @@
 //! is the run itself; [`Replay::diverged_at`] says where its events part from the run's own
 //! (a GPU or float32 run: the decisions are then the replay's, a float64 twin of it).
 
+use crate::base::error::{Error, Result};
 use crate::cpu::engine::CpuEngine;
 use crate::engine::{log_events, step_ctx};
-use crate::error::{Error, Result};
-use crate::records::{Event, EventKind, Row, StepCounts};
-use crate::setup::Setup;
-use crate::state::{status, Model, State, WALL_EVENT};
+use crate::model::records::{Event, EventKind, Row, StepCounts};
+use crate::model::setup::Setup;
+use crate::model::state::{status, Model, State, WALL_EVENT};
 
 use super::contest::{Contact, ContactKind};
 
@@ -339,7 +339,7 @@ pub fn replay(setup: &Setup, rows: &[Row], events: &[Event]) -> Result<Replay> {
                 }
             }
         }
-        setup.record_servo(&crate::measure::measure(setup, &eng.state, cs));
+        setup.record_servo(&crate::model::measure::measure(setup, &eng.state, cs));
         if cs % SYMMETRY_EVERY == 0 || cs == last {
             let counts: Vec<u32> = eng.state.flags.iter().map(|f| f.compactions).collect();
             out.symmetry.push(Symmetry {

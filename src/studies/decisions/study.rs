@@ -6,8 +6,8 @@ use serde::Serialize;
 
 use crate::band::arms::{arm_set, arms, first_compactions, seed_centre};
 use crate::band::onset::central_onset;
-use crate::records::{Event, EventKind, Row};
-use crate::setup::Setup;
+use crate::model::records::{Event, EventKind, Row};
+use crate::model::setup::Setup;
 
 use super::contest::{inv, is_decision, k_star, winner, Contact, ContactKind, K_SET};
 use super::replay::{Replay, Symmetry};
