@@ -3,11 +3,11 @@
 // ensemble of scenes packed into the same buffers (ensemble.wgsl: `params` a private copy of
 // the member's own, read from the member table). Bindings 1..=11 are the same in both.
 //
-// Each struct is the twin of a #[repr(C)] Pod struct in src/state.rs or
+// Each struct is the twin of a #[repr(C)] Pod struct in src/model/state.rs or
 // src/gpu/layout.rs, of the same name except Params (Rust GpuParams), StepCtx (GpuStepCtx)
 // and Event (GpuEvent); tests/shaders.rs checks sizes and offsets with naga, the constants
 // below against their Rust twins, and the bindings against src/gpu/kernels.rs BINDINGS.
-// The override constants are the switches of src/switches.rs, same names.
+// The override constants are the switches of src/model/switches.rs, same names.
 
 override SHEAR: bool = true;
 override BREAKAGE: bool = true;

@@ -58,7 +58,7 @@ fn temp_with(name: &str, scene: &str) -> PathBuf {
     d
 }
 
-/// The scene with its side walls held at 10 MPa by the servo (src/servo.rs), confined first
+/// The scene with its side walls held at 10 MPa by the servo (src/model/servo.rs), confined first
 /// over 100 compressive steps, so that the checkpoint at 200 or later falls in the loading
 /// after the ramp and the servo's path is replayed from the checkpoint's rows.
 fn servo_scene() -> String {
@@ -363,7 +363,9 @@ fn a_refused_resume_changes_nothing_and_a_resume_keeps_its_cadence() -> Outcome 
         assert!(!err.contains("--frames-every"), "{err}");
         assert!(bytes(&out) == before, "{flags:?} changed the folder");
     };
-    refused(&["--precision", "f32"], None, "f64");
+    // The cadence below needs room for one more checkpoint before the end.
+    assert!(c.mark.cs + 200 < TOTAL, "{:?}", c.mark);
+    refused(&["--precision", "f32"], None, "an f64 checkpoint");
     refused(&[], Some("1000"), "free space");
     // The run's --checkpoint-every 200 is recorded and kept: the resume checkpoints 200 steps
     // after the interrupted run's last (it fell back to about every 2 minutes, none in this

@@ -9,7 +9,7 @@ use cbdem::base::real::Real;
 use cbdem::cpu::engine::CpuEngine;
 use cbdem::engine::{Engine, Event};
 use cbdem::fast::features::Variant;
-use cbdem::fast::layout::Layout;
+use cbdem::fast::numbering::Layout;
 use cbdem::fast::FastEngine;
 use cbdem::model::measure::Row;
 use cbdem::model::setup::Setup;

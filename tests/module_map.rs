@@ -202,3 +202,67 @@ fn the_measures_run_nothing_and_write_nothing() {
         }
     }
 }
+
+/// The modules of folder `dir` (its `.rs` files but mod.rs, and its subfolders).
+fn siblings(dir: &Path) -> Vec<String> {
+    let mut out: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .filter_map(|e| {
+            let p = e.path();
+            let name = p.file_stem()?.to_string_lossy().into_owned();
+            (p.is_dir() || (p.extension().is_some_and(|x| x == "rs") && name != "mod"))
+                .then_some(name)
+        })
+        .collect();
+    out.sort();
+    out.dedup();
+    out
+}
+
+/// No folder holds a circle among its own modules (gpu's arrays, state and readback once
+/// used one another, and four more folders had such circles): each folder's modules can be
+/// ordered so that each uses only those before it.
+#[test]
+fn no_folder_has_a_circle_among_its_modules() {
+    let src = Path::new(SRC);
+    let mut folders = vec![];
+    let mut todo = vec![src.to_path_buf()];
+    while let Some(d) = todo.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            if e.path().is_dir() {
+                todo.push(e.path());
+            }
+        }
+        if d.join("mod.rs").exists() {
+            folders.push(d);
+        }
+    }
+    assert!(folders.len() > 15, "{} folders", folders.len());
+    for dir in folders {
+        let rel = dir
+            .strip_prefix(src)
+            .unwrap()
+            .to_string_lossy()
+            .replace('/', "::");
+        let prefix = format!("crate::{rel}::");
+        let names = siblings(&dir);
+        let mut left: Vec<(String, BTreeSet<String>)> = names
+            .iter()
+            .map(|m| (m.clone(), uses(&dir, &prefix, m, &names)))
+            .collect();
+        while !left.is_empty() {
+            let here: BTreeSet<String> = left.iter().map(|(m, _)| m.clone()).collect();
+            let Some(k) = left
+                .iter()
+                .position(|(_, u)| u.iter().all(|x| !here.contains(x)))
+            else {
+                panic!(
+                    "src/{}: its modules use one another in a circle: {left:?}",
+                    rel.replace("::", "/")
+                );
+            };
+            left.remove(k);
+        }
+    }
+}

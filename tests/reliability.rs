@@ -1025,7 +1025,9 @@ fn the_memory_check_counts_the_steps_that_run() -> Outcome {
     };
     let (refused, _) = run(None, "whole");
     assert!(
-        !refused.status.success() && text(&refused).contains("loading.compressive_steps"),
+        !refused.status.success()
+            && text(&refused).contains("of memory")
+            && text(&refused).contains("loading.compressive_steps"),
         "{}",
         text(&refused)
     );

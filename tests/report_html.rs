@@ -16,7 +16,8 @@ use cbdem::output::snapshots::last as last_snapshot;
 use cbdem::output::{events::read as read_events, stress_strain::read as read_rows};
 use cbdem::render::FrameStyle;
 use cbdem::reports::report_html::{escape, href};
-use cbdem::reports::sweep_report::{self, COLUMNS};
+use cbdem::reports::report_table::COLUMNS;
+use cbdem::reports::sweep_report;
 use cbdem::scene::Scene;
 use quick_xml::events::Event;
 
@@ -68,7 +69,7 @@ fn run(out: &Path, name: &str, k: f64) -> bool {
     let events = read_events(&dir).unwrap();
     let first = cbdem::render::order::first_compaction_steps(&setup, &events);
     let band = analyze(&setup, &snap, &read_rows(&dir).unwrap(), &events);
-    let order = cbdem::render::order::final_order_png(&dir, &setup, &snap, &first, style);
+    let order = cbdem::render::final_pictures::final_order_png(&dir, &setup, &snap, &first, style);
     let analysis = cbdem::render::overlay::final_analysis_png(&dir, &setup, &snap, &band, style);
     match (order, analysis) {
         (Ok(_), Ok(_)) => true,

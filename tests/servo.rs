@@ -1,4 +1,4 @@
-//! Stress-controlled walls (src/servo.rs): the servo holds the side walls at σ3 on the intact
+//! Stress-controlled walls (src/model/servo.rs): the servo holds the side walls at σ3 on the intact
 //! elastic lattice; under that constant σxx the σyy–εyy slope is the lattice's Young's
 //! modulus from the lab (2D: εyy = (σyy − ν·σxx)/E, so dσyy/dεyy = E at constant σxx, against
 //! E/(1 − ν²) with the sides fixed); the twin, the fast path and the GPU run it; a scene's bad

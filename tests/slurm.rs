@@ -114,7 +114,7 @@ fn an_emitted_job_array_runs_task_by_task_and_resubmits_safely() {
         .unwrap();
         let num = |key: &str| summary[key].as_f64().unwrap();
         let column = |c: &str| {
-            let at = cbdem::reports::sweep_report::COLUMNS
+            let at = cbdem::reports::report_table::COLUMNS
                 .iter()
                 .position(|&x| x == c)
                 .unwrap();

@@ -18,11 +18,9 @@ use cbdem::model::measure::Row;
 use cbdem::model::setup::Setup;
 use cbdem::model::snapshot::Snapshot;
 use cbdem::model::state::State;
+use cbdem::render::final_pictures::{final_order_png, final_order_png_with};
 use cbdem::render::frame::{Layout, SEED};
-use cbdem::render::order::{
-    final_order_png, final_order_png_with, first_compaction_steps, order_color, OrderColors,
-    ORDER_INTACT,
-};
+use cbdem::render::order::{first_compaction_steps, order_color, OrderColors, ORDER_INTACT};
 use cbdem::render::overlay::{analysis_image, arm_arrows, final_analysis_png, LIMB};
 use cbdem::render::{ColorBy, FrameStyle, Frames};
 use cbdem::scene::Scene;

@@ -22,7 +22,7 @@ use crate::convert::{events_dict, json_to_py, py_err, rows_dict};
 use crate::run::{backend_kind, csv_files, picture, precision, snapshot_to_py, style};
 use crate::scene::Scene;
 
-/// As `run_scene`: more threads than one per this many elements only wait at the barriers.
+/// As `cbdem::run::request`: more threads than one per this many elements only wait at the barriers.
 const ELEMENTS_PER_THREAD: usize = 256;
 
 /// Lets the engine into `Python::detach`'s closure. `Engine` is `unsendable`, so PyO3 only

@@ -432,9 +432,9 @@ fn lab_envelope(
     threads: usize,
     out: Option<std::path::PathBuf>,
 ) -> Result<()> {
-    use cbdem::studies::envelope;
+    use cbdem::studies::{envelope, envelope_plot};
     let dir = out.unwrap_or_else(|| Path::new("out").join(format!("{}_envelope", scene.name)));
-    let (e, table) = envelope::write_folder(scene, sigma3, threads, &dir)?;
+    let (e, table) = envelope_plot::write_folder(scene, sigma3, threads, &dir)?;
     println!(
         "yield envelope of {} at {} confining pressure{} ({:.1} s, {} test{} at a time); results in {}",
         scene.name,

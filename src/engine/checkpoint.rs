@@ -25,7 +25,7 @@
 //! | history | the backends the run went through, the writer's last: u64 count, then each as u64 length, UTF-8 |
 //! | total, cs, time_steps, pending_from, frames_every | u64 each ([`Mark`]) |
 //! | work, wall_seconds, frame_seconds | f64 each ([`Mark`]) |
-//! | state | `kin`, `contacts`, `flags`, `bond`, `bond_status` of [`State`]: each a u64 count and the Pod structs' bytes as laid out in src/state.rs |
+//! | state | `kin`, `contacts`, `flags`, `bond`, `bond_status` of [`State`]: each a u64 count and the Pod structs' bytes as laid out in src/model/state.rs |
 //! | rows | u64 count, then per row `compressive_step` u64, `eps_yy`, `eps_xx`, `sigma_yy`, `sigma_xx` f64, `compacted`, `compactions`, `broken_bonds` u64, `kinetic` f64 |
 //! | events | u64 count, then per event `step` u64, `kind` u8 (0 compaction, 1 break_tension, 2 break_shear), `index` u64, `number` u32, `fn_`, `fs` f64, `wall` u8 (255: none), `sigma_yy` f64, `trigger`, `runner` u32, `runner_r`, `settled_fn` f64 |
 //! | checksum | u64 FNV-1a of every byte before it |

@@ -219,11 +219,8 @@ pub fn drive(
     }
     // No more steps: an ensemble member stops holding the others up while its run is written.
     engine.finish();
-    if plan.frame_every > 0 && stopped.is_some() {
-        if let Some(row) = run.rows.last().copied() {
-            run.frame(hooks, &row, engine)?;
-        }
-    }
+    // A guard's stop draws no last frame: the state it would show is the diverged step's, not
+    // the last row's (its snapshot would overwrite that row's good one).
     Ok(Loaded {
         wall_s: run.wall_before + start.elapsed().as_secs_f64(),
         frame_s: run.frame_s,

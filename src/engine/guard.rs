@@ -64,14 +64,13 @@ pub fn energy_runaway(
         let x = 2.0 * p.amplitude * setup.lattice.d;
         0.5 * setup.derived.kn * x * x * setup.lattice.bonds.len() as f64
     });
-    // And the lattice's own rounding: its built positions hold f32's relative error over the
-    // lattice's extent at most, so a scene whose walls stand still still moves by that much
-    // (1.5e-28 J in the 9 × 12 f64 test); ½·Kn·(ε·extent)² a bond bounds it (2.4e-7 J for the
-    // small model, whose loading runs at 5e-10 J; a run-away grows past any of these in steps).
-    let extent = setup.lattice.width.max(setup.lattice.height);
+    // And the lattice's own rounding: a bond's stored geometry is exact to f32's relative
+    // error of a diameter at worst, so a scene whose walls stand still still moves by that
+    // much (measured 1.5e-28 J in f64, 4e-31 J in f32, on the 9 × 12 test); ½·Kn·(ε·d)² a
+    // bond bounds it: 9.6e-14 J for the small model, far under its loading's 5e-10 J.
     let rounding = 0.5
         * setup.derived.kn
-        * (f32::EPSILON as f64 * extent).powi(2)
+        * (f32::EPSILON as f64 * setup.lattice.d).powi(2)
         * setup.lattice.bonds.len() as f64;
     let limit = 10.0
         * (work.abs()

@@ -13,9 +13,9 @@
 //! on one thread, median of 6: 3.52e7 element-steps/s as one loop, 4.37e7 as three.
 
 use super::features::Features;
-use super::layout::BondRun;
+use super::numbering::BondRun;
 use super::simd::{call, pos, sel, versions};
-use super::soa::{BondsMut, ElemsRef};
+use super::soa::{force_on_second, BondsMut, ElemsRef};
 use super::state::FastModel;
 use crate::base::real::Real;
 use crate::model::state::status;
@@ -268,11 +268,4 @@ fn slide_loop<T: Real>(
         fs[k] = fs2;
         (fx[k], fy[k]) = force_on_second(fn2, fs2, nx[k], ny[k]);
     }
-}
-
-/// A bond's force on its second element, `Fn·n − Fs·t`, as the twin's `integrate` forms it
-/// (kept per bond for the element phase's sums).
-#[inline(always)]
-pub fn force_on_second<T: Real>(fn_: T, fs: T, n0: T, n1: T) -> (T, T) {
-    (fn_ * n0 + fs * n1, fn_ * n1 - fs * n0)
 }

@@ -3,7 +3,7 @@
 //! with the Kahan-summed displacement.
 
 use super::features::Features;
-use super::layout::ElemRun;
+use super::numbering::ElemRun;
 use super::simd::{call, pos, versions};
 use super::soa::{BondsRef, ElemsMut};
 use super::state::FastModel;

@@ -5,7 +5,7 @@
 //! the same expression per bond and per element, in the same order, so every bit agrees in f64
 //! and f32 (tests/fast_cpu.rs). What differs is only the layout and the loop structure:
 //!
-//! - [`layout`]: bonds renumbered into runs of one orientation in which both ends step by one
+//! - [`numbering`]: bonds renumbered into runs of one orientation in which both ends step by one
 //!   element (so a run reads contiguous slices of the element arrays, no gathers), and elements
 //!   grouped into runs whose bonds sit at constant offsets in that numbering (so each element's
 //!   force is summed over its bonds in the twin's order, again from contiguous slices).
@@ -24,7 +24,7 @@ pub mod bonds;
 pub mod elements;
 pub mod engine;
 pub mod features;
-pub mod layout;
+pub mod numbering;
 pub mod order;
 pub mod pick;
 pub mod rare;

@@ -88,7 +88,7 @@ soa!(
 );
 
 soa!(
-    /// Bond state in the fast numbering ([`crate::fast::layout::Layout`]).
+    /// Bond state in the fast numbering ([`crate::fast::numbering::Layout`]).
     Bonds, BondsRef, BondsMut, BondsRaw {
         fn_: T, fs: T, nx: T, ny: T, xn: T, ut: T, slip: T,
         status: u32,
@@ -113,4 +113,11 @@ impl<T> Bonds<T> {
     pub fn is_empty(&self) -> bool {
         self.fn_.is_empty()
     }
+}
+
+/// A bond's force on its second element, `Fn·n − Fs·t`, as the twin's `integrate` forms it
+/// (kept per bond for the element phase's sums).
+#[inline(always)]
+pub fn force_on_second<T: crate::base::real::Real>(fn_: T, fs: T, n0: T, n1: T) -> (T, T) {
+    (fn_ * n0 + fs * n1, fn_ * n1 - fs * n0)
 }

@@ -1,6 +1,6 @@
 //! The model in the fast layout, and the state converted from and to the twin's [`State`].
 
-use super::layout::Layout;
+use super::numbering::Layout;
 use super::soa::{Bonds, Elems};
 use crate::base::real::Real;
 use crate::cpu::radius_loss;
@@ -91,7 +91,7 @@ impl<T: Real> FastModel<T> {
             b.ut[k] = f.ut;
             b.slip[k] = f.slip;
             b.status[k] = st.bond_status[tb as usize];
-            (b.fx[k], b.fy[k]) = super::bonds::force_on_second(f.fn_, f.fs, f.n[0], f.n[1]);
+            (b.fx[k], b.fy[k]) = super::soa::force_on_second(f.fn_, f.fs, f.n[0], f.n[1]);
         }
         (e, b)
     }

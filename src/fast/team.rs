@@ -5,7 +5,7 @@
 //! discipline makes the views of the structure-of-arrays state sound.
 
 use super::features::{Features, Matdem, NoShear, PaperFeatures, RuntimeFeatures, Variant};
-use super::layout::{BondRun, ElemRun};
+use super::numbering::{BondRun, ElemRun};
 use super::order;
 use super::rare;
 use super::soa::{Bonds, BondsMut, BondsRaw, BondsRef, Elems, ElemsMut, ElemsRaw, ElemsRef};

@@ -4,9 +4,8 @@
 //! One scene's buffers ([`super::state::GpuState`]) add its parameters and step contexts; a
 //! pack's ([`super::ensemble::pack`]) its member table, step contexts, progress and batch rows.
 
+use super::buffers::{buffer_of, buffer_with, read_range, STATE_USAGE};
 use super::layout::{BondStatic, ElemStatic, GpuEvent, Measure};
-use super::readback::read_range;
-use super::state::{buffer_of, buffer_with, STATE_USAGE};
 use crate::base::device::GpuContext;
 use crate::base::error::{Error, Result};
 use crate::model::state::{BondForce, ElemFlags, Kin, State, StepContacts};

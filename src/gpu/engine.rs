@@ -53,7 +53,7 @@ impl GpuEngine {
     /// (small scenes are then bound by dispatch latency); many dispatches otherwise. On a CPU
     /// adapter such as lavapipe one workgroup runs on one core, so dispatches win there.
     pub fn choose_path(info: &wgpu::AdapterInfo, elements: usize) -> GpuPath {
-        if info.device_type != wgpu::DeviceType::Cpu && elements <= super::ensemble::FUSED_REACH {
+        if info.device_type != wgpu::DeviceType::Cpu && elements <= super::shaders::FUSED_REACH {
             GpuPath::Fused
         } else {
             GpuPath::Dispatches

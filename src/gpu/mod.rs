@@ -7,6 +7,7 @@
 
 pub mod arrays;
 pub mod batched;
+pub mod buffers;
 pub mod engine;
 pub mod ensemble;
 pub mod kernels;

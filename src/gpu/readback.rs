@@ -1,6 +1,7 @@
 //! From GPU buffers to the host: buffer copies, and the decoding of a batch's events and
 //! measure rows into [`crate::model::records::Event`]s and [`Row`]s.
 
+pub use super::buffers::{read_bytes, read_bytes_at, read_range, read_vec};
 use super::layout::{GpuEvent, Measure, EVENT_BREAK_TENSION, EVENT_COMPACTION};
 use super::state::GpuState;
 use crate::base::device::GpuContext;
@@ -9,65 +10,6 @@ use crate::model::records::Row;
 use crate::model::records::{Event, EventKind};
 use crate::model::setup::Setup;
 use crate::model::state::{status, State, WALL_EVENT};
-
-/// Copies the first `bytes` bytes of `src` to the host (waits for the queue).
-pub fn read_bytes(gpu: &GpuContext, src: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>> {
-    read_bytes_at(gpu, src, 0, bytes)
-}
-
-/// Copies bytes `offset..offset + bytes` of `src` to the host (waits for the queue); both
-/// multiples of 4.
-pub fn read_bytes_at(
-    gpu: &GpuContext,
-    src: &wgpu::Buffer,
-    offset: u64,
-    bytes: u64,
-) -> Result<Vec<u8>> {
-    let device = &gpu.device;
-    let staging = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: bytes.max(4),
-        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
-        mapped_at_creation: false,
-    });
-    let mut enc = device.create_command_encoder(&Default::default());
-    enc.copy_buffer_to_buffer(src, offset, &staging, 0, bytes);
-    gpu.queue.submit([enc.finish()]);
-    let slice = staging.slice(..);
-    slice.map_async(wgpu::MapMode::Read, |_| {});
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| Error::Gpu(format!("waiting for the device: {e}")))?;
-    let data = slice
-        .get_mapped_range()
-        .map_err(|e| Error::Gpu(format!("mapping a readback buffer: {e:?}")))?
-        .to_vec();
-    Ok(data)
-}
-
-/// The first `count` items of `src`.
-pub fn read_vec<P: bytemuck::Pod>(
-    gpu: &GpuContext,
-    src: &wgpu::Buffer,
-    count: usize,
-) -> Result<Vec<P>> {
-    let bytes = read_bytes(gpu, src, (count * std::mem::size_of::<P>()) as u64)?;
-    Ok(bytemuck::pod_collect_to_vec(
-        &bytes[..count * std::mem::size_of::<P>()],
-    ))
-}
-
-/// Items `first..first + count` of `src`.
-pub fn read_range<P: bytemuck::Pod>(
-    gpu: &GpuContext,
-    src: &wgpu::Buffer,
-    first: usize,
-    count: usize,
-) -> Result<Vec<P>> {
-    let size = std::mem::size_of::<P>();
-    let bytes = read_bytes_at(gpu, src, (first * size) as u64, (count * size) as u64)?;
-    Ok(bytemuck::pod_collect_to_vec(&bytes[..count * size]))
-}
 
 /// The events a batch appended, in the CPU's order, and the compressive steps the fused path
 /// completed (0 on the dispatch path); an overflowed buffer is an error.

@@ -50,6 +50,8 @@ pub const WORKGROUP: u32 = 64;
 /// Threads of the single workgroup of the fused path.
 pub const FUSED_WORKGROUP: u32 = 256;
 
+/// Elements one workgroup takes on: the fused path's reach (as [`crate::gpu::GpuEngine::choose_path`]).
+pub const FUSED_REACH: usize = 8192;
 /// Threads of a member's workgroup in an ensemble (WGSL `MEASURE_THREADS`).
 pub const ENSEMBLE_WORKGROUP: u32 = 256;
 

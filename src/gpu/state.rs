@@ -1,9 +1,8 @@
 //! The storage buffers of a run, uploaded once from the model and the initial state, and
 //! their bind groups (built from [`super::kernels::BINDINGS`]).
 
-use wgpu::util::DeviceExt;
-
 use super::arrays::{self, check_sizes, event_capacity, Arrays, Contents};
+pub use super::buffers::{buffer_of, buffer_with, STATE_USAGE};
 use super::kernels::{bind_group, Kernels, BINDINGS, STATE_GROUP};
 use super::layout::{BondStatic, ElemStatic, GpuParams, GpuStepCtx, CTX_STRIDE};
 use super::shaders;
@@ -27,44 +26,6 @@ pub struct GpuState {
     pub n_elements: u32,
     pub n_bonds: u32,
     pub event_capacity: u32,
-}
-
-/// How the state arrays the kernels write are created: bound as storage, read back, written.
-pub(crate) const STATE_USAGE: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE
-    .union(wgpu::BufferUsages::COPY_SRC)
-    .union(wgpu::BufferUsages::COPY_DST);
-
-/// A buffer holding `contents`; 16 zero bytes for none (an empty array still needs a buffer to bind).
-pub(crate) fn buffer_with(
-    device: &wgpu::Device,
-    label: &str,
-    contents: &[u8],
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some(label),
-        contents: if contents.is_empty() {
-            &[0; 16]
-        } else {
-            contents
-        },
-        usage,
-    })
-}
-
-/// A buffer of `size` bytes, at least 16, its contents left to the first write.
-pub(crate) fn buffer_of(
-    device: &wgpu::Device,
-    label: &str,
-    size: u64,
-    usage: wgpu::BufferUsages,
-) -> wgpu::Buffer {
-    device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some(label),
-        size: size.max(16),
-        usage,
-        mapped_at_creation: false,
-    })
 }
 
 /// The GPU's static data of bonds and elements, packed from the model's arrays: the one place

@@ -50,7 +50,7 @@ pub struct Switches {
     /// Reading: the cap sees the shear force before sliding (CPU reference only).
     pub cap_pre_slide: bool,
     /// Reading: the quasi-static cap check. Not a kernel feature (the kernels never check the cap
-    /// then; the host loop of src/quasi_static.rs does), so not in [`Switches::list`].
+    /// then; the host loop of src/backend/quasi_static.rs does), so not in [`Switches::list`].
     pub cap_quasi_static: bool,
 }
 

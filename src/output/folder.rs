@@ -60,6 +60,20 @@ pub fn claim(lock: &FolderLock, force: bool) -> Result<()> {
     Ok(())
 }
 
+/// The bytes of the run outputs in `out_dir` (what [`claim`] with `force` removes).
+pub fn outputs_bytes(out_dir: &Path) -> u64 {
+    fn size(p: &Path) -> u64 {
+        match std::fs::symlink_metadata(p) {
+            Ok(m) if m.is_dir() => std::fs::read_dir(p)
+                .map(|d| d.flatten().map(|e| size(&e.path())).sum())
+                .unwrap_or(0),
+            Ok(m) => m.len(),
+            Err(_) => 0,
+        }
+    }
+    RUN_OUTPUTS.iter().map(|n| size(&out_dir.join(n))).sum()
+}
+
 /// Whether `out_dir` holds any of a run's outputs (an empty or new folder does not).
 pub fn holds_outputs(out_dir: &Path) -> bool {
     RUN_OUTPUTS.iter().any(|n| out_dir.join(n).exists())

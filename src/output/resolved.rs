@@ -6,8 +6,9 @@
 //! folded into it: `--steps` as `loading.compressive_steps`, `--frames-every`, `--vtk`,
 //! `--color-by` and `--no-bonds` as `[output]`'s `frames_every`, `vtk`, `color_by` and
 //! `broken_bonds`. `[provenance]` holds the build (version and git commit), the command line,
-//! the date the run started (UTC), the backend, the run's length, `[provenance.frames]` (the
-//! frame style, which a resume draws its frames in), and the derived values and kernel
+//! the date the run started (UTC), the backend, the run's length, `checkpoint_every` (where
+//! `--checkpoint-every` was given: what a resume keeps), `[provenance.frames]` (the frame
+//! style, which a resume draws its frames in), and the derived values and kernel
 //! switches in force (`[provenance.derived]`, `[provenance.switches]`).
 //!
 //! A folder of a build before this layout holds the scene under `[scene]` and the rest

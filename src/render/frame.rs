@@ -17,11 +17,7 @@ use crate::model::snapshot::Snapshot;
 
 pub use crate::base::style::{ColorBy, FrameStyle};
 
-/// State colours (sRGB): chosen to differ in lightness as well as hue, so they read in grey too.
-pub const INTACT_COLOR: [u8; 3] = [222, 212, 190];
-pub const ONCE: [u8; 3] = [245, 150, 40];
-pub const TWICE: [u8; 3] = [180, 20, 30];
-pub const SEED: [u8; 3] = [40, 90, 215];
+pub use super::colors::{INTACT_COLOR, ONCE, SEED, TWICE};
 
 /// Title band, legend band and side margin at the reference width of 1600 px; every size in
 /// the overlay scales with the frame's width over this.

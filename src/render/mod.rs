@@ -1,6 +1,7 @@
 //! Pictures of a run: frames (discs drawn on the GPU, or on the CPU where no adapter opens) with overlays, the GIF movie, the stress–strain plot,
 //! the compaction-order view ([`order`]) and the band analysis drawn over the final frame ([`overlay`]).
 
+pub mod colors;
 pub mod cpu_discs;
 pub mod discs;
 pub mod final_pictures;

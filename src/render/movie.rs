@@ -77,7 +77,7 @@ impl Movie {
 /// The colours every frame's palette holds exactly: white, the overlay's black and greys, the
 /// state colours and their rims, the order view's intact grey.
 pub const RESERVED: [[u8; 3]; 14] = {
-    use super::frame::{INTACT_COLOR, ONCE, SEED, TWICE};
+    use super::colors::{INTACT_COLOR, ONCE, SEED, TWICE};
     const fn rim(c: [u8; 3]) -> [u8; 3] {
         // The disc rim of render.wgsl (super::discs::RIM_SHADE = 0.45 of the colour), rounded
         // half up in whole numbers.

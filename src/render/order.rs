@@ -1,6 +1,6 @@
 //! The compaction-order view: each compacted element coloured by the compressive step of its
 //! first compaction (viridis, early dark purple to late yellow), intact elements grey, seeds
-//! ringed in the seed blue; `final_order.png` of a run.
+//! ringed in the seed blue: the colour map of `final_order.png` (drawn by [`super::final_pictures::final_order_png`]) and of the order frames.
 //!
 //! The snapshot does not carry the first-compaction step: it comes from the run's events
 //! ([`first_compaction_steps`]) or, during a run, from [`OrderColors::record`] fed with each
@@ -8,15 +8,10 @@
 //! compressive step is drawn intact, so a frame remade from a finished run's events shows the
 //! order as it stood then.
 
-use std::path::{Path, PathBuf};
-
 use plotters::prelude::{ColorMap, ViridisRGB};
 
-use super::frame::{write_png, ColorBy, FrameStyle, Frames};
-use crate::base::error::Result;
 use crate::model::records::{Event, EventKind};
 use crate::model::setup::Setup;
-use crate::model::snapshot::Snapshot;
 
 /// Intact elements in the order view: a neutral grey, off the viridis map's hues.
 pub const ORDER_INTACT: [u8; 3] = [205, 205, 205];
@@ -98,45 +93,4 @@ impl OrderColors {
             _ => ORDER_INTACT,
         }
     }
-}
-
-/// Writes `out_dir/final_order.png`: the snapshot in the order view at `style.width` (its
-/// `color_by` and `bonds` are ignored: no broken bonds, the colours are the point), the colour map from the first to the last first compaction. Opens
-/// its own renderer; [`final_order_png_with`] reuses a run's.
-pub fn final_order_png(
-    out_dir: &Path,
-    setup: &Setup,
-    snap: &Snapshot,
-    first_cs: &[Option<u64>],
-    style: FrameStyle,
-) -> Result<PathBuf> {
-    debug_assert_eq!(first_cs.len(), setup.lattice.len(), "one step per element");
-    let frames = Frames::still(snap.extent_mm, style)?;
-    final_order_png_with(&frames, out_dir, snap, first_cs)
-}
-
-/// [`final_order_png`] with the renderer of a run's frames (any colouring, same width).
-pub fn final_order_png_with(
-    frames: &Frames,
-    out_dir: &Path,
-    snap: &Snapshot,
-    first_cs: &[Option<u64>],
-) -> Result<PathBuf> {
-    let path = out_dir.join(FINAL_ORDER);
-    order_png(frames, &path, snap, first_cs)?;
-    Ok(path)
-}
-
-/// The order view of `snap` into `path`, over the colour map of `frames`' style (its
-/// `order_range`, else the first compactions' own span).
-pub fn order_png(
-    frames: &Frames,
-    path: &Path,
-    snap: &Snapshot,
-    first_cs: &[Option<u64>],
-) -> Result<()> {
-    let order = OrderColors::in_range(first_cs.to_vec(), frames.style().order_range);
-    let rgb = frames.image_with(snap, ColorBy::Order, Some(&order), false)?;
-    let (w, h) = frames.size();
-    write_png(path, w, h, &rgb, png::Compression::Fast)
 }

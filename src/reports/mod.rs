@@ -4,5 +4,6 @@
 pub mod gamma_k;
 pub mod readings_report;
 pub mod report_html;
+pub mod report_table;
 pub mod summary_csv;
 pub mod sweep_report;

@@ -12,7 +12,7 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use super::sweep_report::{ReportRow, COLUMNS, LEGEND};
+use super::report_table::{ReportRow, COLUMNS, LEGEND};
 use crate::base::error::{Error, Result};
 
 /// Escapes text for an HTML (and XML) text node or a quoted attribute.

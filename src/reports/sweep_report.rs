@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use super::report_table::{status_cell, ReportRow, COLUMNS, LEGEND};
 use super::summary_csv::SceneRow;
 use crate::band::run_band::{analyze, BandReport};
 use crate::base::error::{Error, Result};
@@ -69,35 +70,6 @@ fn mpa(v: Option<f64>) -> String {
     v.map_or("—".into(), |x| format!("{:.1}", x * 1e-6))
 }
 
-/// Columns of the sweep table (report.md and report.html).
-pub const COLUMNS: [&str; 17] = [
-    "scene",
-    "status",
-    "k",
-    "Ff/Fs0",
-    "Fb factor",
-    "arms γ",
-    "limbs γ (limbs, turns at wall)",
-    "γ of each segment",
-    "thickness",
-    "band elements (share compacted twice)",
-    "central onset σyy (MPa)",
-    "boundary first",
-    "σxx at propagation (MPa)",
-    "compactions",
-    "breaks",
-    "wall time (s)",
-    "element-steps/s",
-];
-
-/// What the report says above its table.
-pub const LEGEND: &str = "γ: angle of each band segment to σ1 (90° = perpendicular to σ1), longest first, with its length. \
-    Band elements: compacted elements connected to the seeds, none at a wall; in brackets the share \
-    compacted twice. Arms: γ of the first 48 non-seed compactions about the seeds. Limbs: length-weighted \
-    γ of the band skeleton's straight limbs, with their count and the turns at a wall. Central onset: σyy when \
-    the band first grows past the seeds (boundary compactions apart); σxx: confinement just before the first \
-    regular interior compaction.";
-
 /// The table row of a run, one text per column of [`COLUMNS`].
 pub fn row_cells(f: &RunFacts) -> Vec<String> {
     let s = &f.summary;
@@ -143,37 +115,6 @@ pub fn row_cells(f: &RunFacts) -> Vec<String> {
     ]
 }
 
-/// A run's status as the table shows it: `complete`, or the status in bold with how far it
-/// got ("**interrupted** at 818/1500"), so that a cut run never reads as a result.
-pub fn status_cell(status: Option<&str>, done: Option<u64>, total: u64) -> String {
-    match (status, done) {
-        (Some("complete"), _) => "complete".into(),
-        (Some(st), Some(done)) => format!("**{st}** at {done}/{total}"),
-        (Some(st), None) => format!("**{st}**"),
-        (None, _) => "**not run**".into(),
-    }
-}
-
-/// One scene of a sweep report: its table row, or why its folder could not be read.
-pub struct ReportRow {
-    pub name: String,
-    /// The run folder's status (`None`: no summary.json, the scene did not run).
-    pub status: Option<String>,
-    pub cells: std::result::Result<Vec<String>, String>,
-}
-
-impl ReportRow {
-    /// Whether the row is a finished result.
-    pub fn complete(&self) -> bool {
-        self.status.as_deref() == Some("complete")
-    }
-
-    /// The status cell of a row whose folder could not be read.
-    pub fn status_text(&self) -> String {
-        status_cell(self.status.as_deref(), None, 0)
-    }
-}
-
 /// One folder as read for the report: its facts, or the scene and summary of a folder whose
 /// facts could not be read (no snapshot, say).
 enum Read {
@@ -181,9 +122,6 @@ enum Read {
     Parts(Option<Box<crate::scene::Scene>>, Option<serde_json::Value>),
 }
 
-/// Writes `out/report.md`, `out/summary.csv` ([`super::summary_csv`]), `out/contact_sheet.png` (final frames, with the order frame beside
-/// each state frame where the run wrote final_order.png) and `out/report.html` (see
-/// [`super::report_html`]) for the runs `names` under `out`.
 /// A folder's status as the sweep's report and verdict take it: its summary's, except that a
 /// run of another scene than the sweep's own (`cbdem run … --out SWEEP/scene --steps 100`
 /// into the folder, a scene file edited since) is never this sweep's `complete` result.
@@ -209,6 +147,9 @@ pub fn folder_status(dir: &Path, expected: &crate::scene::Scene) -> Option<Strin
     }
 }
 
+/// Writes `out/report.md`, `out/summary.csv` ([`super::summary_csv`]), `out/contact_sheet.png` (final frames, with the order frame beside
+/// each state frame where the run wrote final_order.png) and `out/report.html` (see
+/// [`super::report_html`]) for the runs `names` under `out`.
 pub fn write(
     out: &Path,
     scenes: &[crate::scene::Scene],
@@ -369,7 +310,7 @@ fn shared_order(
         style.order_range = Some([lo, hi.max(lo + 1)]);
         let frames = crate::render::Frames::still(f.snap.extent_mm, style)?;
         let path = dir.join(format!("{}.png", f.name));
-        crate::render::order::order_png(&frames, &path, &f.snap, first)?;
+        crate::render::final_pictures::order_png(&frames, &path, &f.snap, first)?;
         tile.2 = Some(path);
     }
     Ok(())

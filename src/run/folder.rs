@@ -84,7 +84,8 @@ pub struct RunOptions {
     /// The adapter frames are drawn on where the engine has no GPU device of its own.
     pub adapter: Option<String>,
     /// Claim the folder for a new run ([`output::folder::claim`], `Some(force)`) once every
-    /// check has passed, so that a refused run removes nothing; `None`: the caller did.
+    /// check has passed, so that a refused run removes nothing; `None`: no claim here (a
+    /// resume, or a caller that claimed the folder itself).
     pub claim: Option<bool>,
 }
 
@@ -202,14 +203,15 @@ impl Hooks for FolderHooks<'_> {
 }
 
 /// Runs `compressive_steps` of the scene on `engine` and writes every output into the folder
-/// `lock` holds (the caller took it and claimed the folder), with checkpoints, or resumed from
-/// one: the resumed run rewrites the streamed stress_strain.csv and events.csv as they stood at
+/// `lock` holds (the caller took it; the folder claimed by the caller or by `opts.claim`),
+/// with checkpoints, or resumed from one: the resumed run rewrites the streamed stress_strain.csv and events.csv as they stood at
 /// the checkpoint, continues them, and ends with the files the run uninterrupted would have
 /// written (wall times aside). A run that completes removes its checkpoint.
 ///
-/// Every way out writes summary.json's status: an error ends the run `failed`, with the
-/// error's text, and keeps the last checkpoint to resume from; every temporary file of the
-/// folder is removed.
+/// A run refused by its checks ([`preflight`]: the checkpoint, the disk) leaves the folder as
+/// it was. After them every way out writes summary.json's status: an error ends the run
+/// `failed`, with the error's text, and keeps the last checkpoint to resume from; every
+/// temporary file of the folder is removed.
 pub fn run_to_folder(
     setup: &Setup,
     engine: &mut dyn Engine,
@@ -323,6 +325,12 @@ fn preflight(
         engine.restore(setup, c.mark.cs, c.mark.time_steps, &c.state)?;
     }
     let vtk = opts.frames_every > 0 && (opts.vtk || setup.scene.output.vtk);
+    // What `--force` clears before the run is room the run will have.
+    let cleared = match opts.claim {
+        Some(true) => output::folder::outputs_bytes(out_dir),
+        _ => 0,
+    };
+    let free = output::disk::free_space(out_dir).map(|f| f.saturating_add(cleared));
     output::disk::DiskEstimate::of(
         setup,
         resume.map_or(0, |c| c.mark.cs),
@@ -332,7 +340,7 @@ fn preflight(
         vtk,
         opts.checkpoint_every != CheckpointEvery::Never,
     )
-    .check_run(out_dir, output::disk::free_space(out_dir), resume.is_some())
+    .check_run(out_dir, free, resume.is_some())
 }
 
 /// The run's start in its folder, checked ([`preflight`]): resolved.toml and a `running`

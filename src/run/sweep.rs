@@ -245,6 +245,13 @@ pub fn run_all(
 /// What a scene the sweep did not reach says.
 pub const NOT_RUN: &str = "not run: the sweep was interrupted";
 
+/// A sweep's scene whose run its checks refused (too little disk) is `failed` in its folder
+/// with the reason, so that the sweep's report says why instead of `not run`. (A lone `cbdem
+/// run` leaves its folder untouched instead, so that the corrected command needs no --force.)
+fn failed_in_sweep(dir: &std::path::Path, setup: &Setup, backend: String, e: &Error) {
+    let _ = crate::output::summary::write_failed(dir, &setup.scene.name, &backend, &e.to_string());
+}
+
 /// One scene of a sweep into its folder, locked again for the run; with checkpoints, so an
 /// interrupted scene resumes (`cbdem run --resume DIR`).
 fn run_scene_folder(
@@ -256,7 +263,7 @@ fn run_scene_folder(
         let lock = FolderLock::take(dir)?;
         let mut engine = engine?;
         // Cleared up front: outputs now are another process's, written since. From here every
-        // way out leaves a status (run_to_folder).
+        // way out leaves a status (run_to_folder, or `failed` where its checks refuse).
         crate::output::folder::claim(&lock, false)?;
         let opts = RunOptions {
             checkpoint_every: crate::engine::drive::CheckpointEvery::Seconds(120.0),
@@ -269,7 +276,8 @@ fn run_scene_folder(
             &lock,
             opts,
             &Silent,
-        )?;
+        )
+        .inspect_err(|e| failed_in_sweep(dir, setup, engine.describe(), e))?;
         Ok(out.summary)
     };
     go().map_err(|e| e.to_string())
@@ -592,7 +600,8 @@ pub fn run_task(
         checkpoint_every: crate::engine::drive::CheckpointEvery::Seconds(120.0),
         ..RunOptions::of_scene(&setup.scene)
     };
-    let (out, _) = run_to_folder(&setup, engine.as_mut(), total, &lock, opts, observer)?;
+    let (out, _) = run_to_folder(&setup, engine.as_mut(), total, &lock, opts, observer)
+        .inspect_err(|e| failed_in_sweep(lock.dir(), &setup, engine.describe(), e))?;
     Ok(TaskOutcome::Ran {
         name,
         status: out.summary.status.clone(),

@@ -134,6 +134,14 @@ impl CapK {
         self.values()[strip.min(self.values().len() - 1)]
     }
 
+    /// The one k where it is uniform.
+    pub fn uniform(&self) -> Option<f64> {
+        match self {
+            CapK::Uniform(k) => Some(*k),
+            CapK::Strips(_) => None,
+        }
+    }
+
     /// Whether elements differ in k (the kernels then read each element's own 1/k).
     pub fn per_element(&self) -> bool {
         self.values().windows(2).any(|w| w[0] != w[1])

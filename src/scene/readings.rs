@@ -73,7 +73,7 @@ pub enum CapCheck {
     PerCompressiveStep,
     /// After the settling time steps, only the contact with the largest cap ratio compacts (and
     /// its mirror twin), the model settles again with the walls held, and so on until no contact
-    /// is at its cap (src/quasi_static.rs; both backends).
+    /// is at its cap (src/backend/quasi_static.rs; both backends).
     QuasiStatic,
 }
 

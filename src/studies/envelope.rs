@@ -164,8 +164,11 @@ pub fn fit_line(pq: &[(f64, f64)]) -> Option<LineFit> {
 #[derive(Debug, Clone, Serialize)]
 pub struct Envelope {
     pub scene: String,
-    /// The cap's k ([`crate::scene::CapK::label`]: "2", or a strips scene's "0.5/1/2").
-    pub k: String,
+    /// The cap's k where it is one value (none for a strips scene).
+    pub k: Option<f64>,
+    /// The cap's k as the tables and the plot show it ([`crate::scene::CapK::label`]: "2", or a
+    /// strips scene's "0.5/1/2").
+    pub k_label: String,
     pub points: Vec<Point>,
     /// The cap through the first compactions, the first interior compactions and the first
     /// stress drops (each where three or more points have one and the fit is an ellipse).
@@ -267,7 +270,8 @@ pub fn run(base: &Scene, sigma3: &[f64], threads: usize) -> Result<Envelope> {
     let fit_of = |pick: fn(&Point) -> Option<Yield>| fit_cap(&pq_of(pick));
     Ok(Envelope {
         scene: base.name.clone(),
-        k: base.cap.k_label(),
+        k: base.cap.resolved_k().uniform(),
+        k_label: base.cap.k_label(),
         cap_first_compaction: fit_of(|p| p.first_compaction),
         cap_first_interior_compaction: fit_of(|p| p.first_interior_compaction),
         cap_first_drop: fit_of(|p| p.first_drop),
@@ -374,7 +378,7 @@ pub fn csv(e: &Envelope) -> String {
 pub fn table(e: &Envelope) -> String {
     let mut s = format!(
         "| k = {} | p0 (MPa) | a (MPa) | b (MPa) | a/b | rms (MPa) |\n|---|---|---|---|---|---|\n",
-        e.k
+        e.k_label
     );
     for (name, fit) in [
         ("cap through the first compactions", e.cap_first_compaction),
@@ -427,28 +431,6 @@ pub fn table(e: &Envelope) -> String {
         mc.friction_deg
     );
     s
-}
-
-/// Runs the study and writes its folder: envelope.csv, envelope.json, envelope.md (the
-/// [`table`]) and envelope.png. Returns the envelope and the table.
-pub fn write_folder(
-    base: &Scene,
-    sigma3: &[f64],
-    threads: usize,
-    dir: &std::path::Path,
-) -> Result<(Envelope, String)> {
-    check_pressures(sigma3)?;
-    crate::base::files::create_dir(dir)?;
-    let e = run(base, sigma3, threads)?;
-    crate::base::files::write(&dir.join("envelope.csv"), &csv(&e))?;
-    crate::base::files::write(
-        &dir.join("envelope.json"),
-        &serde_json::to_string_pretty(&e).expect("plain data"),
-    )?;
-    let md = table(&e);
-    crate::base::files::write(&dir.join("envelope.md"), &md)?;
-    super::envelope_plot::envelope_png(&dir.join("envelope.png"), &e)?;
-    Ok((e, md))
 }
 
 #[cfg(test)]

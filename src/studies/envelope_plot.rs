@@ -1,4 +1,4 @@
-//! envelope.png: the confined tests' yield points in the p–q plane (the first compaction
+//! The envelope study's folder (envelope.csv, .json, .md) and envelope.png: the confined tests' yield points in the p–q plane (the first compaction
 //! inside the lattice, the first stress drop), the elliptical caps fitted through them and
 //! the Mohr–Coulomb line of the lattice's UCS and tensile strength. (The first compactions
 //! of any element are in envelope.csv; with the cap off on wall contacts, as the study
@@ -11,6 +11,7 @@ use plotters::prelude::*;
 use super::envelope::{CapFit, Envelope, Yield};
 use crate::base::error::Result;
 use crate::render::plot::png_plot;
+use crate::scene::Scene;
 
 const INTERIOR: RGBColor = RGBColor(20, 140, 60);
 const DROP: RGBColor = RGBColor(200, 30, 30);
@@ -43,7 +44,7 @@ pub fn envelope_png(path: &Path, e: &Envelope) -> Result<()> {
     png_plot(path, (1000, 750), |root| {
         let mut chart = ChartBuilder::on(root)
             .caption(
-                format!("{} — yield envelope, k = {}", e.scene, e.k),
+                format!("{} — yield envelope, k = {}", e.scene, e.k_label),
                 ("sans-serif", 28),
             )
             .margin(20)
@@ -152,4 +153,26 @@ pub fn envelope_png(path: &Path, e: &Envelope) -> Result<()> {
             .draw()?;
         Ok(())
     })
+}
+
+/// Runs the study ([`super::envelope::run`]) and writes its folder: envelope.csv, envelope.json, envelope.md (the
+/// [`table`]) and envelope.png. Returns the envelope and the table.
+pub fn write_folder(
+    base: &Scene,
+    sigma3: &[f64],
+    threads: usize,
+    dir: &std::path::Path,
+) -> Result<(Envelope, String)> {
+    super::envelope::check_pressures(sigma3)?;
+    crate::base::files::create_dir(dir)?;
+    let e = super::envelope::run(base, sigma3, threads)?;
+    crate::base::files::write(&dir.join("envelope.csv"), &super::envelope::csv(&e))?;
+    crate::base::files::write(
+        &dir.join("envelope.json"),
+        &serde_json::to_string_pretty(&e).expect("plain data"),
+    )?;
+    let md = super::envelope::table(&e);
+    crate::base::files::write(&dir.join("envelope.md"), &md)?;
+    envelope_png(&dir.join("envelope.png"), &e)?;
+    Ok((e, md))
 }

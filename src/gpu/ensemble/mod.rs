@@ -14,5 +14,4 @@ pub mod pack;
 
 pub use lockstep::{ensemble, fits, loop_iterations, suits, Member};
 
-/// Elements one workgroup takes on: the fused path's reach (as [`crate::gpu::GpuEngine::choose_path`]).
-pub const FUSED_REACH: usize = 8192;
+pub use crate::gpu::shaders::FUSED_REACH;

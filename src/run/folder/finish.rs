@@ -28,8 +28,9 @@ pub(super) fn finish(
     frames: Option<Frames>,
     observer: &dyn Observer,
 ) -> Result<(RunOutput, FrameReport)> {
-    // An unstable run's final state is no band: it is reported, not analysed.
-    let analysed = output.summary.status != "unstable";
+    // An unstable run's final state is no band, nor is the diverged state a guard stopped:
+    // they are reported, not analysed.
+    let analysed = !matches!(output.summary.status.as_str(), "unstable" | "stopped");
     if let Some(last) = output.rows.last().filter(|_| analysed) {
         let snap = Snapshot::new(setup, &engine.state_f64(), last);
         let band = run_band::analyze(setup, &snap, &output.rows, &output.events);

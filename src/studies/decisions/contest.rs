@@ -11,6 +11,9 @@
 
 use serde::Serialize;
 
+/// How near a wall (element centre to wall, in d) a compaction counts as at the wall.
+pub const WALL_ZONE: f64 = 3.0;
+
 /// Which contacts of an element count as what, for the trigger mix.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]

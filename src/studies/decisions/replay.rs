@@ -228,7 +228,7 @@ pub fn replay(setup: &Setup, rows: &[Row], events: &[Event]) -> Result<Replay> {
     // The front's candidates: regular elements away from the walls with a compacted
     // neighbour, one per mirror orbit (a symmetric run has four equal images of each).
     let lat = &setup.lattice;
-    let away = |i: usize| !setup.near_wall(i, super::study::WALL_ZONE);
+    let away = |i: usize| !setup.near_wall(i, super::contest::WALL_ZONE);
     let orbit = |i: usize| {
         let lr = lat.mirror(i);
         let ud = up_down_mirror(setup, i);

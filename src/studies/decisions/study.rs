@@ -34,8 +34,7 @@ impl Region {
     }
 }
 
-/// How near a wall (element centre to wall, in d) a compaction counts as at the wall.
-pub const WALL_ZONE: f64 = 3.0;
+pub use super::contest::WALL_ZONE;
 
 /// A pause longer than this (compressive steps without a first compaction of a regular
 /// element) ends the avalanche; what comes after is the restart.
