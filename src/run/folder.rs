@@ -208,7 +208,7 @@ impl Hooks for FolderHooks<'_> {
 /// the checkpoint, continues them, and ends with the files the run uninterrupted would have
 /// written (wall times aside). A run that completes removes its checkpoint.
 ///
-/// A run refused by its checks ([`preflight`]: the checkpoint, the disk) leaves the folder as
+/// A run refused by its checks (`preflight`: the checkpoint, the disk) leaves the folder as
 /// it was. After them every way out writes summary.json's status: an error ends the run
 /// `failed`, with the error's text, and keeps the last checkpoint to resume from; every
 /// temporary file of the folder is removed.

@@ -156,7 +156,7 @@ pub fn envelope_png(path: &Path, e: &Envelope) -> Result<()> {
 }
 
 /// Runs the study ([`super::envelope::run`]) and writes its folder: envelope.csv, envelope.json, envelope.md (the
-/// [`table`]) and envelope.png. Returns the envelope and the table.
+/// [`super::envelope::table`]) and envelope.png. Returns the envelope and the table.
 pub fn write_folder(
     base: &Scene,
     sigma3: &[f64],
