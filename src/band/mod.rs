@@ -8,12 +8,14 @@
 //! | the band's straight limbs | [`limbs`] |
 //! | the directions the front advanced in | [`front_steps`] |
 //! | the onset: when the band grew past the seeds | [`onset`] |
+//! | how localised the compaction is: a band or a scatter | [`localisation`] |
 //! | all of them for one finished run | [`run_band`] |
 //! | the band tip, compaction by compaction | [`tip`] |
 
 pub mod arms;
 pub mod front_steps;
 pub mod limbs;
+pub mod localisation;
 pub mod onset;
 pub mod run_band;
 pub mod segments;

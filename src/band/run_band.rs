@@ -5,6 +5,7 @@ use serde::Serialize;
 use super::arms::{arms, Arms};
 use super::front_steps::{front_steps, FrontSteps};
 use super::limbs::{limbs, Limbs};
+use super::localisation::{localisation, Localisation};
 use super::onset::{central_onset, CentralOnset};
 use super::segments::{segments, Band};
 use crate::model::records::Row;
@@ -33,6 +34,8 @@ pub struct BandReport {
     pub front_steps: FrontSteps,
     /// σyy when the seed-connected band first grew, apart from wall compactions (see `onset`).
     pub central_onset: CentralOnset,
+    /// How localised the compaction is: a band or a scatter (see `localisation`).
+    pub localisation: Localisation,
 }
 
 /// Elements of the band: compacted, not touching a wall at the start, not compacted through a
@@ -119,6 +122,7 @@ pub fn analyze(setup: &Setup, snap: &Snapshot, rows: &[Row], events: &[Event]) -
         arms: arms(setup, events),
         front_steps: front_steps(setup, &members, events),
         central_onset: central_onset(setup, rows, events),
+        localisation: localisation(&setup.lattice, &snap.compactions, members.len()),
         band,
         band_elements: members.len(),
         twice_share: twice as f64 / members.len().max(1) as f64,
