@@ -826,6 +826,44 @@ fn a_run_that_cannot_fit_on_disk_is_refused_with_the_numbers() -> Outcome {
     .unwrap();
     assert!(again.status.success(), "{}", text(&again));
     assert_eq!(summary(&out)["status"], "complete");
+    // --force counts the outputs it clears as room: a disk with less free than the rerun
+    // needs, but enough once the old run's files go, takes it (it was refused).
+    let setup =
+        cbdem::model::setup::Setup::new(cbdem::scene::Scene::load(&s).unwrap(), false).unwrap();
+    let need = cbdem::output::disk::DiskEstimate::of(&setup, 0, 20, 0, 1600, false, true).total();
+    let have = cbdem::output::folder::outputs_bytes(&out);
+    // Measured: 0.87 MB of old outputs against an estimate of 2.77 MB.
+    assert!(
+        have > 100_000 && have < need,
+        "old outputs {have} B against {need} B needed"
+    );
+    let free = (need - have / 2).to_string();
+    let rerun = |force: bool| {
+        let mut a = vec![
+            "run",
+            arg(&s),
+            "--out",
+            arg(&out),
+            "--steps",
+            "20",
+            "--quiet",
+        ];
+        a.extend(force.then_some("--force"));
+        cbdem(&a)
+            .env(cbdem::output::disk::FREE_VAR, &free)
+            .output()
+            .unwrap()
+    };
+    let forced = rerun(true);
+    assert!(forced.status.success(), "{}", text(&forced));
+    // Without the old outputs to clear, the same free space is too little.
+    std::fs::remove_dir_all(&out).unwrap();
+    let fresh = rerun(false);
+    assert!(
+        !fresh.status.success() && text(&fresh).contains("would write"),
+        "{}",
+        text(&fresh)
+    );
     // The paper's large model with a frame every step and VTK: tens of GB, refused here.
     let setup = cbdem::model::setup::Setup::new(
         cbdem::scene::Scene::load(Path::new("scenarios/paper/large_k2.toml")).unwrap(),
