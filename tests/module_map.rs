@@ -168,8 +168,8 @@ fn the_folders_keep_their_layers_in_order_inside() {
 }
 
 #[test]
-fn a_dependency_against_the_order_is_caught() {
-    // The checker itself: a use that runs up the list is found, through both paths.
+fn the_import_reader_finds_every_head_of_a_path_or_group() {
+    // The reader the layer checks rest on: heads through `crate::` and `super::`, in groups.
     let code = "use crate::{model::setup::Setup, run::folder}; use super::{sweep, x::y};";
     let mut found = BTreeSet::new();
     for p in ["crate::", "super::"] {
