@@ -304,6 +304,12 @@ struct Opened {
     checkpoint_every: CheckpointEvery,
 }
 
+/// Whether the run writes the VTK series: asked for (`--vtk` or `output.vtk`) and with frames
+/// to write it at. One rule for the disk estimate and for the run itself.
+fn writes_vtk(setup: &Setup, frames_every: u64, asked: bool) -> bool {
+    frames_every > 0 && (asked || setup.scene.output.vtk)
+}
+
 /// Every check of the run before its folder is touched: the checkpoint's length and the
 /// engine's restore from it (an f64 checkpoint refuses an f32 engine), the disk's room. A run
 /// refused here leaves the folder as it found it, a resumed run's summary.json byte for byte.
@@ -324,7 +330,7 @@ fn preflight(
         }
         engine.restore(setup, c.mark.cs, c.mark.time_steps, &c.state)?;
     }
-    let vtk = opts.frames_every > 0 && (opts.vtk || setup.scene.output.vtk);
+    let vtk = writes_vtk(setup, opts.frames_every, opts.vtk);
     // What `--force` clears before the run is room the run will have.
     let cleared = match opts.claim {
         Some(true) => output::folder::outputs_bytes(out_dir),
@@ -357,7 +363,7 @@ fn open(
     vtk: bool,
     checkpoint_every: CheckpointEvery,
 ) -> Result<Opened> {
-    let vtk = frames_every > 0 && (vtk || setup.scene.output.vtk);
+    let vtk = writes_vtk(setup, frames_every, vtk);
     // What the run does is what its folder records, so that the recorded scene runs it again:
     // a resume reads its output options back.
     let mut recorded = setup.scene.clone();
